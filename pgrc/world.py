@@ -1,0 +1,148 @@
+"""The contracts between the engine and a world: behaviors, scenarios, traces, fitness terms.
+
+The engine never looks inside a world. A *scenario* builds the world and runs one experiment: a
+chain of *behaviors* (a prefix of a strategy) with one parameter vector and one random generator,
+and returns a ``Trace``. *Fitness terms* score a trace; the fitness of an experiment is their
+weighted sum (paper eq. 2). All of these are plugins (``pgrc.hookspecs``), and each declares the
+``world`` it belongs to, so the same behavior names can exist in several worlds (the MuJoCo
+``soccer`` world and the analytic ``synthetic`` one both have ``fast_approach``).
+
+Lifecycle of a behavior inside a stepping world (in the spirit of dm_control's composer): the
+scenario calls ``start`` once, then ``act`` every control tick until ``done`` is true or
+``timeout`` seconds of simulated time have passed. Every callback receives the world object and an
+explicit ``np.random.Generator``; none may use global randomness.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Mapping, Sequence
+
+import numpy as np
+
+#: Parameters as behaviors read them: {group: {parameter short name: value in raw units}}.
+GroupParams = Mapping[str, Mapping[str, float]]
+
+#: Outcomes of one behavior inside an experiment.
+PHASE_OUTCOMES = ("done", "timeout", "fell", "skipped", "failed")
+
+
+@dataclass
+class Phase:
+    """What one behavior of the chain did in one experiment."""
+
+    behavior: str
+    role: str
+    start_time: float = 0.0  # simulated seconds
+    end_time: float = 0.0
+    outcome: str = "skipped"  # one of PHASE_OUTCOMES
+    data: dict[str, Any] = field(default_factory=dict)  # world-specific measurements
+
+    @property
+    def succeeded(self) -> bool:
+        return self.outcome == "done"
+
+
+@dataclass
+class Frames:
+    """A recorded rollout, for replay and Rerun: every body's pose at every recorded instant."""
+
+    time: np.ndarray  # (T,) simulated seconds
+    body_names: list[str]
+    xpos: np.ndarray  # (T, nbody, 3) world positions
+    xquat: np.ndarray  # (T, nbody, 4) world orientations, (w, x, y, z)
+    extra: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. "ball": (T, 3)
+
+
+@dataclass
+class Trace:
+    """The result of one experiment, as fitness terms see it."""
+
+    phases: list[Phase]
+    sim_time: float = 0.0
+    status: str = "ok"  # "ok" | "failed" (a fault, not a poor score)
+    error: str = ""
+    data: dict[str, Any] = field(default_factory=dict)  # world-specific, whole-experiment
+    frames: Frames | None = None  # only when the scenario was asked to record
+
+    def phase(self, role: str) -> Phase | None:
+        """The phase of the chain that plays ``role`` (approach, control, kick), if it ran."""
+        for p in self.phases:
+            if p.role == role:
+                return p
+        return None
+
+
+class Behavior(abc.ABC):
+    """A controller for one phase of a task.
+
+    Subclasses set the class attributes and implement ``act``. ``groups`` names the parameter
+    groups the behavior reads; ``params`` passed to ``start`` holds exactly those groups.
+    """
+
+    name: ClassVar[str]
+    role: ClassVar[str]  # "approach" | "control" | "kick" (any string a world uses)
+    groups: ClassVar[tuple[str, ...]] = ()
+    world: ClassVar[str]
+    timeout: ClassVar[float] = 10.0  # simulated seconds before the scenario gives up
+    doc: ClassVar[str] = ""
+
+    def start(self, world: Any, params: GroupParams, rng: np.random.Generator) -> None:
+        """Called once when the behavior takes over; keep what ``act`` needs on ``self``."""
+        self.params = params
+
+    @abc.abstractmethod
+    def act(self, world: Any, rng: np.random.Generator) -> None:
+        """Called every control tick: set the world's commands (walk command, joint targets)."""
+
+    def done(self, world: Any) -> bool:
+        """True when the behavior has reached its goal and hands over to the next one."""
+        return False
+
+
+class Scenario(abc.ABC):
+    """A world and a task's initial condition, with its per-experiment noise.
+
+    ``options`` are the scenario's config keys (validated by its schema in ``conf/``). A
+    scenario must be picklable or cheap to rebuild: process evaluators build one per worker.
+    """
+
+    name: ClassVar[str]
+    world: ClassVar[str]
+    doc: ClassVar[str] = ""
+
+    def __init__(self, **options: Any) -> None:
+        self.options = options
+
+    @abc.abstractmethod
+    def run(
+        self,
+        chain: Sequence[Behavior],
+        params: GroupParams,
+        rng: np.random.Generator,
+        record: bool = False,
+    ) -> Trace:
+        """Run one experiment: the behaviors in order, each until done or timed out.
+
+        A behavior that times out or a fall ends the chain: later phases are ``skipped``.
+        ``record=True`` fills ``Trace.frames``. Faults (a diverging simulation) return a trace
+        with ``status="failed"`` and the reason in ``error``; they do not raise.
+        """
+
+    def scene_xml(self) -> str | None:
+        """The world's MJCF as simulated, for ``scene.xml`` in the run directory (None: no MJCF)."""
+        return None
+
+
+class FitnessTerm(abc.ABC):
+    """Scores one aspect of a trace in [0, 1]; the fitness is the weighted sum (paper eq. 2)."""
+
+    name: ClassVar[str]
+    world: ClassVar[str]
+    role: ClassVar[str]  # the behavior role it scores; a layer counts the terms of the roles it runs
+    doc: ClassVar[str] = ""
+
+    @abc.abstractmethod
+    def score(self, trace: Trace) -> float:
+        """A value in [0, 1]; 0 when the phase it scores did not run or failed."""
