@@ -1,0 +1,33 @@
+"""The engine's own plugins: optimizers, evaluators and sinks.
+
+Registered through the ``pgrc`` entry-point group like any third-party plugin.
+"""
+
+from __future__ import annotations
+
+from .hookspecs import hookimpl
+
+
+@hookimpl
+def pgrc_register_optimizers(register):
+    from .optimizers import PG, PGRC
+
+    register("pg", PG)
+    register("pgrc", PGRC)
+
+
+@hookimpl
+def pgrc_register_evaluators(register):
+    from .evaluators import ProcessEvaluator, SerialEvaluator
+
+    register("serial", SerialEvaluator)
+    register("process", ProcessEvaluator)
+
+
+@hookimpl
+def pgrc_register_sinks(register):
+    from .journal import JournalSink
+    from .progress import ProgressSink
+
+    register("journal", JournalSink)
+    register("progress", ProgressSink)

@@ -1,0 +1,122 @@
+"""One experiment: a behavior chain, a parameter vector, a seed → a scored trace.
+
+``ExperimentRunner`` is what an evaluator runs, in this process or in a worker. It is built from
+a picklable ``RunnerSpec`` (plugin discovery happens again in each worker) and turns every fault
+into a failed result: a plugin that raises, a NaN or infinite fitness, a diverging simulation.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .params import split_groups
+from .world import Trace
+
+
+@dataclass(frozen=True)
+class RunnerSpec:
+    """Everything a worker needs to rebuild the world: picklable plain data."""
+
+    scenario: str
+    scenario_options: dict[str, Any]
+    plugins: tuple[str, ...] = ()  # extra plugin modules (importable names)
+    failure_penalty: float = 0.0
+
+
+@dataclass(frozen=True)
+class Job:
+    """One experiment to run."""
+
+    chain: tuple[str, ...]
+    params: dict[str, float]  # qualified name -> raw value
+    weights: dict[str, float]  # fitness term -> weight (paper eq. 2)
+    seed: int
+    record: bool = False
+
+
+@dataclass
+class Outcome:
+    """One experiment's result: the ``experiments`` entry of an evaluation, plus its trace."""
+
+    seed: int
+    fitness: float
+    terms: dict[str, float]
+    sim_time: float
+    wall_time: float
+    status: str  # ok | failed
+    error: str = ""
+    trace: Trace | None = field(default=None, repr=False)
+
+    def record(self) -> dict[str, Any]:
+        return {
+            "seed": self.seed,
+            "fitness": self.fitness,
+            "terms": self.terms,
+            "sim_time": self.sim_time,
+            "wall_time": self.wall_time,
+            "status": self.status,
+            "error": self.error,
+        }
+
+
+def import_plugins(modules: tuple[str, ...] | list[str]) -> list[object]:
+    return [importlib.import_module(m) for m in modules]
+
+
+class ExperimentRunner:
+    """Runs jobs in one process, with the scenario built once."""
+
+    def __init__(self, spec: RunnerSpec, registry: Any | None = None) -> None:
+        from .plugins import load_registry
+
+        self.spec = spec
+        self.registry = registry if registry is not None else load_registry(import_plugins(spec.plugins))
+        scenario_cls = self.registry.scenario(spec.scenario)
+        self.scenario = scenario_cls(**spec.scenario_options)
+        self.world = scenario_cls.world
+
+    def run(self, job: Job) -> Outcome:
+        start = time.perf_counter()
+        try:
+            chain = [self.registry.behavior(name, self.world)() for name in job.chain]
+            trace = self.scenario.run(chain, split_groups(job.params), np.random.default_rng(job.seed), job.record)
+        except Exception as exc:  # a behavior or the scenario raised: record it, go on
+            return self._failed(job, start, f"{type(exc).__name__}: {exc}", _where(exc))
+        if trace.status != "ok":
+            return self._failed(job, start, trace.error or "scenario reported a failure", trace=trace)
+        terms: dict[str, float] = {}
+        try:
+            for name in job.weights:
+                terms[name] = float(self.registry.term(name, self.world)().score(trace))
+        except Exception as exc:
+            return self._failed(job, start, f"fitness term '{name}' raised {type(exc).__name__}: {exc}", trace=trace)
+        fitness = sum(job.weights[n] * v for n, v in terms.items())
+        if not math.isfinite(fitness):
+            bad = [n for n, v in terms.items() if not math.isfinite(v)]
+            return self._failed(job, start, f"non-finite fitness from term(s) {bad}", trace=trace, terms=terms)
+        return Outcome(job.seed, fitness, terms, trace.sim_time, time.perf_counter() - start, "ok", "", trace)
+
+    def _failed(
+        self, job: Job, start: float, error: str, where: str = "", trace: Trace | None = None,
+        terms: dict[str, float] | None = None,
+    ) -> Outcome:
+        clean = {k: (v if math.isfinite(v) else None) for k, v in (terms or {}).items()}
+        return Outcome(
+            job.seed, self.spec.failure_penalty, clean, trace.sim_time if trace else 0.0,
+            time.perf_counter() - start, "failed", error + (f" ({where})" if where else ""), trace,
+        )
+
+
+def _where(exc: BaseException) -> str:
+    tb = traceback.extract_tb(exc.__traceback__)
+    if not tb:
+        return ""
+    last = tb[-1]
+    return f"at {last.filename.rsplit('/', 1)[-1]}:{last.lineno}"

@@ -1,0 +1,138 @@
+"""The ``synthetic`` scenario: the paper's task shape with analytic behaviors (see ``model``).
+
+It needs no physics and runs an experiment in microseconds: the tests and the optimizer
+benchmarks run on it, and its ground truth (which parameters have no effect, each strategy's
+optimum and optimal fitness) goes into ``results.json`` under ``ground_truth``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Sequence
+
+import numpy as np
+
+from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace
+
+from . import model
+
+
+class SyntheticBehavior(Behavior):
+    """An analytic stand-in: its quality is a quadratic of its group (``model.quality``)."""
+
+    world = model.WORLD
+    timeout = 0.0
+
+    def act(self, world: Any, rng: np.random.Generator) -> None:  # no world to act in
+        pass
+
+    def quality(self, params: GroupParams) -> float:
+        group = model.GROUP_OF_ROLE[self.role]
+        names, u = _unit(group, params)
+        return model.quality(u, model.weights(group, names), model.optimum(self.name, names, _init_unit(group)))
+
+
+def _rows(group: str) -> list[tuple]:
+    return {"gait": model.GAIT, "control": model.CONTROL, "kick": model.KICK}[group]
+
+
+def _unit(group: str, params: GroupParams) -> tuple[list[str], np.ndarray]:
+    rows = _rows(group)
+    vals = params[group]
+    u = np.array([(vals[n] - lo) / (hi - lo) for n, lo, hi, _ in rows])
+    return [r[0] for r in rows], u
+
+
+def _init_unit(group: str) -> np.ndarray:
+    return np.array([(i - lo) / (hi - lo) for _, lo, hi, i in _rows(group)])
+
+
+def _behavior_class(name: str, role: str, group: str, doc: str) -> type:
+    return type(name.title().replace("_", ""), (SyntheticBehavior,),
+                {"name": name, "role": role, "groups": (group,), "doc": doc, "__doc__": doc})
+
+
+BEHAVIOR_CLASSES = [
+    _behavior_class(n, role, group, f"synthetic stand-in for the paper's {n} ({role}; reads {group})")
+    for n, (role, group, _, _) in model.BEHAVIORS.items()
+]
+
+
+class Synthetic(Scenario):
+    """Analytic attacker task: term values from behavior qualities plus Gaussian noise.
+
+    :param noise: standard deviation of the per-experiment noise on every term.
+    """
+
+    name: ClassVar[str] = "synthetic"
+    world: ClassVar[str] = model.WORLD
+    doc: ClassVar[str] = "analytic stand-in of attack_left: no physics, known optimum (tests, benchmarks)"
+
+    def __init__(self, noise: float = 0.03) -> None:
+        super().__init__(noise=noise)
+        if not noise >= 0:
+            raise ValueError(f"noise={noise} must be ≥ 0")
+        self.noise = float(noise)
+
+    def run(self, chain: Sequence[Behavior], params: GroupParams, rng: np.random.Generator,
+            record: bool = False) -> Trace:
+        phases, previous = [], 1.0
+        t = 0.0
+        for b in chain:
+            b.start(None, {g: params[g] for g in b.groups}, rng)
+            q = b.quality(params)
+            coupled = q if b.role == "approach" else q * (0.5 + 0.5 * previous)
+            value = float(np.clip(coupled + rng.normal(0.0, self.noise), 0.0, 1.0))
+            phases.append(Phase(b.name, b.role, t, t + 1.0, "done", {"quality": q, "value": value}))
+            previous, t = q, t + 1.0
+        return Trace(phases, sim_time=t)
+
+    def ground_truth(self, strategies: dict[str, list[str]], space_names: list[str],
+                     weights: dict[str, float]) -> dict[str, Any]:
+        """No-effect and weak parameters; each strategy's optimum (no-effect ones at their init)
+        and its noise-free optimal fitness: every term is 1 there, so Σ of the weights scored."""
+        no_effect = [f"{g}.{n}" for g, names in model.NO_EFFECT.items() for n in sorted(names)]
+        weak = [f"{g}.{n}" for g, names in model.WEAK.items() for n in sorted(names)]
+        known = {f"{g}.{r[0]}" for g in ("gait", "control", "kick") for r in _rows(g)}
+        no_effect += [n for n in space_names if n not in known]  # extra parameters nothing reads
+        out = {"no_effect": no_effect, "weak": weak, "strategies": {}}
+        for name, chain in strategies.items():
+            opt: dict[str, float] = {}
+            for b in chain:
+                group = model.BEHAVIORS[b][1]
+                rows = _rows(group)
+                names = [r[0] for r in rows]
+                o = model.optimum(b, names, _init_unit(group))
+                w = model.weights(group, names)
+                for (n, lo, hi, init), oj, wj in zip(rows, o, w):
+                    opt[f"{group}.{n}"] = float(lo + oj * (hi - lo)) if wj > 0 else float(init)
+            out["strategies"][name] = {"optimum": opt, "fitness": float(sum(weights.values()))}
+        return out
+
+
+class _RoleTerm(FitnessTerm):
+    world = model.WORLD
+
+    def score(self, trace: Trace) -> float:
+        p = trace.phase(self.role)
+        return 0.0 if p is None or not p.succeeded else float(p.data["value"])
+
+
+class ApproachTerm(_RoleTerm):
+    """f_WG: the approach behavior's noisy quality."""
+
+    name = "approach"
+    role = "approach"
+
+
+class ControlTerm(_RoleTerm):
+    """f_BC: the control behavior's quality, scaled by the approach's (0.5 + 0.5·q)."""
+
+    name = "control"
+    role = "control"
+
+
+class KickTerm(_RoleTerm):
+    """f_BK: the kick's quality, scaled by the control's (0.5 + 0.5·q)."""
+
+    name = "kick"
+    role = "kick"
