@@ -1,0 +1,106 @@
+"""Learning metrics to Rerun, on the ``evaluation`` timeline (paths in ``entities``).
+
+Evaluation records give the fitness of every evaluation, the centers' learning curve and the
+best center so far; iteration records give relevance (paper Fig. 6, with the threshold T_r), the
+size of the active set J and the contiguity cluster P_v. An iteration record carries no
+evaluation index: it is placed at the latest evaluation index seen, the one that ended it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from . import entities as paths
+
+ROLE_MARKERS = {"policy": "circle", "center": "diamond", "contiguity": "cross", "final": "asterisk"}
+THRESHOLD_COLOR = (220, 40, 40, 255)
+
+
+class LearningLogger:
+    """Keeps the books that the plots need (best so far, frozen sets, styles logged)."""
+
+    def __init__(self, rec: Any, relevance_threshold: float | None = None) -> None:
+        self.rec = rec
+        self.relevance_threshold = relevance_threshold
+        self.last_evaluation = 0
+        self.best: dict[tuple[str, int], float] = {}
+        self.frozen: dict[str, set[str]] = {}
+        self._styled: set[str] = set()
+
+    def evaluation(self, record: dict[str, Any]) -> None:
+        import rerun as rr
+
+        index = int(record["index"])
+        self.last_evaluation = max(self.last_evaluation, index)
+        layer, role = int(record.get("layer", 0)), str(record.get("role", "policy"))
+        session = str(record.get("session", ""))
+        strategies = [str(s) for s in record.get("strategies") or [session]]
+        self.rec.set_time(paths.EVALUATION, sequence=index)
+        fitness = record.get("fitness")
+        if record.get("status", "ok") != "ok":
+            self.rec.log(paths.LOG, rr.TextLog(
+                f"evaluation {index} ({session}, {role}) failed: {record.get('error', '')}",
+                level=rr.TextLogLevel.WARN))
+        if fitness is None or not math.isfinite(float(fitness)):
+            return
+        fitness = float(fitness)
+        for strategy in strategies:
+            entity = paths.fitness(strategy, layer, role)
+            self._style(entity, rr.SeriesPoints(markers=ROLE_MARKERS.get(role, "circle"),
+                                                marker_sizes=2.0, names=f"{strategy} L{layer} {role}"))
+            self.rec.log(entity, rr.Scalars(fitness))
+            if role != "center":
+                continue
+            self._style(paths.center(strategy, layer), rr.SeriesLines(names=f"{strategy} L{layer}"))
+            self.rec.log(paths.center(strategy, layer), rr.Scalars(fitness))
+            key = (strategy, layer)
+            self.best[key] = max(self.best.get(key, -math.inf), fitness)
+            self._style(paths.best(strategy, layer), rr.SeriesLines(names=f"best {strategy} L{layer}"))
+            self.rec.log(paths.best(strategy, layer), rr.Scalars(self.best[key]))
+
+    def iteration(self, record: dict[str, Any]) -> None:
+        import rerun as rr
+
+        session = str(record.get("session", ""))
+        self.rec.set_time(paths.EVALUATION, sequence=self.last_evaluation)
+        for param, value in (record.get("relevance") or {}).items():
+            if value is None or not math.isfinite(float(value)):
+                continue
+            entity = paths.relevance(session, param)
+            self._style(entity, rr.SeriesLines(names=f"{session} {param}"))
+            self.rec.log(entity, rr.Scalars(float(value)))
+        if record.get("relevance") and self.relevance_threshold is not None:
+            entity = paths.relevance_threshold(session)
+            self._style(entity, rr.SeriesLines(colors=[THRESHOLD_COLOR], widths=2.0,
+                                               names=f"{session} T_r"))
+            self.rec.log(entity, rr.Scalars(float(self.relevance_threshold)))
+        if record.get("active") is not None:
+            self._style(paths.active(session), rr.SeriesLines(names=f"{session} |J|"))
+            self.rec.log(paths.active(session), rr.Scalars(len(record["active"])))
+        cluster = record.get("cluster")
+        if cluster:
+            self._style(paths.cluster(session), rr.SeriesLines(names=f"{session} |P_v|"))
+            self.rec.log(paths.cluster(session), rr.Scalars(len(cluster)))
+        if cluster and len(cluster) > 1:
+            self.rec.log(paths.LOG, rr.TextLog(
+                f"{session} iteration {record.get('iteration')}: contiguous with "
+                + ", ".join(str(c) for c in cluster)))
+        frozen = [str(f) for f in record.get("frozen") or []]
+        known = self.frozen.setdefault(session, set())
+        newly = [f for f in frozen if f not in known]
+        if newly:
+            known.update(newly)
+            self.rec.log(paths.LOG, rr.TextLog(f"{session} froze " + ", ".join(newly)))
+
+    def message(self, text: str) -> None:
+        import rerun as rr
+
+        self.rec.set_time(paths.EVALUATION, sequence=self.last_evaluation)
+        self.rec.log(paths.LOG, rr.TextLog(text))
+
+    def _style(self, entity: str, style: Any) -> None:
+        """A series' name, colour and marker, logged once, static."""
+        if entity not in self._styled:
+            self._styled.add(entity)
+            self.rec.log(entity, style, static=True)

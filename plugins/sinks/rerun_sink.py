@@ -1,0 +1,156 @@
+"""The Rerun sink: the world, the recorded rollouts and the learning metrics in one recording.
+
+Entity paths and timelines are listed in ``entities`` (and docs/rerun.md). The recording is
+deterministic: its id is derived from the run (scenario, algorithm, seed), no wall-clock
+``log_time`` timeline and no start-time property are written, so equal runs give recordings with
+equal content (Rerun's chunk and row ids are time-based, so the bytes still differ).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from pgrc.errors import PgrcError
+from pgrc.sinks import RunInfo, Sink
+from pgrc.world import Trace
+
+from .blueprint import default_blueprint
+from .learning import LearningLogger
+from .mjcf_logger import WorldModel, log_static_world
+from .rollouts import clear_rollouts, log_rollout
+
+MODES = ("save", "spawn", "connect")
+ROLLOUTS = ("centers", "all", "none")
+#: Roles whose rollouts ``rollouts="centers"`` records.
+CENTER_ROLES = frozenset({"center", "final"})
+APPLICATION_ID = "pgrc"
+FILE_NAME = "pgrc.rrd"
+
+
+def recording_id(info: RunInfo) -> str:
+    """The recording id of a run: the same run, the same id (a viewer merges equal ids)."""
+    scenario = getattr(info.scenario, "name", type(info.scenario).__name__)
+    return f"pgrc-{scenario}-{info.algorithm}-seed{info.seed}"
+
+
+def open_recording(
+    rec_id: str,
+    mode: str = "save",
+    path: Path | None = None,
+    url: str | None = None,
+    port: int = 9876,
+    blueprint: Any = None,
+    name: str | None = None,
+) -> Any:
+    """A ``RecordingStream`` writing to ``path`` (save), a new viewer (spawn) or ``url`` (connect)."""
+    import rerun as rr
+
+    if mode not in MODES:
+        raise PgrcError(f"rerun.mode: unknown mode {mode!r}; known: {', '.join(MODES)}")
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=rec_id, send_properties=False)
+    rec.set_log_time_enabled(False)
+    rec.set_log_tick_enabled(False)
+    if mode == "save":
+        rec.save(path, default_blueprint=blueprint)
+    elif mode == "spawn":
+        rec.spawn(port=port, default_blueprint=blueprint)
+    else:
+        rec.connect_grpc(url, default_blueprint=blueprint)
+    if name:
+        rec.send_recording_name(name)
+    return rec
+
+
+def close_recording(rec: Any) -> None:
+    """Flush everything and close the file or connection (writes the .rrd footer)."""
+    rec.flush()
+    rec.disconnect()
+
+
+class RerunSink(Sink):
+    """Streams a run to Rerun.
+
+    :param run_dir: the run directory; ``mode="save"`` writes ``run_dir/pgrc.rrd``.
+    :param mode: ``save`` (a file), ``spawn`` (start a viewer and stream to it) or ``connect``
+        (stream to a running viewer at ``url``).
+    :param rollouts: which evaluations' experiments are recorded and drawn: ``centers`` (the
+        centers and the final re-evaluations), ``all``, or ``none``.
+    :param url: the viewer's gRPC url for ``connect`` (default ``rerun+http://127.0.0.1:9876/proxy``).
+    :param port: the port of the viewer ``spawn`` starts.
+    :param recording_id: overrides the id derived from the run (scenario, algorithm, seed).
+    :param file: the file name for ``save``, relative to ``run_dir``.
+    """
+
+    def __init__(
+        self,
+        run_dir: str | Path,
+        mode: str = "save",
+        rollouts: str = "centers",
+        url: str | None = None,
+        port: int = 9876,
+        recording_id: str | None = None,
+        file: str = FILE_NAME,
+    ) -> None:
+        if mode not in MODES:
+            raise PgrcError(f"rerun.mode: unknown mode {mode!r}; known: {', '.join(MODES)}")
+        if rollouts not in ROLLOUTS:
+            raise PgrcError(f"rerun.rollouts: unknown value {rollouts!r}; known: {', '.join(ROLLOUTS)}")
+        self.run_dir = Path(run_dir)
+        self.mode, self.rollouts, self.url, self.port = mode, rollouts, url, port
+        self.recording_id, self.file = recording_id, file
+        self.rec: Any = None
+        self.world: WorldModel | None = None
+        self.learning: LearningLogger | None = None
+        self._last_rollout: int | None = None
+
+    @property
+    def path(self) -> Path:
+        return self.run_dir / self.file
+
+    def record_rollouts(self, role: str) -> bool:
+        if self.rollouts == "all":
+            return True
+        return self.rollouts == "centers" and role in CENTER_ROLES
+
+    def open(self, info: RunInfo) -> None:
+        if self.mode == "save":
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.rec = open_recording(
+            self.recording_id or recording_id(info), self.mode, path=self.path, url=self.url,
+            port=self.port, blueprint=default_blueprint(),
+            name=f"pgrc {info.algorithm} seed {info.seed}",
+        )
+        self.learning = LearningLogger(self.rec, info.relevance_threshold)
+        xml = info.scenario.scene_xml()
+        if xml:
+            self.world = WorldModel.from_xml(xml)
+            log_static_world(self.rec, self.world)
+
+    def evaluation(self, record: dict[str, Any], traces: list[Trace]) -> None:
+        self.learning.evaluation(record)
+        index = int(record["index"])
+        recorded = [(r, t) for r, t in enumerate(traces) if t.frames is not None]
+        if not recorded:
+            return
+        if self._last_rollout is not None and self._last_rollout < index:
+            clear_rollouts(self.rec, self._last_rollout, at=index)
+        for repeat, trace in recorded:
+            log_rollout(self.rec, self.world, trace.frames, index, repeat)
+        self._last_rollout = index
+
+    def iteration(self, record: dict[str, Any]) -> None:
+        self.learning.iteration(record)
+
+    def message(self, text: str) -> None:
+        if self.learning is not None:
+            self.learning.message(text)
+
+    def close(self, results: dict[str, Any]) -> None:
+        if self.rec is None:
+            return
+        best = results.get("best") or {}
+        if best:
+            self.learning.message(f"best: {best.get('strategy')} fitness {best.get('fitness')}")
+        close_recording(self.rec)
+        self.rec = None
