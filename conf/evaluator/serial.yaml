@@ -1,0 +1,3 @@
+# Every experiment in this process.
+name: serial
+workers: 1

@@ -1,0 +1,4 @@
+# Rerun: spawn
+mode: "spawn"
+rollouts: centers   # none | centers (each iteration's center and the final bests) | all
+url: null           # connect: the viewer's gRPC url (null: rerun's default)
