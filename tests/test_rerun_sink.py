@@ -278,3 +278,77 @@ def test_plugin_registers_the_rerun_sink_factory(tmp_path):
     plugin.pgrc_register_sinks(lambda name, factory: registered.setdefault(name, factory))
     sink = registered["rerun"](tmp_path, rollouts="none")
     assert isinstance(sink, RerunSink) and not sink.record_rollouts("center")
+
+
+def test_final_reevaluations_follow_the_last_evaluation_and_hide_the_previous_rollout(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    sink = RerunSink(tmp_path / "run")
+    info = _run_info(tmp_path / "run")
+    sink.open(info)
+
+    def traces(n: int, seed: int) -> list[Trace]:
+        return [info.scenario.run([Swing()], PARAMS, np.random.default_rng([seed, r]), record=True)
+                for r in range(n)]
+
+    sink.evaluation(_record(0, "center", 0.5), traces(1, 0))
+    for strategy, fitness in [("S1", 0.25), ("S1", 0.375), ("S2", 0.125)]:  # the engine's final records
+        final = _record(0, "final", fitness) | {"index": None, "session": "final", "strategies": [strategy]}
+        sink.evaluation(final, traces(1, 1))
+    sink.close({})
+    chunks = list(RrdReader(sink.path).stream())
+    entities = {c.entity_path for c in chunks}
+    assert {"/world/rollouts/1/0/robot/torso", "/world/rollouts/1/1/robot/torso",
+            "/world/rollouts/2/0/robot/torso"} <= entities
+    finals = _rows(chunks, "learning/fitness/S1/layer1/final")
+    assert [(r["evaluation"], r["Scalars:scalars"][0]) for r in finals] == [(1, 0.25), (1, 0.375)]
+    (clear,) = _rows(chunks, "world/rollouts/0")
+    assert clear["evaluation"] == 1 and "sim_time" not in clear  # hidden on `evaluation` only
+    assert clear["Clear:is_recursive"] == [True]
+
+
+class TinyWorldPlugin:
+    """The test world, registered the way any plugin is."""
+
+    from pgrc.hookspecs import hookimpl
+
+    @staticmethod
+    @hookimpl
+    def pgrc_register_behaviors(register):
+        register(Swing)
+
+    @staticmethod
+    @hookimpl
+    def pgrc_register_scenarios(register):
+        register(TinyScenario)
+
+
+def test_replay_reruns_the_best_strategy_from_results_json(tmp_path, monkeypatch):
+    import json
+
+    from pgrc.plugins import load_registry
+    from pgrc_plugins.sinks.replay import replay
+
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "results.json").write_text(json.dumps({
+        "algorithm": "pgrc", "seed": 7, "scenario": "tiny",
+        "best": {"strategy": "S2", "fitness": 0.5, "params": {"leg.amplitude": 0.9}},
+        "strategies": {"S1": {"behaviors": ["swing"], "params": {"leg.amplitude": 0.1}},
+                       "S2": {"behaviors": ["swing", "swing"], "params": {"leg.amplitude": 0.9}}},
+    }))
+    registry = load_registry([TinyWorldPlugin], entry_points=False)
+    path = replay(run_dir, seed=3, registry=registry)
+    assert path == run_dir / "replay-S2-seed3.rrd"
+    chunks = list(RrdReader(path).stream())
+    expected = TinyScenario().run([Swing(), Swing()], {"leg": {"amplitude": 0.9}}, np.random.default_rng(3),
+                                  record=True).frames
+    rows = _rows(chunks, "world/rollouts/0/0/robot/leg")
+    assert len(rows) == len(expected.time)  # two phases of 0.4 s at 8 ms
+    np.testing.assert_allclose(rows[-1]["Transform3D:translation"][0],
+                               expected.xpos[-1, expected.body_names.index("leg")], atol=1e-6)
+    assert "/world/field/goal/boxes" in {c.entity_path for c in chunks if c.is_static}
+    phases = _rows(chunks, "world/rollouts/0/0/phases")
+    assert [r["TextLog:text"][0].split(" ")[0] for r in phases] == ["swing", "swing"]

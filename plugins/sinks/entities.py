@@ -11,6 +11,11 @@ World (``world/``)
                                                      its geoms are the children ``.../<shape>``.
     ``world/rollouts/<eval>/<repeat>/ball``          Transform3D of the ball, with its sphere.
     ``world/rollouts/<eval>/<repeat>/ball_trail``    LineStrips3D: the whole path of the ball.
+    ``world/rollouts/<eval>/<repeat>/phases``        TextLog: each behavior phase, at its start.
+
+    ``<eval>`` is the evaluation index; the final re-evaluations (records without an index) get
+    the indices after the last evaluation, one per strategy, and ``<repeat>`` counts their
+    experiments.
 
     ``<shape>`` is one of ``boxes``, ``spheres`` (Ellipsoids3D), ``capsules``, ``cylinders``,
     ``mesh<geom id>``; all the geoms of one kind in a body are one batch.
@@ -22,7 +27,8 @@ Learning (``learning/``), all on the ``evaluation`` timeline
     ``learning/relevance/<session>/<param>``         relevance R_j of every parameter (Fig. 6).
     ``learning/relevance/<session>/threshold``       T_r, the relevance threshold.
     ``learning/active/<session>``                    size of the active set J.
-    ``learning/cluster/<session>``                   size of the contiguity cluster P_v.
+    ``learning/cluster/<session>``                   number of other sessions in its contiguity
+                                                     cluster P_v (0: none contiguous).
     ``learning/log``                                 TextLog: clusters, failures, messages.
 """
 

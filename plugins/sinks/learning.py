@@ -28,10 +28,10 @@ class LearningLogger:
         self.frozen: dict[str, set[str]] = {}
         self._styled: set[str] = set()
 
-    def evaluation(self, record: dict[str, Any]) -> None:
+    def evaluation(self, record: dict[str, Any], index: int) -> None:
+        """Log one evaluation record at ``index`` (the record's own, or the final re-evaluations')."""
         import rerun as rr
 
-        index = int(record["index"])
         self.last_evaluation = max(self.last_evaluation, index)
         layer, role = int(record.get("layer", 0)), str(record.get("role", "policy"))
         session = str(record.get("session", ""))
@@ -79,10 +79,10 @@ class LearningLogger:
             self._style(paths.active(session), rr.SeriesLines(names=f"{session} |J|"))
             self.rec.log(paths.active(session), rr.Scalars(len(record["active"])))
         cluster = record.get("cluster")
-        if cluster:
-            self._style(paths.cluster(session), rr.SeriesLines(names=f"{session} |P_v|"))
+        if cluster is not None:
+            self._style(paths.cluster(session), rr.SeriesLines(names=f"{session} contiguous"))
             self.rec.log(paths.cluster(session), rr.Scalars(len(cluster)))
-        if cluster and len(cluster) > 1:
+        if cluster:
             self.rec.log(paths.LOG, rr.TextLog(
                 f"{session} iteration {record.get('iteration')}: contiguous with "
                 + ", ".join(str(c) for c in cluster)))

@@ -103,6 +103,8 @@ class RerunSink(Sink):
         self.world: WorldModel | None = None
         self.learning: LearningLogger | None = None
         self._last_rollout: int | None = None
+        self._max_index = -1
+        self._finals: dict[str, list[int]] = {}  # strategies -> [index, next repeat]
 
     @property
     def path(self) -> Path:
@@ -128,16 +130,34 @@ class RerunSink(Sink):
             log_static_world(self.rec, self.world)
 
     def evaluation(self, record: dict[str, Any], traces: list[Trace]) -> None:
-        self.learning.evaluation(record)
-        index = int(record["index"])
-        recorded = [(r, t) for r, t in enumerate(traces) if t.frames is not None]
+        index, first_repeat = self._place(record, len(traces))
+        self.learning.evaluation(record, index)
+        recorded = [(first_repeat + r, t) for r, t in enumerate(traces) if t.frames is not None]
         if not recorded:
             return
         if self._last_rollout is not None and self._last_rollout < index:
             clear_rollouts(self.rec, self._last_rollout, at=index)
         for repeat, trace in recorded:
-            log_rollout(self.rec, self.world, trace.frames, index, repeat)
+            log_rollout(self.rec, self.world, trace.frames, index, repeat, trace.phases)
         self._last_rollout = index
+
+    def _place(self, record: dict[str, Any], n_traces: int) -> tuple[int, int]:
+        """(evaluation index, first repeat number) of a record.
+
+        The final re-evaluations come without an index, one experiment per record: each strategy
+        gets the next index after everything seen so far, and its experiments count up."""
+        if record.get("index") is not None:
+            index = int(record["index"])
+            self._max_index = max(self._max_index, index)
+            return index, 0
+        key = ",".join(str(s) for s in record.get("strategies") or [record.get("session", "")])
+        if key not in self._finals:
+            self._max_index += 1
+            self._finals[key] = [self._max_index, 0]
+        place = self._finals[key]
+        first_repeat = place[1]
+        place[1] += n_traces
+        return place[0], first_repeat
 
     def iteration(self, record: dict[str, Any]) -> None:
         self.learning.iteration(record)

@@ -16,7 +16,7 @@ geometry is logged once per rollout, at its first frame.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -27,12 +27,21 @@ BALL_TRAIL_COLOR = (255, 140, 0, 255)
 BALL_TRAIL_RADIUS = 0.004
 
 
-def log_rollout(rec: Any, world: WorldModel | None, frames: Any, evaluation: int, repeat: int) -> None:
-    """Log one rollout: every moving body's pose over ``sim_time``, the ball and its path."""
+def log_rollout(
+    rec: Any, world: WorldModel | None, frames: Any, evaluation: int, repeat: int, phases: Sequence[Any] = ()
+) -> None:
+    """Log one rollout: every moving body's pose over ``sim_time``, the ball and its path, and
+    a line per behavior phase (``pgrc.world.Phase``) at the time it started."""
     import rerun as rr
 
     if len(frames.time) == 0:
         return
+    base = paths.rollout(evaluation, repeat)
+    for phase in phases:
+        rec.set_time(paths.EVALUATION, sequence=evaluation)
+        rec.set_time(paths.SIM_TIME, duration=float(phase.start_time))
+        rec.log(f"{base}/phases", rr.TextLog(
+            f"{phase.behavior} ({phase.role}) {phase.start_time:.2f}-{phase.end_time:.2f} s: {phase.outcome}"))
     t = np.asarray(frames.time, dtype=np.float64)
     n = len(t)
     indexes = [
