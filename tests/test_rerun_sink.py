@@ -208,15 +208,18 @@ def test_only_center_rollouts_are_recorded_by_default(recording):
 def test_body_pose_at_a_known_sim_time_matches_the_frames(recording):
     _, center_traces, chunks = recording
     frames = center_traces[1].frames
-    rows = _rows(chunks, "world/rollouts/2/1/robot/leg")
-    assert len(rows) == len(frames.time)
+    rows = [r for r in _rows(chunks, "world/rollouts/2/1/robot/leg") if "Transform3D:translation" in r]
+    on_sim_time = [r for r in rows if "sim_time" in r]
+    assert len(on_sim_time) == len(frames.time)
     k, b = 20, frames.body_names.index("leg")
-    row = rows[k]
+    row = on_sim_time[k]
     assert row["sim_time"] == timedelta(seconds=round(float(frames.time[k]), 9))
-    assert row["evaluation"] == 2
     np.testing.assert_allclose(row["Transform3D:translation"][0], frames.xpos[k, b], atol=1e-6)
     w, x, y, z = frames.xquat[k, b]
     np.testing.assert_allclose(row["Transform3D:quaternion"][0], [x, y, z, w], atol=1e-6)
+    (final,) = [r for r in rows if "sim_time" not in r]  # scrubbing `evaluation` shows the end
+    assert final["evaluation"] == 2
+    np.testing.assert_allclose(final["Transform3D:translation"][0], frames.xpos[-1, b], atol=1e-6)
     trail = _rows(chunks, "world/rollouts/2/1/ball_trail")
     np.testing.assert_allclose(trail[0]["LineStrips3D:strips"][0], frames.extra["ball"], atol=1e-6)
 
@@ -345,7 +348,7 @@ def test_replay_reruns_the_best_strategy_from_results_json(tmp_path, monkeypatch
     chunks = list(RrdReader(path).stream())
     expected = TinyScenario().run([Swing(), Swing()], {"leg": {"amplitude": 0.9}}, np.random.default_rng(3),
                                   record=True).frames
-    rows = _rows(chunks, "world/rollouts/0/0/robot/leg")
+    rows = [r for r in _rows(chunks, "world/rollouts/0/0/robot/leg") if "sim_time" in r]
     assert len(rows) == len(expected.time)  # two phases of 0.4 s at 8 ms
     np.testing.assert_allclose(rows[-1]["Transform3D:translation"][0],
                                expected.xpos[-1, expected.body_names.index("leg")], atol=1e-6)

@@ -140,6 +140,8 @@ def replay(
     if scenario is None:
         scenario = registry.scenario(results.scenario)(**results.scenario_options)
     trace = run_experiment(scenario, chain_names, params if params is not None else learned, seed, registry)
+    if trace.frames is None:
+        raise PgrcError(f"replay: scenario '{results.scenario}' recorded no frames; nothing to show in Rerun")
     path = Path(out) if out is not None else results.run_dir / f"replay-{name}-seed{seed}.rrd"
     rec = open_recording(f"pgrc-replay-{results.scenario}-{name}-seed{seed}", mode, path=path, url=url,
                          blueprint=default_blueprint(), name=f"pgrc replay {name} seed {seed}")

@@ -10,8 +10,9 @@ Each rollout lives under its own subtree ``world/rollouts/<evaluation>/<repeat>`
   cleared (on the ``evaluation`` timeline only) when the next one is logged. Scrubbing
   ``evaluation`` thus steps from rollout to rollout.
 
-A rollout's rows carry both timelines (``evaluation`` constant, ``sim_time`` per frame); its
-geometry is logged once per rollout, at its first frame.
+A rollout's geometry is logged once, at (``evaluation`` = its index, ``sim_time`` = its first
+frame); its poses go to ``sim_time`` in one ``send_columns`` call per body, and its final pose
+once more to ``evaluation``.
 """
 
 from __future__ import annotations
@@ -43,27 +44,26 @@ def log_rollout(
         rec.log(f"{base}/phases", rr.TextLog(
             f"{phase.behavior} ({phase.role}) {phase.start_time:.2f}-{phase.end_time:.2f} s: {phase.outcome}"))
     t = np.asarray(frames.time, dtype=np.float64)
-    n = len(t)
-    indexes = [
-        rr.TimeColumn(paths.EVALUATION, sequence=np.full(n, evaluation, dtype=np.int64)),
-        rr.TimeColumn(paths.SIM_TIME, duration=t),
-    ]
-    rec.set_time(paths.EVALUATION, sequence=evaluation)
-    rec.set_time(paths.SIM_TIME, duration=float(t[0]))
+    indexes = [rr.TimeColumn(paths.SIM_TIME, duration=t)]
+    moving = []
     for b, body in enumerate(frames.body_names):
         kind = world.kind(body) if world is not None else "robot"
         if kind == "field" or body == "world":
             continue  # welded to the world: drawn once, statically, under world/field
-        entity = paths.rollout_body(evaluation, repeat, body, kind or "robot")
+        moving.append((b, paths.rollout_body(evaluation, repeat, body, kind or "robot"), body))
+    rec.set_time(paths.EVALUATION, sequence=evaluation)
+    rec.set_time(paths.SIM_TIME, duration=float(t[0]))
+    for b, entity, body in moving:  # the geometry, on both timelines, at the first frame
         log_body_shapes(rec, entity, world.bodies.get(body) if world is not None else None)
-        rec.send_columns(
-            entity,
-            indexes=indexes,
-            columns=rr.Transform3D.columns(
-                translation=np.asarray(frames.xpos[:, b], dtype=np.float32),
-                quaternion=wxyz_to_xyzw(frames.xquat[:, b]).astype(np.float32),
-            ),
-        )
+    translation = np.asarray(frames.xpos, dtype=np.float32)
+    quaternion = wxyz_to_xyzw(frames.xquat).astype(np.float32)
+    for b, entity, _ in moving:  # the whole rollout on sim_time, one call per body
+        rec.send_columns(entity, indexes=indexes, columns=rr.Transform3D.columns(
+            translation=translation[:, b], quaternion=quaternion[:, b]))
+    rec.reset_time()
+    rec.set_time(paths.EVALUATION, sequence=evaluation)
+    for b, entity, _ in moving:  # the final pose, on the evaluation timeline only
+        rec.log(entity, rr.Transform3D(translation=translation[-1, b], quaternion=quaternion[-1, b]))
     ball = frames.extra.get("ball")
     if ball is not None and len(ball):
         rec.log(
