@@ -67,7 +67,17 @@ class Outcome:
 
 
 def import_plugins(modules: tuple[str, ...] | list[str]) -> list[object]:
-    return [importlib.import_module(m) for m in modules]
+    """Import the ``plugins=[...]`` modules; a module that cannot be imported is a PluginError."""
+    from .errors import PluginError
+
+    imported = []
+    for m in modules:
+        try:
+            imported.append(importlib.import_module(m))
+        except ImportError as exc:
+            raise PluginError(f"plugins: cannot import plugin module '{m}' ({exc}); "
+                              "give an importable module name (is it on PYTHONPATH or installed?)") from None
+    return imported
 
 
 class ExperimentRunner:

@@ -22,15 +22,36 @@ def make_plugin_manager(extra_plugins: Iterable[object] = (), entry_points: bool
     """A plugin manager with pgrc's hooks, the ``pgrc`` entry points and ``extra_plugins``."""
     pm = pluggy.PluginManager(hookspecs.PROJECT)
     pm.add_hookspecs(hookspecs)
-    if entry_points:
-        pm.load_setuptools_entrypoints(hookspecs.PROJECT)
-    for plugin in extra_plugins:
-        pm.register(plugin)
-    try:
+    try:  # pluggy validates hook signatures in register() and unknown hooks in check_pending()
+        if entry_points:
+            pm.load_setuptools_entrypoints(hookspecs.PROJECT)
+        for plugin in extra_plugins:
+            pm.register(plugin)
         pm.check_pending()
     except pluggy.PluginValidationError as exc:
-        raise PluginError(f"plugin {_plugin_name(pm, exc.plugin)}: {exc}") from None
+        raise PluginError(f"plugin {_plugin_name(pm, exc.plugin)}: {_invalid_hook(pm, exc)}") from None
     return pm
+
+
+def _hook_names() -> list[str]:
+    return sorted(n for n in dir(hookspecs) if n.startswith(f"{hookspecs.PROJECT}_"))
+
+
+def _invalid_hook(pm: pluggy.PluginManager, exc: pluggy.PluginValidationError) -> str:
+    """One line saying which hook implementation is wrong and what would be valid."""
+    plugin = exc.plugin
+    for attr in dir(plugin):
+        if pm.parse_hookimpl_opts(plugin, attr) is None:
+            continue
+        if attr not in _hook_names():
+            return f"unknown hook '{attr}'; known hooks: {', '.join(_hook_names())}"
+        expected = list(inspect.signature(getattr(hookspecs, attr)).parameters)
+        declared = list(inspect.signature(getattr(plugin, attr)).parameters)
+        extra = [a for a in declared if a not in expected]
+        if extra:
+            return (f"hook {attr}({', '.join(declared)}) has argument(s) {', '.join(extra)} that the hook does "
+                    f"not provide; valid: {attr}({', '.join(expected)})")
+    return " ".join(str(exc).split())
 
 
 def _plugin_name(pm: pluggy.PluginManager, plugin: object) -> str:
