@@ -250,13 +250,15 @@ def test_equal_runs_give_equal_content(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
 
     def content(run_dir: Path) -> list[tuple[str, str]]:
+        """Every row but its (time-based) row id; independent of how rows were chunked."""
         sink, _ = _drive(run_dir)
-        out = []
+        rows = []
         for chunk in RrdReader(sink.path).stream():
-            batch = chunk.to_record_batch()
-            keep = [n for n in batch.schema.names if n != "rerun.controls.RowId"]
-            out.append((chunk.entity_path, str(batch.select(keep).to_pydict())))
-        return sorted(out)
+            columns = chunk.to_record_batch().to_pydict()
+            columns.pop("rerun.controls.RowId")
+            rows += [(chunk.entity_path, chunk.is_static, str(sorted((k, v[i]) for k, v in columns.items())))
+                     for i in range(chunk.num_rows)]
+        return sorted(rows)
 
     assert content(tmp_path / "a") == content(tmp_path / "b")
 

@@ -80,6 +80,8 @@ class RerunSink(Sink):
     :param port: the port of the viewer ``spawn`` starts.
     :param recording_id: overrides the id derived from the run (scenario, algorithm, seed).
     :param file: the file name for ``save``, relative to ``run_dir``.
+    :param flush_interval: seconds between sends of the buffered learning scalars (a live
+        viewer lags by at most this much).
     """
 
     def __init__(
@@ -91,6 +93,7 @@ class RerunSink(Sink):
         port: int = 9876,
         recording_id: str | None = None,
         file: str = FILE_NAME,
+        flush_interval: float = 1.0,
     ) -> None:
         if mode not in MODES:
             raise PgrcError(f"rerun.mode: unknown mode {mode!r}; known: {', '.join(MODES)}")
@@ -98,7 +101,7 @@ class RerunSink(Sink):
             raise PgrcError(f"rerun.rollouts: unknown value {rollouts!r}; known: {', '.join(ROLLOUTS)}")
         self.run_dir = Path(run_dir)
         self.mode, self.rollouts, self.url, self.port = mode, rollouts, url, port
-        self.recording_id, self.file = recording_id, file
+        self.recording_id, self.file, self.flush_interval = recording_id, file, flush_interval
         self.rec: Any = None
         self.world: WorldModel | None = None
         self.learning: LearningLogger | None = None
@@ -123,7 +126,7 @@ class RerunSink(Sink):
             port=self.port, blueprint=default_blueprint(),
             name=f"pgrc {info.algorithm} seed {info.seed}",
         )
-        self.learning = LearningLogger(self.rec, info.relevance_threshold)
+        self.learning = LearningLogger(self.rec, info.relevance_threshold, self.flush_interval)
         xml = info.scenario.scene_xml()
         if xml:
             self.world = WorldModel.from_xml(xml)
@@ -172,5 +175,6 @@ class RerunSink(Sink):
         best = results.get("best") or {}
         if best:
             self.learning.message(f"best: {best.get('strategy')} fitness {best.get('fitness')}")
+        self.learning.flush()
         close_recording(self.rec)
         self.rec = None
