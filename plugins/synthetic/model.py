@@ -3,7 +3,7 @@
 Each behavior owns a separable quadratic "quality" of the parameter groups it learns, in
 normalized coordinates u = (θ − low)/Δ:
 
-    q_b(u) = clip(1 − Σ_j w_j (u_j − o_bj)², 0, 1)
+    q_b(u) = exp(−Σ_j w_j (u_j − o_bj)²)
 
 with per-parameter weights w_j (strong, weak or exactly 0 — a parameter with *no effect*) and a
 per-behavior optimum o_b. Behaviors of the same role have nearby optima (B5 and B6 differ by a
@@ -51,7 +51,7 @@ NO_EFFECT = {"gait": {"lateral_front", "lateral_rear"},
 WEAK = {"gait": {"swing_height_rear", "x_offset_rear"},
         "control": {"chin_tilt"},
         "kick": {"k2_pan", "k3_fl_j3", "k3_fr_j3", "hold_2"}}
-SPREAD = {"gait": 5.0, "control": 4.0, "kick": 6.0}  # Σ_j w_j: how sharp each group's quality is
+SPREAD = {"gait": 16.0, "control": 8.0, "kick": 16.0}  # Σ_j w_j: how sharp each group's quality is
 
 BEHAVIORS = {  # name: (role, group it learns, optimum shift seed, shift scale)
     "fast_approach": ("approach", "gait", 0, 0.0),
@@ -79,10 +79,10 @@ def weights(group: str, names: list[str]) -> np.ndarray:
 
 
 def optimum(behavior: str, names: list[str], init_u: np.ndarray) -> np.ndarray:
-    """o_b: a fixed draw per role (about ±0.3 from the start), shifted per behavior."""
+    """o_b: a fixed draw per role (up to ±0.35 from the start), shifted per behavior."""
     role, group, role_seed, scale = BEHAVIORS[behavior]
     rng = np.random.default_rng([WORLD_SEED, role_seed])
-    base = init_u + rng.uniform(-0.3, 0.3, size=len(names))
+    base = init_u + rng.uniform(-0.35, 0.35, size=len(names))
     shift_rng = np.random.default_rng([WORLD_SEED, role_seed, sum(map(ord, behavior))])
     direction = shift_rng.normal(size=len(names))
     base = base + scale * direction / np.linalg.norm(direction) * np.sqrt(len(names)) / 2
@@ -90,4 +90,4 @@ def optimum(behavior: str, names: list[str], init_u: np.ndarray) -> np.ndarray:
 
 
 def quality(u: np.ndarray, w: np.ndarray, o: np.ndarray) -> float:
-    return float(np.clip(1.0 - np.sum(w * (u - o) ** 2), 0.0, 1.0))
+    return float(np.exp(-np.sum(w * (u - o) ** 2)))

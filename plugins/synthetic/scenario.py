@@ -96,6 +96,8 @@ class Synthetic(Scenario):
         no_effect += [n for n in space_names if n not in known]  # extra parameters nothing reads
         out = {"no_effect": no_effect, "weak": weak, "strategies": {}}
         for name, chain in strategies.items():
+            if any(b not in model.BEHAVIORS for b in chain):
+                continue  # a behavior from another plugin: its optimum is not known here
             opt: dict[str, float] = {}
             for b in chain:
                 group = model.BEHAVIORS[b][1]

@@ -1,0 +1,215 @@
+"""The layered learner on the synthetic world: sessions, budgets, contiguity, faults, seeds."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pgrc.api import run
+from pgrc.config import AlgorithmConfig, BudgetConfig, EvaluatorConfig, FinalConfig, RunConfig
+from pgrc.errors import ConfigError, PgrcError
+from pgrc.hookspecs import hookimpl
+from pgrc.journal import read_jsonl
+from pgrc.layers import plan_layers
+from pgrc.learner import Learner
+from pgrc.plugins import load_registry
+
+from conftest import PAPER, UNUSED
+
+PGRC = AlgorithmConfig(name="pgrc", relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75)
+
+
+def config(**kw):
+    base = dict(algorithm=PGRC, strategies=PAPER, extra_parameters=UNUSED, progress=False,
+                final=FinalConfig(repeats=2))
+    base.update(kw)
+    return RunConfig(**base)
+
+
+def test_paper_strategies_give_two_three_and_five_sessions(registry):
+    groups = {b: registry.behavior(b, "synthetic").groups for c in PAPER.values() for b in c}
+    layers = plan_layers(PAPER, groups)
+    assert [len(l.sessions) for l in layers] == [2, 3, 5]
+    l1 = {s.id: s.strategies for s in layers[0].sessions}
+    assert l1 == {"L1.S0": ["S1", "S2", "S3"], "L1.S1": ["S4", "S5"]}
+    assert [s.learn_groups for s in layers[2].sessions] == [["kick"]] * 5
+
+
+@pytest.mark.parametrize("algorithm", ["pg", "pgrc"])
+def test_no_session_spends_more_than_its_budget(tmp_path, algorithm):
+    alg = PGRC if algorithm == "pgrc" else AlgorithmConfig(name="pg")
+    res = run(config(algorithm=alg), tmp_path)
+    evals = read_jsonl(tmp_path / "evaluations.jsonl")
+    used = {}
+    for e in evals:
+        used[e["session"]] = used.get(e["session"], 0) + 1
+    budgets = {}
+    for s in res["strategies"].values():
+        for layer in s["layers"].values():
+            budgets[layer["session"]] = layer["budget"]
+    assert budgets == {**{f"L1.S{i}": 110 for i in range(2)}, **{f"L2.S{i}": 40 for i in range(3)},
+                       **{f"L3.S{i}": 240 for i in range(5)}}  # 10·k: 11, 4, 23 + the 24th
+    assert set(used) == set(budgets)
+    assert all(used[s] <= budgets[s] for s in used)
+    assert res["evaluations"] == len(evals) == sum(used.values())
+    if algorithm == "pg":  # PG never converges early: it spends nearly all of it
+        assert all(budgets[s] - used[s] <= 18 for s in used)
+
+
+def test_journal_records_follow_the_contract(tmp_path):
+    res = run(config(), tmp_path)
+    e = read_jsonl(tmp_path / "evaluations.jsonl")[0]
+    assert set(e) >= {"index", "layer", "session", "strategies", "iteration", "role", "params", "fitness",
+                      "terms", "experiments", "status", "error"}
+    assert set(e["experiments"][0]) >= {"seed", "fitness", "terms", "sim_time", "wall_time", "status"}
+    it = read_jsonl(tmp_path / "iterations.jsonl")[0]
+    assert set(it) >= {"layer", "session", "iteration", "center", "center_fitness", "gradient", "relevance",
+                       "active", "frozen", "cluster", "evaluations_used"}
+    saved = json.loads((tmp_path / "results.json").read_text())
+    assert saved["best"]["strategy"] in PAPER and saved["best"]["fitness"] == res["best"]["fitness"]
+    assert set(saved["strategies"]["S1"]["layers"]) == {"1", "2", "3"}
+    assert "kick.unused" in saved["ground_truth"]["no_effect"]
+    assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity"}
+
+
+def test_learning_improves_on_the_start_point(tmp_path):
+    res = run(config(algorithm=AlgorithmConfig(name="pg")), tmp_path)
+    evals = read_jsonl(tmp_path / "evaluations.jsonl")
+    for name, s in res["strategies"].items():
+        session = s["layers"]["3"]["session"]
+        start = next(e["fitness"] for e in evals if e["session"] == session and e["role"] == "center")
+        assert s["fitness"] > start + 0.25  # re-evaluated on fresh seeds
+    best = res["best"]
+    assert best["fitness"] > 0.9 * res["ground_truth"]["strategies"][best["strategy"]]["fitness"]
+
+
+def test_best_point_of_a_session_seeds_the_next_layer(tmp_path):
+    run(config(), tmp_path)
+    evals = read_jsonl(tmp_path / "evaluations.jsonl")
+    l1_best = max((e for e in evals if e["session"] == "L1.S0" and e["role"] in ("center", "contiguity")),
+                  key=lambda e: e["fitness"])
+    l2_start = next(e for e in evals if e["session"] == "L2.S0" and e["role"] == "center")
+    gait = {k: v for k, v in l1_best["params"].items() if k.startswith("gait.")}
+    assert {k: l2_start["params"][k] for k in gait} == gait
+
+
+def test_same_seed_gives_identical_journals_with_one_and_two_workers(tmp_path):
+    def journal(d):
+        out = []
+        for e in read_jsonl(d / "evaluations.jsonl"):
+            for x in e["experiments"]:
+                x.pop("wall_time")
+            out.append(e)
+        return out
+
+    small = dict(budget=BudgetConfig(factor=3), final=FinalConfig(repeats=2))
+    run(config(evaluator=EvaluatorConfig(name="serial"), **small), tmp_path / "serial")
+    run(config(evaluator=EvaluatorConfig(name="process", workers=2), **small), tmp_path / "process")
+    assert journal(tmp_path / "serial") == journal(tmp_path / "process")
+    assert (tmp_path / "serial" / "iterations.jsonl").read_text() == (tmp_path / "process" / "iterations.jsonl").read_text()
+
+
+def test_different_seeds_give_different_runs(tmp_path):
+    a = run(config(seed=1, budget=BudgetConfig(factor=2)), tmp_path / "a")
+    b = run(config(seed=2, budget=BudgetConfig(factor=2)), tmp_path / "b")
+    assert a["best"]["fitness"] != b["best"]["fitness"]
+
+
+# -- contiguity ------------------------------------------------------------------------------
+
+
+def two_sessions(tmp_path, registry):
+    cfg = config(strategies={"A": ["fast_approach"], "B": ["aligning_approach"]}, extra_parameters={})
+    learner = Learner(cfg, registry, tmp_path)
+    a, b = (learner._register(learner._session(p)) for p in learner.layers[0].sessions)
+    truth = learner.scenario.ground_truth(learner.strategies, learner.space.names, {"approach": 1.0})
+    opt_b = learner.space.to_unit([truth["strategies"]["B"]["optimum"][n] for n in learner.space.names])
+    return learner, a, b, opt_b
+
+
+def test_contiguity_adopts_the_better_point_of_a_near_session(tmp_path, registry):
+    learner, a, b, opt_b = two_sessions(tmp_path, registry)
+    a.optimizer.set_center(opt_b)  # A sits at B's optimum ...
+    off = opt_b.copy()
+    off[0] = np.clip(off[0] + 0.2, 0, 1)  # ... and B 0.2 away from it: C = 1/1.2 > T_c = 0.75
+    b.optimizer.set_center(off)
+    b.center_fitness = learner._evaluate([(b, off, "center", 0)])[0]["fitness"]
+    clusters = learner._contiguity([a, b])
+    assert clusters["B"] if False else clusters[b.plan.id] == [a.plan.id]
+    assert np.allclose(b.optimizer.x, opt_b)  # B continues from A's point
+    assert b.used == 2  # its own center + one contiguity trial, on its own budget
+
+
+def test_contiguity_ignores_a_far_session(tmp_path, registry):
+    learner, a, b, opt_b = two_sessions(tmp_path, registry)
+    a.optimizer.set_center(opt_b)
+    far = np.where(opt_b > 0.5, 0.0, 1.0)  # d ≫ 1/3
+    b.optimizer.set_center(far)
+    used = b.used
+    clusters = learner._contiguity([a, b])
+    assert clusters[b.plan.id] == [] and b.used == used
+    assert np.array_equal(b.optimizer.x, far)
+
+
+# -- bad input and faults --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kw, key", [
+    (dict(budget=BudgetConfig(factor=0)), "budget.factor"),
+    (dict(budget=BudgetConfig(factor=-5)), "budget.factor"),
+    (dict(strategies={"S1": []}), "strategies.S1"),
+    (dict(algorithm=AlgorithmConfig(name="pgrc", relevance_threshold=1.2)), "algorithm.relevance_threshold"),
+    (dict(algorithm=AlgorithmConfig(name="pgrc", contiguity_threshold=0.0)), "algorithm.contiguity_threshold"),
+    (dict(extra_parameters={"kick": [{"name": "x", "low": 1.0, "high": 0.0, "init": 0.5}]}), "parameter 'x'"),
+    (dict(extra_parameters={"kick": [{"name": "x", "low": 0.0, "high": 1.0, "init": 2.0}]}), "init=2.0 outside"),
+    (dict(strategies={"S1": ["fast_approach", "kik"]}), "unknown behavior 'kik'"),
+])
+def test_bad_input_fails_before_any_experiment_with_one_line(tmp_path, kw, key):
+    with pytest.raises(PgrcError) as info:
+        run(config(**kw), tmp_path)
+    assert key in str(info.value) and "\n" not in str(info.value)
+    assert not (tmp_path / "evaluations.jsonl").exists()
+
+
+class Faulty:
+    """A plugin for the synthetic world whose kick raises or whose term is NaN, on purpose."""
+
+    from pgrc_plugins.synthetic.scenario import SyntheticBehavior  # noqa: E402  (the real base)
+
+    class Clumsy(SyntheticBehavior):
+        name, role, groups = "clumsy_kick", "kick", ("kick",)
+
+        def quality(self, params):
+            if params["kick"]["k1_tilt1"] > 0.05:
+                raise RuntimeError("servo overload")
+            return 0.5
+
+    @staticmethod
+    @hookimpl
+    def pgrc_register_behaviors(register):
+        register(Faulty.Clumsy)
+
+
+def test_a_raising_behavior_is_recorded_failed_and_the_run_goes_on(tmp_path):
+    reg = load_registry([Faulty])
+    cfg = config(strategies={"X": ["fast_approach", "gradual_reach", "clumsy_kick"]}, extra_parameters={},
+                 algorithm=AlgorithmConfig(name="pg"), budget=BudgetConfig(factor=4))
+    cfg.faults.max_failure_rate = 1.0
+    res = run(cfg, tmp_path, registry=reg)
+    evals = read_jsonl(tmp_path / "evaluations.jsonl")
+    failed = [x for e in evals for x in e["experiments"] if x["status"] == "failed"]
+    assert failed and all("servo overload" in x["error"] for x in failed)
+    assert all(x["fitness"] == cfg.faults.failure_penalty for x in failed)
+    assert res["evaluations"] == len(evals) and res["status"] == "ok"
+
+
+def test_too_many_failures_stop_the_run_and_keep_the_journal(tmp_path):
+    reg = load_registry([Faulty])
+    cfg = config(strategies={"X": ["fast_approach", "gradual_reach", "clumsy_kick"]}, extra_parameters={},
+                 algorithm=AlgorithmConfig(name="pg"))
+    cfg.faults.max_failure_rate = 0.05
+    with pytest.raises(PgrcError, match="max_failure_rate"):
+        run(cfg, tmp_path, registry=reg)
+    saved = json.loads((tmp_path / "results.json").read_text())
+    assert saved["status"] == "stopped" and saved["evaluations"] == len(read_jsonl(tmp_path / "evaluations.jsonl"))
