@@ -357,3 +357,42 @@ def test_replay_reruns_the_best_strategy_from_results_json(tmp_path, monkeypatch
     assert "/world/field/goal/boxes" in {c.entity_path for c in chunks if c.is_static}
     phases = _rows(chunks, "world/rollouts/0/0/phases")
     assert [r["TextLog:text"][0].split(" ")[0] for r in phases] == ["swing", "swing"]
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the server's file is a plain stream
+def test_connect_mode_streams_to_a_running_viewer_server(tmp_path, monkeypatch):
+    """A headless ``rerun --port P --save out.rrd`` stands in for the viewer."""
+    import signal
+    import socket
+    import subprocess
+    import time
+
+    import rerun_cli
+
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    port, out = _free_port(), tmp_path / "received.rrd"
+    server = subprocess.Popen([str(Path(rerun_cli.__file__).parent / "rerun"), "--port", str(port), "--save", str(out)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 15
+        while socket.socket().connect_ex(("127.0.0.1", port)) != 0:
+            assert time.monotonic() < deadline and server.poll() is None, "rerun server did not start"
+            time.sleep(0.1)
+        _drive(tmp_path / "run", mode="connect", url=f"rerun+http://127.0.0.1:{port}/proxy")
+        assert not (tmp_path / "run" / "pgrc.rrd").exists()
+    finally:
+        server.send_signal(signal.SIGINT)
+        server.wait(timeout=15)
+    chunks = list(RrdReader(out).stream())
+    (center,) = _rows(chunks, "learning/center/S1/layer1")
+    assert center["Scalars:scalars"][0] == 0.625
+    assert any(c.entity_path == "/world/rollouts/2/0/robot/leg" for c in chunks)
