@@ -1,0 +1,246 @@
+"""The walking engine: a trot with a half-ellipse swing locus, omnidirectional, with 3-DOF leg IK.
+
+No mujoco here: the engine turns a walk command and the 11 gait parameters (paper Θ_WG, after
+Kohl & Stone without the skew multiplier) into 12 leg joint targets per control tick.
+
+**Trot.** Diagonal pairs (FL, RR) and (FR, RL) run half a cycle apart. A leg's phase φ ∈ [0, 1)
+advances by dt/T. For φ < β the paw is on the ground and moves against the stride vector s_i at
+constant speed, p ← p − s_i·dt/(β·T); for φ ≥ β it swings from where it lifted off, p₀, to the
+next touchdown point +s_i/2 along a half ellipse: with σ = (φ − β)/(1 − β),
+
+    p_xy = p₀ + (s_i/2 − p₀)·(1 − cos πσ)/2,    z = h·sin πσ.
+
+The body then moves by about s_i per stance, i.e. at |s_i|/(β·T).
+
+**Omnidirectional command** (rUNSWift style). (v_x, v_y, ω) ∈ [−1, 1]³ gives leg i, with neutral
+paw position (x_i, y_i) and r_max = max_i |(x_i, y_i)|, the stride
+
+    s_i = L·(v_x, k_y·v_y) + ω·L·(−y_i, x_i)/r_max,
+
+scaled down uniformly when max_i |s_i| > L (k_y = 0.7: lateral steps are shorter).
+
+**Stance.** Neutral paw positions in the trunk frame: front (+65 mm + x_front, ±(67 mm + lat_front),
+−(h_front − r_paw)), rear likewise with the rear parameters; h is the shoulder (hip) height above
+the ground.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pgrc.params import Parameter, ParameterGroup
+
+from .robot import LEG_SIGNS, RobotGeometry
+
+#: Paper Θ_WG: 11 gait parameters. DESIGN §3's starting values (x offsets 0.05/−0.01, lateral
+#: 0.01/0.01, heights 0.10/0.11, swing 0.015/0.02) rocked about the diagonal support line and walked
+#: only ~0.09 m/s on this model; a short random + local search (swing 0.025, x offsets 0.06/−0.025,
+#: front lateral 0.03, front height 0.115) gives ~0.21 m/s without falls (experiments/measure_gait.py),
+#: and T = 0.4 s would reach ~0.27 m/s: room for the learning to find.
+GAIT_PARAMETERS = (
+    Parameter("period", 0.3, 0.8, 0.5, doc="T: duration of one step cycle (s)"),
+    Parameter("ground_fraction", 0.45, 0.75, 0.55, doc="β: fraction of the cycle a paw is on the ground"),
+    Parameter("max_stride", 0.02, 0.09, 0.06, doc="L: stride at full command (m)"),
+    Parameter("swing_height_front", 0.005, 0.04, 0.025, doc="front paw lift (m)"),
+    Parameter("swing_height_rear", 0.005, 0.04, 0.025, doc="rear paw lift (m)"),
+    Parameter("front_x_offset", -0.02, 0.08, 0.06, doc="front paws ahead of the shoulders (m)"),
+    Parameter("rear_x_offset", -0.06, 0.04, -0.025, doc="rear paws ahead of the hips (m)"),
+    Parameter("front_lateral_offset", -0.01, 0.04, 0.03, doc="front paws outside the shoulders (m)"),
+    Parameter("rear_lateral_offset", -0.01, 0.04, 0.01, doc="rear paws outside the hips (m)"),
+    Parameter("front_height", 0.07, 0.125, 0.115, doc="shoulder height above the ground (m)"),
+    Parameter("rear_height", 0.07, 0.13, 0.11, doc="hip height above the ground (m)"),
+)
+
+GAIT_GROUP = ParameterGroup(
+    name="gait",
+    world="soccer",
+    parameters=GAIT_PARAMETERS,
+    doc="Θ_WG: trot period, ground fraction, stride, swing heights, stance offsets and heights",
+)
+
+
+def default_gait() -> dict[str, float]:
+    """{short name: initial value} of the gait group."""
+    return {p.name: p.init for p in GAIT_PARAMETERS}
+
+
+LATERAL_STRIDE_SCALE = 0.7  # k_y
+
+
+# -- kinematics ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LegKinematics:
+    """Constant arrays of the four legs, for vectorized IK/FK in the trunk frame."""
+
+    shoulder: np.ndarray  # (4, 3) joint positions in the trunk frame
+    sign: np.ndarray  # (4, 3) mirror (s_x, s_y, 1): canonical = sign·(p − shoulder)
+    thigh: float
+    shin: np.ndarray  # (4,)
+
+    @classmethod
+    def of(cls, g: RobotGeometry) -> "LegKinematics":
+        shoulder = np.array([g.shoulder(i) for i in range(4)], float)
+        sign = np.array([(sx, sy, 1.0) for sx, sy in LEG_SIGNS], float)
+        shin = np.array([g.shin(i) for i in range(4)], float)
+        return cls(shoulder, sign, g.thigh, shin)
+
+
+def leg_fk(kin: LegKinematics, q: np.ndarray) -> np.ndarray:
+    """Paw centers (4, 3) in the trunk frame for joint angles q (4, 3) = (J1, J2, J3) per leg.
+
+    Canonical chain: v = (l₂ sin q₃, 0, −l₁ − l₂ cos q₃); J2 turns v about x, J1 about −y:
+    x = v_x cos q₁ − (cos q₂·v_z) sin q₁,  y = −sin q₂·v_z,  z = v_x sin q₁ + (cos q₂·v_z) cos q₁.
+    """
+    q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2]
+    vx = kin.shin * np.sin(q3)
+    vz = -kin.thigh - kin.shin * np.cos(q3)
+    w = np.cos(q2) * vz
+    canon = np.stack([vx * np.cos(q1) - w * np.sin(q1), -np.sin(q2) * vz, vx * np.sin(q1) + w * np.cos(q1)], axis=1)
+    return canon * kin.sign + kin.shoulder
+
+
+class LegIK:
+    """Analytic inverse of ``leg_fk`` for the four legs at once, with preallocated buffers.
+
+    In canonical leg coordinates p = (x, y, z):  cos q₃ = (|p|² − l₁² − l₂²)/(2 l₁ l₂), q₃ ≥ 0;
+    v_x = l₂ sin q₃, v_z = −l₁ − l₂ cos q₃, w = −√(x² + z² − v_x²);
+    q₂ = atan2(y, −w);  q₁ = atan2(z, x) − atan2(w, v_x).
+    Unreachable targets are clamped to the nearest reachable distance.
+    """
+
+    def __init__(self, kin: LegKinematics) -> None:
+        self.kin = kin
+        l1, l2 = kin.thigh, kin.shin
+        self._c0 = l1 * l1 + l2 * l2
+        self._c1 = 1.0 / (2 * l1 * l2)
+        self._p = np.zeros((4, 3))
+        self.q = np.zeros((4, 3))
+
+    def solve(self, paws: np.ndarray) -> np.ndarray:
+        """Joint angles (4, 3) placing the paw centers at ``paws`` (4, 3), trunk frame (a view)."""
+        kin, p, q = self.kin, self._p, self.q
+        np.subtract(paws, kin.shoulder, out=p)
+        p *= kin.sign
+        x, y, z = p[:, 0], p[:, 1], p[:, 2]
+        xz2 = x * x + z * z
+        c3 = np.clip(((xz2 + y * y) - self._c0) * self._c1, -1.0, 1.0)
+        np.arccos(c3, out=q[:, 2])
+        vx = kin.shin * np.sqrt(1.0 - c3 * c3)
+        w = -np.sqrt(np.maximum(xz2 - vx * vx, 1e-12))
+        np.arctan2(y, -w, out=q[:, 1])
+        np.subtract(np.arctan2(z, x), np.arctan2(w, vx), out=q[:, 0])
+        return q
+
+
+# -- the trot -----------------------------------------------------------------------------------
+
+
+def neutral_paws(g: RobotGeometry, gait: dict[str, float]) -> np.ndarray:
+    """Neutral paw centers (4, 3) in the trunk frame from the stance parameters."""
+    out = np.zeros((4, 3))
+    for i, (sx, sy) in enumerate(LEG_SIGNS):
+        front = sx > 0
+        dx = gait["front_x_offset"] if front else gait["rear_x_offset"]
+        dy = gait["front_lateral_offset"] if front else gait["rear_lateral_offset"]
+        h = gait["front_height"] if front else gait["rear_height"]
+        shx, shy, _ = g.shoulder(i)
+        out[i] = (shx + dx, shy + sy * dy, -(h - g.paw_radius))
+    return out
+
+
+def check_gait(gait: dict[str, float]) -> None:
+    """Raise ValueError if a gait parameter is missing or not a finite number."""
+    for p in GAIT_PARAMETERS:
+        v = gait.get(p.name)
+        if v is None or not math.isfinite(float(v)):
+            raise ValueError(f"gait.{p.name}={v!r} must be a finite number")
+    if not (gait["period"] > 0 and 0 < gait["ground_fraction"] < 1):
+        raise ValueError(f"gait.period={gait['period']} must be > 0 and gait.ground_fraction in (0, 1)")
+
+
+class TrotGait:
+    """Trot walking engine: ``command(vx, vy, w)`` then ``step(dt)`` → 12 joint targets each tick."""
+
+    def __init__(self, geometry: RobotGeometry = RobotGeometry()) -> None:
+        self.geometry = geometry
+        self.ik = LegIK(LegKinematics.of(geometry))
+        self._paws = np.zeros((4, 3))  # current paw targets, trunk frame
+        self._offset = np.zeros((4, 2))  # paw xy relative to neutral
+        self._liftoff = np.zeros((4, 2))
+        self._stride = np.zeros((4, 2))
+        self.configure(default_gait())
+
+    def configure(self, gait: dict[str, float]) -> None:
+        """Set the 11 gait parameters (raw units) and restart the cycle at the neutral stance."""
+        check_gait(gait)
+        self.params = dict(gait)
+        self.period = float(gait["period"])
+        self.beta = float(gait["ground_fraction"])
+        self.max_stride = float(gait["max_stride"])
+        self.neutral = neutral_paws(self.geometry, gait)
+        sx = np.array([s for s, _ in LEG_SIGNS], float)
+        self.swing_height = np.where(sx > 0, gait["swing_height_front"], gait["swing_height_rear"])
+        xy = self.neutral[:, :2]
+        self._turn_dir = np.stack([-xy[:, 1], xy[:, 0]], axis=1) / np.hypot(xy[:, 0], xy[:, 1]).max()
+        self.reset()
+
+    def reset(self) -> None:
+        """Paws at the neutral stance, pair (FL, RR) at the start of stance, (FR, RL) half a cycle on."""
+        self.phase = np.array([0.0, 0.5, 0.5, 0.0])
+        self._offset[:] = 0.0
+        self._liftoff[:] = 0.0
+        self._stride[:] = 0.0
+        self.command(0.0, 0.0, 0.0)
+
+    def command(self, vx: float, vy: float, w: float) -> None:
+        """Set the walk command (each clipped to [−1, 1]): per-leg strides s_i (module docstring)."""
+        vx, vy, w = (min(1.0, max(-1.0, float(c))) for c in (vx, vy, w))
+        L = self.max_stride
+        s = self._stride
+        s[:, 0] = L * vx
+        s[:, 1] = L * LATERAL_STRIDE_SCALE * vy
+        s += (w * L) * self._turn_dir
+        peak = math.sqrt(float((s * s).sum(axis=1).max()))
+        if peak > L:
+            s *= L / peak
+        self.cmd = (vx, vy, w)
+
+    def body_speed(self) -> float:
+        """Nominal forward speed at full command, L/(β·T) (m/s)."""
+        return self.max_stride / (self.beta * self.period)
+
+    def paw_targets(self, dt: float) -> np.ndarray:
+        """Advance the cycle by dt and return the paw targets (4, 3) in the trunk frame (a view)."""
+        T, beta = self.period, self.beta
+        old = self.phase
+        new = old + dt / T
+        new -= np.floor(new)
+        stance = new < beta
+        lifting = (old < beta) & ~stance
+        self.phase = new
+        off = self._offset
+        if lifting.any():
+            self._liftoff[lifting] = off[lifting]
+        # stance: slide against the stride; swing: half ellipse from lift-off to +s/2
+        sigma = np.clip((new - beta) / (1.0 - beta), 0.0, 1.0)
+        blend = 0.5 - 0.5 * np.cos(np.pi * sigma)
+        swing_xy = self._liftoff + (0.5 * self._stride - self._liftoff) * blend[:, None]
+        stance_xy = off - self._stride * (dt / (beta * T))
+        np.copyto(off, np.where(stance[:, None], stance_xy, swing_xy))
+        paws = self._paws
+        paws[:, :2] = self.neutral[:, :2] + off
+        paws[:, 2] = self.neutral[:, 2] + np.where(stance, 0.0, self.swing_height * np.sin(np.pi * sigma))
+        return paws
+
+    def step(self, dt: float) -> np.ndarray:
+        """Joint targets (4, 3) for the next tick (a view into the IK buffer)."""
+        return self.ik.solve(self.paw_targets(dt))
+
+    def stance_angles(self) -> np.ndarray:
+        """Joint angles (4, 3) of the neutral stance (a copy)."""
+        return self.ik.solve(self.neutral).copy()

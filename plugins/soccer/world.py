@@ -1,0 +1,316 @@
+"""``SoccerWorld``: the MuJoCo soccer world that soccer behaviors act in.
+
+A behavior sees the world through a few accessors and commands, all in the field frame of
+``pgrc_plugins.soccer.field`` (origin = robot's nominal start, x = its initial heading, y left,
+opponent goal centered at (0.5, 1.5) m):
+
+- ``robot_pose()`` → (x, y, heading), ``ball_position()``, ``ball_velocity()``,
+  ``ball_in_robot()`` → ball (x, y) in the robot frame (x forward, y left, origin at the trunk
+  center), ``goal_center``, ``goal_in_robot()``, ``time``;
+- ``walk(vx, vy, w)`` with each in [−1, 1] (the trot of ``gait.TrotGait``), ``stand()``;
+- ``set_head(tilt1, pan, tilt2)``; ``set_joint_targets({"FL_J1": q, ...})`` holds the named joints
+  at the given angles (the gait no longer drives them) until ``release_joints()``; every target
+  goes through the servo speed limits.
+
+The scenario calls ``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms). ``fallen``
+and ``fault`` tell it when to stop: a fall (trunk center lower than ``FALL_HEIGHT`` or its up axis
+tilted more than 60°) ends the chain; a fault (MuJoCo warning, NaN/inf or absurd velocity) fails
+the experiment.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .field import SceneOptions, scene_xml
+from .gait import TrotGait
+from .robot import HEAD_JOINTS, JOINT_NAMES, LEGS, joint_range, joint_speed
+
+CONTROL_DT = 0.008  # s, AIBO's frame
+FALL_HEIGHT = 0.05  # m, trunk center
+FALL_UP_Z = 0.5  # cos 60°: trunk up axis vs vertical
+MAX_SPEED = 50.0  # |qvel| above this (m/s or rad/s) means the simulation diverged
+DEFAULT_HEAD = (0.0, 0.0, 0.0)  # tilt1, pan, tilt2 (rad)
+SETTLE_TIME = 0.2  # s of standing before the clock of the first behavior starts
+
+_MODELS: dict[SceneOptions, mujoco.MjModel] = {}  # the per-process model cache
+
+
+def compiled_model(opts: SceneOptions) -> mujoco.MjModel:
+    """The compiled scene for ``opts``, compiled once per process (callers get a private copy)."""
+    model = _MODELS.get(opts)
+    if model is None:
+        model = _MODELS[opts] = mujoco.MjModel.from_xml_string(scene_xml(opts))
+    return copy.copy(model)
+
+
+def yaw_quat(heading: float) -> tuple[float, float, float, float]:
+    return (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
+
+
+@dataclass
+class TrunkStats:
+    """Running sums of the trunk's roll and pitch over ticks (for the stability term)."""
+
+    n: int = 0
+    roll: float = 0.0
+    roll2: float = 0.0
+    pitch: float = 0.0
+    pitch2: float = 0.0
+    min_height: float = math.inf
+
+    def add(self, roll: float, pitch: float, height: float) -> None:
+        self.n += 1
+        self.roll += roll
+        self.roll2 += roll * roll
+        self.pitch += pitch
+        self.pitch2 += pitch * pitch
+        if height < self.min_height:
+            self.min_height = height
+
+    def std(self) -> tuple[float, float]:
+        """(σ_roll, σ_pitch) in rad."""
+        if self.n == 0:
+            return 0.0, 0.0
+        vr = self.roll2 / self.n - (self.roll / self.n) ** 2
+        vp = self.pitch2 / self.n - (self.pitch / self.n) ** 2
+        return math.sqrt(max(vr, 0.0)), math.sqrt(max(vp, 0.0))
+
+
+class SoccerWorld:
+    """MjModel/MjData of the scene, the walking engine, the servos and the accessors behaviors use."""
+
+    def __init__(self, options: SceneOptions = SceneOptions()) -> None:
+        self.options = options
+        self.model = compiled_model(options)
+        self.data = mujoco.MjData(self.model)
+        self.gait = TrotGait(options.robot)
+        self.goal_center = options.field.goal_center
+        self._ids()
+        self._servo_arrays()
+        self._base_friction = self.model.geom_friction.copy()
+
+    # -- setup --------------------------------------------------------------------------------
+
+    def _ids(self) -> None:
+        m = self.model
+        body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)  # noqa: E731
+        self.trunk_id, self.ball_id = body("trunk"), body("ball")
+        self.body_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i) or "world" for i in range(m.nbody)]
+        jadr = lambda n: m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]  # noqa: E731
+        self.root_qpos, self.ball_qpos = jadr("root"), jadr("ball")
+        self.ball_qvel = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball")]
+        self.joint_qpos = np.array([jadr(j) for j in JOINT_NAMES])
+        geom = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)  # noqa: E731
+        self.paw_geoms = np.array([geom(f"{leg}_paw") for leg in LEGS])
+        self.floor_geom, self.ball_geom = geom("floor"), geom("ball")
+        self.chin_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "chin_tip")
+
+    def _servo_arrays(self) -> None:
+        n = len(JOINT_NAMES)
+        self._low = np.array([joint_range(j)[0] for j in JOINT_NAMES])
+        self._high = np.array([joint_range(j)[1] for j in JOINT_NAMES])
+        self._max_delta = np.array([joint_speed(j) * CONTROL_DT for j in JOINT_NAMES])
+        self._desired = np.zeros(n)  # targets before the speed limit
+        self._cmd = np.zeros(n)  # targets after it (what the servos receive, before noise)
+        self._delta = np.zeros(n)
+        self._held = np.zeros(12, bool)  # leg joints held by set_joint_targets
+        self._bias = np.zeros(n)  # per-experiment servo calibration error
+        self._noise = np.zeros((0, n))  # per-tick servo noise, drawn in blocks
+        self._noise_std = 0.0
+        self._noise_row = 0
+        self._rng: np.random.Generator | None = None
+
+    def reset(
+        self,
+        gait: dict[str, float] | None = None,
+        robot_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        ball_xy: tuple[float, float] = (0.5, 0.0),
+        friction_scale: float = 1.0,
+        servo_bias: np.ndarray | None = None,
+        servo_noise: float = 0.0,
+        rng: np.random.Generator | None = None,
+        settle: float = SETTLE_TIME,
+    ) -> None:
+        """Start an experiment: robot standing at ``robot_pose``, ball at rest, clock at 0.
+
+        ``friction_scale`` multiplies the sliding friction of paws, floor and ball (and the ball's
+        rolling friction); ``servo_bias`` (15,) is added to every servo target; ``servo_noise`` is
+        the σ (rad) of fresh Gaussian noise per tick, drawn from ``rng``.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self._apply_friction(friction_scale)
+        self.gait.configure(gait if gait is not None else self.gait.params)
+        stance = self.gait.stance_angles().ravel()
+        self._desired[:12] = stance
+        self._desired[12:] = DEFAULT_HEAD
+        np.clip(self._desired, self._low, self._high, out=self._desired)
+        self._cmd[:] = self._desired
+        self._held[:] = False
+        self._walking = False
+        self._bias[:] = 0.0 if servo_bias is None else servo_bias
+        self._noise_std, self._rng, self._noise_row = float(servo_noise), rng, 0
+        self._noise = np.zeros((0, len(JOINT_NAMES)))
+        x, y, heading = robot_pose
+        height = max(self.gait.params["front_height"], self.gait.params["rear_height"]) + 0.003
+        d.qpos[self.root_qpos : self.root_qpos + 7] = (x, y, height, *yaw_quat(heading))
+        d.qpos[self.joint_qpos] = self._cmd
+        r = self.options.field.ball_radius
+        d.qpos[self.ball_qpos : self.ball_qpos + 7] = (ball_xy[0], ball_xy[1], r, 1, 0, 0, 0)
+        d.ctrl[:] = self._cmd
+        mujoco.mj_forward(m, d)
+        self.fallen, self.fault = False, ""
+        self.stats = TrunkStats()
+        self._settle(settle, ball_xy)
+
+    def _settle(self, duration: float, ball_xy: tuple[float, float]) -> None:
+        """Let the robot stand on its paws, then put the ball back at rest and zero the clock."""
+        d = self.data
+        for _ in range(int(round(duration / CONTROL_DT))):
+            self.tick()
+        r = self.options.field.ball_radius
+        d.qpos[self.ball_qpos : self.ball_qpos + 7] = (ball_xy[0], ball_xy[1], r, 1, 0, 0, 0)
+        d.qvel[self.ball_qvel : self.ball_qvel + 6] = 0.0
+        d.time = 0.0
+        mujoco.mj_forward(self.model, d)
+        self.stats = TrunkStats()
+
+    def _apply_friction(self, scale: float) -> None:
+        f = self.model.geom_friction
+        f[:] = self._base_friction
+        for g in (*self.paw_geoms, self.floor_geom, self.ball_geom):
+            f[g, 0] *= scale
+        f[self.ball_geom, 2] *= scale
+
+    # -- commands -----------------------------------------------------------------------------
+
+    def walk(self, vx: float, vy: float, w: float) -> None:
+        """Walk with the omnidirectional command (each in [−1, 1]: forward, left, counter-clockwise)."""
+        self.gait.command(vx, vy, w)
+        self._walking = True
+
+    def stand(self) -> None:
+        """Stop stepping and hold the neutral stance."""
+        self._walking = False
+        self.gait.reset()
+        free = ~self._held
+        self._desired[:12][free] = self.gait.stance_angles().ravel()[free]
+
+    def set_head(self, tilt1: float, pan: float, tilt2: float) -> None:
+        """Head servo targets (rad), clipped to the joint ranges."""
+        self._desired[12:] = np.clip((tilt1, pan, tilt2), self._low[12:], self._high[12:])
+
+    def set_joint_targets(self, targets: dict[str, float]) -> None:
+        """Hold the named joints of ``JOINT_NAMES`` at these angles (rad) until ``release_joints``."""
+        for name, value in targets.items():
+            i = JOINT_NAMES.index(name)
+            self._desired[i] = min(self._high[i], max(self._low[i], float(value)))
+            if i < 12:
+                self._held[i] = True
+
+    def release_joints(self) -> None:
+        """Give every leg joint back to the walking engine."""
+        self._held[:] = False
+
+    # -- the control tick ---------------------------------------------------------------------
+
+    def tick(self) -> None:
+        """One 8 ms control tick: gait → speed-limited servo targets (+ noise) → 4 physics steps."""
+        if self._walking:
+            q = self.gait.step(CONTROL_DT).reshape(12)
+            np.copyto(self._desired[:12], q, where=~self._held)
+        delta = self._delta
+        np.subtract(self._desired, self._cmd, out=delta)
+        np.clip(delta, -self._max_delta, self._max_delta, out=delta)
+        self._cmd += delta
+        ctrl = self.data.ctrl
+        np.add(self._cmd, self._bias, out=ctrl)
+        if self._noise_std > 0.0:
+            ctrl += self._next_noise()
+        mujoco.mj_step(self.model, self.data, nstep=4)
+        self._observe()
+
+    def _next_noise(self) -> np.ndarray:
+        if self._noise_row >= len(self._noise):
+            self._noise = self._rng.normal(0.0, self._noise_std, size=(256, len(JOINT_NAMES)))
+            self._noise_row = 0
+        row = self._noise[self._noise_row]
+        self._noise_row += 1
+        return row
+
+    def _observe(self) -> None:
+        """Update the trunk statistics, the fall flag and the fault reason."""
+        d = self.data
+        R = d.xmat[self.trunk_id]
+        z = d.xpos[self.trunk_id, 2]
+        roll = math.atan2(R[7], R[8])
+        pitch = -math.asin(max(-1.0, min(1.0, R[6])))
+        self.stats.add(roll, pitch, z)
+        if z < FALL_HEIGHT or R[8] < FALL_UP_Z:
+            self.fallen = True
+        self._check_divergence()
+
+    def _check_divergence(self) -> None:
+        d = self.data
+        if d.warning.number.any():
+            names = [w.name for w in mujoco.mjtWarning if w.value < len(d.warning) and d.warning[w.value].number]
+            self.fault = "MuJoCo warning: " + ", ".join(names)
+            return
+        s = float(np.abs(d.qvel).max()) + float(d.qpos.sum())
+        if not math.isfinite(s):
+            self.fault = "simulation diverged: NaN/inf in the state"
+        elif float(np.abs(d.qvel).max()) > MAX_SPEED:
+            self.fault = f"simulation diverged: |qvel| > {MAX_SPEED}"
+
+    # -- accessors (field frame) --------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def robot_pose(self) -> tuple[float, float, float]:
+        """(x, y, heading) of the trunk center; heading = angle of the trunk's x axis from field x."""
+        p, R = self.data.xpos[self.trunk_id], self.data.xmat[self.trunk_id]
+        return float(p[0]), float(p[1]), math.atan2(R[3], R[0])
+
+    def ball_position(self) -> np.ndarray:
+        return self.data.xpos[self.ball_id].copy()
+
+    def ball_velocity(self) -> np.ndarray:
+        """Linear velocity (3,) of the ball in the field frame."""
+        a = self.ball_qvel
+        return self.data.qvel[a : a + 3].copy()
+
+    def to_robot(self, x: float, y: float) -> tuple[float, float]:
+        """A field point in the robot frame (x forward, y left, origin at the trunk center)."""
+        rx, ry, h = self.robot_pose()
+        c, s = math.cos(h), math.sin(h)
+        dx, dy = x - rx, y - ry
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def ball_in_robot(self) -> tuple[float, float]:
+        b = self.data.xpos[self.ball_id]
+        return self.to_robot(b[0], b[1])
+
+    def goal_in_robot(self) -> tuple[float, float]:
+        return self.to_robot(*self.goal_center)
+
+    def chin_position(self) -> np.ndarray:
+        """Field position (3,) of the chin tip site."""
+        return self.data.site_xpos[self.chin_site].copy()
+
+    def trunk_height(self) -> float:
+        return float(self.data.xpos[self.trunk_id, 2])
+
+    def joint_angles(self) -> np.ndarray:
+        """Measured angles (15,) in the order of ``JOINT_NAMES``."""
+        return self.data.qpos[self.joint_qpos].copy()
+
+    def head_joint_names(self) -> tuple[str, ...]:
+        return HEAD_JOINTS
