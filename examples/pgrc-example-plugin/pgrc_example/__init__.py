@@ -1,0 +1,1 @@
+"""An example pgrc plugin package (see ``careful`` and docs/writing-plugins.md)."""

@@ -1,0 +1,172 @@
+"""``pgrc-plugins``: what the installed plugins provide.
+
+    pgrc-plugins                     # every plugin and everything it registered
+    pgrc-plugins --world synthetic   # only what belongs to one world (and the world-free kinds)
+    pgrc-plugins --json              # the same as JSON
+    pgrc-plugins --plugin mymod      # also import and register a module, as `pgrc plugins=[mymod]`
+
+It builds the plugin manager and the registry exactly as a run does, so a plugin that cannot be
+registered fails here with the same one-line message. Strategies come from two places: plugins
+(``pgrc_register_strategies``) and the config group ``strategies`` (``conf/strategies/*.yaml``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import json
+import re
+import sys
+from importlib import resources
+from typing import Any, Sequence
+
+from .errors import PgrcError
+
+PROG = "pgrc-plugins"
+
+
+def _first_line(text: str | None) -> str:
+    return (text or "").strip().split("\n", 1)[0].strip()
+
+
+def _doc(thing: Any) -> str:
+    """The ``doc`` class attribute, else the thing's own docstring (not an inherited one)."""
+    own = getattr(thing, "doc", "") or (thing.__dict__.get("__doc__") if hasattr(thing, "__dict__") else None)
+    return _first_line(own or inspect.getdoc(thing))
+
+
+def _plugin(source: str) -> str:
+    m = re.fullmatch(r"plugin '(.*)'", source)
+    return m.group(1) if m else source
+
+
+def _qualname(thing: Any) -> str:
+    return f"{getattr(thing, '__module__', '?')}.{getattr(thing, '__qualname__', repr(thing))}"
+
+
+def _options(cls: type) -> dict[str, Any]:
+    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    return {p.name: (None if p.default is inspect.Parameter.empty else p.default)
+            for p in params if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+
+
+def config_strategies() -> list[dict[str, Any]]:
+    """The strategy sets of the ``strategies`` config group (``strategies=NAME``)."""
+    from omegaconf import OmegaConf
+
+    out = []
+    folder = resources.files("pgrc_conf") / "strategies"
+    for f in sorted(folder.iterdir(), key=lambda f: f.name):
+        if f.name.endswith(".yaml"):
+            chains = OmegaConf.to_container(OmegaConf.create(f.read_text()))
+            for name, chain in (chains or {}).items():
+                out.append({"name": name, "behaviors": list(chain), "source": f"config strategies={f.name[:-5]}"})
+    return out
+
+
+def collect(world: str | None = None, extra_modules: Sequence[str] = ()) -> dict[str, Any]:
+    """Everything the installed plugins registered, as plain data (``world`` filters world-bound kinds)."""
+    from .experiment import import_plugins
+    from .plugins import Registry, make_plugin_manager
+
+    pm = make_plugin_manager(import_plugins(list(extra_modules)))
+    reg = Registry().collect(pm)
+    reg.check_behavior_groups()
+    dists = {id(plugin): f"{d.project_name} {d.version}" for plugin, d in pm.list_plugin_distinfo()}
+
+    def keep(w: str) -> bool:
+        return world is None or w == world
+
+    data: dict[str, Any] = {
+        "plugins": [
+            {"name": name, "module": getattr(plugin, "__name__", repr(plugin)), "distribution": dists.get(id(plugin), "")}
+            for name, plugin in sorted(pm.list_name_plugin(), key=lambda np_: np_[0])
+        ],
+        "behaviors": [
+            {"world": w, "name": n, "role": c.role, "groups": list(c.groups), "plugin": _plugin(s), "doc": _doc(c)}
+            for w, n, c, s in reg.behaviors.items() if keep(w)
+        ],
+        "parameter_groups": [
+            {"world": w, "name": n, "plugin": _plugin(s), "doc": _first_line(g.doc),
+             "parameters": [{"name": p.name, "low": p.low, "high": p.high, "init": p.init} for p in g.parameters]}
+            for w, n, g, s in reg.groups.items() if keep(w)
+        ],
+        "fitness_terms": [
+            {"world": w, "name": n, "role": c.role, "plugin": _plugin(s), "doc": _doc(c)}
+            for w, n, c, s in reg.terms.items() if keep(w)
+        ],
+        "scenarios": [
+            {"name": n, "world": c.world, "options": _options(c), "plugin": _plugin(s), "doc": _doc(c)}
+            for _, n, c, s in reg.scenarios.items() if keep(c.world)
+        ],
+        "strategies": [
+            {"name": n, "behaviors": chain, "source": f"plugin {_plugin(s)}"} for _, n, chain, s in reg.strategies.items()
+        ] + config_strategies(),
+    }
+    for key, kind in (("optimizers", reg.optimizers), ("evaluators", reg.evaluators), ("sinks", reg.sinks)):
+        data[key] = [{"name": n, "object": _qualname(t), "plugin": _plugin(s), "doc": _doc(t)}
+                     for _, n, t, s in kind.items()]
+    return data
+
+
+# -- rich output ---------------------------------------------------------------------------------
+
+_COLUMNS = {  # section: [(header, how to show a row)]
+    "plugins": [("name", "name"), ("module", "module"), ("distribution", "distribution")],
+    "behaviors": [("world", "world"), ("name", "name"), ("role", "role"),
+                  ("groups", lambda r: ", ".join(r["groups"])), ("plugin", "plugin"), ("doc", "doc")],
+    "parameter_groups": [("world", "world"), ("name", "name"), ("plugin", "plugin"),
+                         ("parameters [low, high] init", lambda r: "\n".join(
+                             f"{p['name']} [{p['low']:g}, {p['high']:g}] {p['init']:g}" for p in r["parameters"]))],
+    "fitness_terms": [("world", "world"), ("name", "name"), ("role", "role"), ("plugin", "plugin"), ("doc", "doc")],
+    "scenarios": [("name", "name"), ("world", "world"),
+                  ("options", lambda r: ", ".join(f"{k}={v!r}" for k, v in r["options"].items())),
+                  ("plugin", "plugin"), ("doc", "doc")],
+    "strategies": [("name", "name"), ("behaviors", lambda r: " → ".join(r["behaviors"])), ("source", "source")],
+    "optimizers": [("name", "name"), ("object", "object"), ("plugin", "plugin"), ("doc", "doc")],
+    "evaluators": [("name", "name"), ("object", "object"), ("plugin", "plugin"), ("doc", "doc")],
+    "sinks": [("name", "name"), ("object", "object"), ("plugin", "plugin"), ("doc", "doc")],
+}
+
+
+def print_tables(data: dict[str, Any], console: Any) -> None:
+    from rich.table import Table
+    from rich.text import Text
+
+    wrapping = {"doc", "behaviors", "object", "module", "options", "parameters [low, high] init"}
+    for section, columns in _COLUMNS.items():
+        rows = data[section]
+        table = Table(title=f"{section.replace('_', ' ')} ({len(rows)})", title_justify="left")
+        for header, _ in columns:  # names never wrap; documentation does
+            table.add_column(Text(header), overflow="fold", no_wrap=header not in wrapping)
+        for r in rows:  # Text: brackets in values are not rich markup
+            table.add_row(*(Text(str(get(r) if callable(get) else r[get])) for _, get in columns))
+        console.print(table)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog=PROG, description=_first_line(__doc__))
+    parser.add_argument("--world", default=None, help="show only the behaviors, groups, terms and scenarios of this world")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
+    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                        help="also import and register this plugin module (repeatable), like plugins=[...]")
+    args = parser.parse_args(argv)
+    try:
+        data = collect(args.world, args.plugin)
+    except PgrcError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    if args.world is not None and not any(data[k] for k in ("behaviors", "parameter_groups", "scenarios")):
+        worlds = sorted({r["world"] for r in collect(None, args.plugin)["behaviors"]})
+        print(f"{PROG}: error: unknown world '{args.world}'; known: {', '.join(worlds)}", file=sys.stderr)
+        raise SystemExit(2)
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return
+    from rich.console import Console
+
+    print_tables(data, Console())
+
+
+if __name__ == "__main__":
+    main()
