@@ -1,0 +1,79 @@
+"""The example third-party plugin (examples/pgrc-example-plugin) is discovered through its entry
+point, lists in ``pgrc-plugins`` and runs inside a strategy given on the command line.
+
+Installing it with pip would change the environment the other tests run in (and need a build
+backend); instead the test puts the package and a dist-info made from its own pyproject.toml on
+the ``PYTHONPATH`` of the subprocesses — exactly what ``importlib.metadata`` (and so pluggy's
+entry-point loading) reads after a ``pip install``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pgrc-example-plugin"
+
+
+def command(name: str) -> list[str]:
+    """An installed console script, preferably the one beside this interpreter."""
+    beside = Path(sys.executable).parent / name
+    found = str(beside) if beside.exists() else shutil.which(name)
+    if found is None:
+        pytest.fail(f"console script '{name}' not found: pip install -e .")
+    return [found]
+
+
+@pytest.fixture
+def example_env(tmp_path) -> dict[str, str]:
+    """Environment in which the example plugin is 'installed' (entry point and importable module)."""
+    project = tomllib.loads((EXAMPLE / "pyproject.toml").read_text())["project"]
+    site = tmp_path / "site"
+    dist = site / f"{project['name'].replace('-', '_')}-{project['version']}.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text(
+        f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n")
+    eps = project["entry-points"]["pgrc"]
+    (dist / "entry_points.txt").write_text("[pgrc]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(site), str(EXAMPLE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env
+
+
+def test_example_behavior_runs_in_a_command_line_strategy(tmp_path, example_env):
+    run_dir = tmp_path / "run"
+    proc = subprocess.run(
+        command("pgrc") + ["rerun=off", "+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]",
+                           "budget.factor=2", "final.repeats=1", "progress=false", f"hydra.run.dir={run_dir}"],
+        cwd=tmp_path, env=example_env, capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    results = json.loads((run_dir / "results.json").read_text())
+    s6 = results["strategies"]["S6"]
+    assert s6["behaviors"] == ["careful_approach", "gradual_reach", "head_straight_kick"]
+    assert math.isfinite(s6["fitness"]) and s6["fitness"] > 0
+
+
+def test_example_plugin_is_listed_with_its_distribution(tmp_path, example_env):
+    proc = subprocess.run(command("pgrc-plugins") + ["--world", "synthetic", "--json"], cwd=tmp_path,
+                          env=example_env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    careful = [b for b in data["behaviors"] if b["name"] == "careful_approach"]
+    assert careful == [{"world": "synthetic", "name": "careful_approach", "role": "approach", "groups": ["gait"],
+                        "plugin": "careful", "doc": "slower, lower-stride approach (example plugin; synthetic world)"}]
+    assert {"name": "careful", "module": "pgrc_example.careful",
+            "distribution": "pgrc-example-plugin 0.1.0"} in data["plugins"]
+
+    table = subprocess.run(command("pgrc-plugins"), cwd=tmp_path, env=example_env, capture_output=True,
+                           text=True, timeout=60)
+    assert table.returncode == 0, table.stderr
+    assert "careful_approach" in table.stdout
