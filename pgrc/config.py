@@ -22,7 +22,9 @@ class AlgorithmConfig:
     policies_factor: float = 0.7  # Λ: p = max(2, round(Λ·k)) policies per iteration (paper 0.7)
     relevance_threshold: Optional[float] = None  # T_r on the unit gradient (paper 0.03); pgrc only
     forgetting: Optional[float] = None  # λ, relevance forgetting factor (paper 0.8); pgrc only
-    relevance_warmup: int = 0  # iterations before relevance may freeze a parameter (0 = paper)
+    relevance_warmup: Optional[int] = None  # iterations before relevance may freeze (None: 0 = paper; 3 for evidence)
+    relevance_rule: str = "paper"  # paper (T_r on the unit gradient) | evidence (pgrc's: is there any effect?)
+    evidence_threshold: float = 1.0  # evidence rule: freeze when R_j ≤ this (1 = the no-effect level)
     contiguity_threshold: Optional[float] = None  # T_c on C = 1/(1+d), d normalized; None = off
 
 
@@ -106,7 +108,10 @@ def validate(cfg: RunConfig) -> None:
               "must be in [0, 1) (T_r; paper 0.03)")
     if a.forgetting is not None:
         _need(0 < a.forgetting < 1, "algorithm.forgetting", a.forgetting, "must be in (0, 1) (λ; paper 0.8)")
-    _need(a.relevance_warmup >= 0, "algorithm.relevance_warmup", a.relevance_warmup, "must be ≥ 0")
+    if a.relevance_warmup is not None:
+        _need(a.relevance_warmup >= 0, "algorithm.relevance_warmup", a.relevance_warmup, "must be ≥ 0")
+    _need(a.relevance_rule in ("paper", "evidence"), "algorithm.relevance_rule", a.relevance_rule,
+          "valid: paper, evidence")
     if a.contiguity_threshold is not None:
         _need(0 < a.contiguity_threshold <= 1, "algorithm.contiguity_threshold", a.contiguity_threshold,
               "must be in (0, 1] (T_c on C = 1/(1+d)) or null to switch contiguity off")

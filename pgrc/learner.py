@@ -133,8 +133,10 @@ class Learner:
         for key in ("relevance_threshold", "forgetting"):
             if getattr(a, key) is not None:
                 opts[key] = getattr(a, key)
-        if a.relevance_warmup:
+        if a.name != "pg":
             opts["relevance_warmup"] = a.relevance_warmup
+            opts["relevance_rule"] = a.relevance_rule
+            opts["evidence_threshold"] = a.evidence_threshold
         try:
             return self.optimizer_cls(x0, self.space.eps, mask, rng, **opts)
         except TypeError as exc:

@@ -102,7 +102,7 @@ class PG:
         self.iteration += 1
         gradient = self._gradient(signs, f)
         direction = self._step(gradient)
-        relevance, frozen = self._update_relevance(direction)
+        relevance, frozen = self._update_relevance(direction, signs, f)
         return Step(gradient, direction, relevance, self.active.copy(), frozen)
 
     def set_center(self, x: np.ndarray) -> None:
@@ -134,7 +134,7 @@ class PG:
         self.x = np.clip(self.x + self.eta * self.eps * g, 0.0, 1.0)
         return g
 
-    def _update_relevance(self, g: np.ndarray) -> tuple[np.ndarray, list[int]]:
+    def _update_relevance(self, g: np.ndarray, signs: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, list[int]]:
         """Plain PG keeps every parameter; PG-RC overrides this."""
         return np.full(self.x.size, np.nan), []
 
@@ -142,9 +142,25 @@ class PG:
 class PGRC(PG):
     """PG with parameter relevance (Fig. 1, lines 16–18).
 
-    R_j = | Σ_t λ^(i−t) g_j^t / Σ_t λ^(i−t) | over the iterations t ≤ i in which j was active,
-    on the unit direction g. After ``relevance_warmup`` iterations, a parameter with R_j ≤ T_r
-    leaves the active set for good. Contiguity is the learner's business (it spans sessions).
+    ``relevance_rule="paper"``: R_j = | Σ_t λ^(i−t) g_j^t / Σ_t λ^(i−t) | over the iterations
+    t ≤ i in which j was active, on the unit direction g. After ``relevance_warmup`` iterations,
+    a parameter with R_j ≤ T_r leaves the active set for good.
+
+    ``relevance_rule="evidence"`` (pgrc's own, beyond the paper): the paper's R_j cannot tell a
+    parameter with no effect from one whose g_j was zeroed this iteration by noise, by the
+    "0-group wins" rule or by the interference of the other perturbed parameters. The evidence
+    rule asks instead whether the policies' fitness depends on θ_j at all. Per iteration, with s
+    the standard deviation of the p policy fitnesses (which includes the other parameters'
+    effects and the noise):
+
+        z_lin  = (F̄+ − F̄−) / (s·√(1/n+ + 1/n−))                      slope
+        z_curv = (F̄0 − (F̄+ + F̄−)/2) / (s·√(1/n0 + 1/4n+ + 1/4n−))   curvature (an optimum)
+
+    Under "no effect" each z is about N(0, 1), so e_j = (z_lin² + z_curv²)/df has mean 1. R_j is
+    the λ-weighted mean of e_j, and j is frozen when R_j ≤ ``evidence_threshold`` after
+    ``relevance_warmup`` iterations (default for this rule: 3). A parameter at its optimum keeps
+    a curvature signal, and a noisy iteration is averaged out, instead of freezing the parameter.
+    Contiguity is the learner's business (it spans sessions).
     """
 
     name = "pgrc"
@@ -159,9 +175,17 @@ class PGRC(PG):
         policies_factor: float = 0.7,
         relevance_threshold: float = 0.03,
         forgetting: float = 0.8,
-        relevance_warmup: int = 0,
+        relevance_warmup: int | None = None,
+        relevance_rule: str = "paper",
+        evidence_threshold: float = 1.0,
     ) -> None:
         super().__init__(x0, eps, learn, rng, eta, policies_factor)
+        if relevance_rule not in ("paper", "evidence"):
+            raise ConfigError(f"algorithm.relevance_rule={relevance_rule!r} is invalid; valid: paper, evidence")
+        if not evidence_threshold > 0:
+            raise ConfigError(f"algorithm.evidence_threshold={evidence_threshold} must be > 0 (1 = no-effect level)")
+        if relevance_warmup is None:
+            relevance_warmup = 0 if relevance_rule == "paper" else 3
         if not 0 <= relevance_threshold < 1:
             raise ConfigError(
                 f"algorithm.relevance_threshold={relevance_threshold} must be in [0, 1) "
@@ -174,21 +198,46 @@ class PGRC(PG):
         self.relevance_threshold = float(relevance_threshold)  # T_r
         self.forgetting = float(forgetting)  # λ
         self.relevance_warmup = int(relevance_warmup)
-        self._num = np.zeros(self.x.size)  # Σ λ^(i−t) g_j^t
+        self.relevance_rule = relevance_rule
+        self.evidence_threshold = float(evidence_threshold)
+        self._num = np.zeros(self.x.size)  # Σ λ^(i−t) g_j^t  (or e_j^t for the evidence rule)
         self._den = np.zeros(self.x.size)  # Σ λ^(i−t)
 
-    def _update_relevance(self, g: np.ndarray) -> tuple[np.ndarray, list[int]]:
+    def _update_relevance(self, g: np.ndarray, signs: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, list[int]]:
         act = self.active
-        self._num[act] = self.forgetting * self._num[act] + g[act]
+        value = g if self.relevance_rule == "paper" else self._evidence(signs, f)
+        self._num[act] = self.forgetting * self._num[act] + value[act]
         self._den[act] = self.forgetting * self._den[act] + 1.0
         with np.errstate(invalid="ignore", divide="ignore"):
             R = np.where(self._den > 0, np.abs(self._num / self._den), np.nan)
+        threshold = self.relevance_threshold if self.relevance_rule == "paper" else self.evidence_threshold
         frozen: list[int] = []
         if self.iteration > self.relevance_warmup:
-            drop = act & (R <= self.relevance_threshold)
+            drop = act & (R <= threshold)
             frozen = [int(j) for j in np.flatnonzero(drop)]
             self.active = act & ~drop
         return R, frozen
+
+    def _evidence(self, signs: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """e_j = (z_lin² + z_curv²)/df: about 1 when θ_j has no effect on the fitness."""
+        e = np.zeros(self.x.size)
+        s = float(np.std(f, ddof=1)) if f.size > 1 else 0.0
+        if s == 0.0:
+            return e  # every policy scored the same: no evidence of any effect
+        for j in np.flatnonzero(self.active):
+            col = signs[:, j]
+            plus, zero, minus = f[col == 1], f[col == 0], f[col == -1]
+            if plus.size == 0 or minus.size == 0:
+                e[j] = 1.0  # no information this iteration: count it as the no-effect level
+                continue
+            z2 = ((plus.mean() - minus.mean()) / (s * np.sqrt(1 / plus.size + 1 / minus.size))) ** 2
+            df = 1
+            if zero.size:
+                curv = zero.mean() - 0.5 * (plus.mean() + minus.mean())
+                z2 += (curv / (s * np.sqrt(1 / zero.size + 0.25 / plus.size + 0.25 / minus.size))) ** 2
+                df = 2
+            e[j] = z2 / df
+        return e
 
 
 OPTIMIZERS = {"pg": PG, "pgrc": PGRC}

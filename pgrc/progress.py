@@ -57,6 +57,8 @@ class ProgressSink(Sink):
         self.progress.update(self.tasks[sid], advance=1, best=f"{self.best.get(sid, float('nan')):.4f}")
 
     def message(self, text: str) -> None:
+        if not self.enabled:
+            return
         if self.progress is not None:
             self.progress.console.print(text)
         else:
@@ -65,6 +67,8 @@ class ProgressSink(Sink):
     def close(self, results: dict[str, Any]) -> None:
         from rich.table import Table
 
+        if not self.enabled:
+            return
         if self.progress is not None:
             for sid, task in self.tasks.items():  # sessions that stopped early: show where they stopped
                 self.progress.update(task, total=self.progress.tasks[task].completed)
