@@ -9,6 +9,7 @@ session per layer, and every evaluation counts: policies, centers and contiguity
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -435,6 +436,7 @@ class Learner:
                 "params": strategies[best_name]["params"] if best_name else None,
             },
             "strategies": strategies,
+            "config": dataclasses.asdict(self.cfg),
         }
         truth = getattr(self.scenario, "ground_truth", None)
         if callable(truth):

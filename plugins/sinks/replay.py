@@ -150,3 +150,28 @@ def replay(
     finally:
         close_recording(rec)
     return path if mode == "save" else None
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``pgrc-replay RUN_DIR [--strategy S] [--seed N] [--mode save|spawn|connect]``."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(
+        prog="pgrc-replay",
+        description="Re-run a strategy's best parameters from a pgrc run directory and record it for Rerun.",
+    )
+    ap.add_argument("run", help="a run directory (or its results.json)")
+    ap.add_argument("--strategy", default=None, help="strategy name (default: the run's best)")
+    ap.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    ap.add_argument("--mode", choices=("save", "spawn", "connect"), default="save")
+    ap.add_argument("--out", default=None, help="save: the .rrd path (default RUN/replay-<strategy>-seed<seed>.rrd)")
+    ap.add_argument("--url", default=None, help="connect: the viewer's gRPC url")
+    args = ap.parse_args(argv)
+    try:
+        path = replay(args.run, args.strategy, args.seed, args.mode, args.out, args.url)
+    except PgrcError as exc:
+        print(f"pgrc-replay: error: {exc}", file=sys.stderr)
+        raise SystemExit(2)
+    if path is not None:
+        print(f"wrote {path}\nopen it with: rerun {path}")
