@@ -1,0 +1,236 @@
+"""The command line as a user types it: every config composes, bad inputs fail in one line,
+runs and multiruns write their directories, and ``pgrc-compare`` summarizes a sweep.
+
+Commands run as subprocesses of the installed console scripts, from a temporary directory, on the
+synthetic scenario with small budgets.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+SMALL = ["rerun=off", "budget.factor=2", "final.repeats=2", "progress=false"]
+
+
+def command(name: str) -> list[str]:
+    """An installed console script, preferably the one beside this interpreter."""
+    beside = Path(sys.executable).parent / name
+    found = str(beside) if beside.exists() else shutil.which(name)
+    if found is None:
+        pytest.fail(f"console script '{name}' not found: pip install -e .")
+    return [found]
+
+
+def run(args: list[str], cwd: Path, env: dict[str, str] | None = None, script: str = "pgrc",
+        timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(command(script) + args, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+# -- composition -----------------------------------------------------------------------------------
+
+
+def config_options() -> list[tuple[str, str]]:
+    conf = resources.files("pgrc_conf")
+    return sorted((group.name, f.name[:-5]) for group in conf.iterdir() if group.is_dir() and
+                  not group.name.startswith("__") for f in group.iterdir() if f.name.endswith(".yaml"))
+
+
+def compose(overrides: list[str]):
+    from hydra import compose as hydra_compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    import pgrc.cli
+    from pgrc.config import RunConfig, validate
+
+    pgrc.cli.register_configs()
+    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+        cfg = OmegaConf.to_object(hydra_compose("config", overrides=overrides))
+    assert isinstance(cfg, RunConfig)
+    validate(cfg)
+    return cfg
+
+
+def test_config_groups_have_options():
+    groups = {g for g, _ in config_options()}
+    assert {"algorithm", "experiment", "scenario", "strategies", "evaluator", "rerun", "fitness"} <= groups
+
+
+@pytest.mark.parametrize("group,option", config_options())
+def test_every_config_option_composes_and_validates(group, option):
+    cfg = compose([f"{group}={option}"])
+    if group == "algorithm":
+        assert cfg.algorithm.name == option
+
+
+def test_primary_config_composes_to_the_demo():
+    cfg = compose([])
+    assert set(cfg.strategies) == {"S1", "S2", "S3", "S4", "S5"}
+
+
+# -- user errors: one line, non-zero, no traceback -----------------------------------------------
+
+BAD_HOOK = '''
+from pgrc.hookspecs import hookimpl
+
+@hookimpl
+def pgrc_register_behaviors(regster):
+    pass
+'''
+
+DUPLICATE = '''
+from pgrc.hookspecs import hookimpl
+from pgrc_plugins.synthetic.scenario import SyntheticBehavior
+
+
+class MyFastApproach(SyntheticBehavior):
+    name = "fast_approach"
+    role = "approach"
+    groups = ("gait",)
+
+
+@hookimpl
+def pgrc_register_behaviors(register):
+    register(MyFastApproach)
+'''
+
+MISSPELLED_HOOK = '''
+from pgrc.hookspecs import hookimpl
+
+@hookimpl
+def pgrc_register_behaviour(register):
+    pass
+'''
+
+ERRORS = {  # id: (arguments, plugin module source or None, words the one line must contain)
+    "unknown behavior": (["+strategies.S6=[kik]"], None, ["kik", "known:", "fast_approach"]),
+    "unknown strategy set": (["strategies=foo"], None, ["strategies", "foo", "paper"]),
+    "unknown algorithm": (["algorithm=foo"], None, ["algorithm", "foo", "pg, pgrc"]),
+    "unknown scenario": (["scenario=foo"], None, ["scenario", "foo", "synthetic"]),
+    "wrong type": (["algorithm.eta=abc"], None, ["algorithm.eta", "abc", "Float"]),
+    "misspelled key": (["algorithm.etta=3"], None, ["algorithm.etta", "eta"]),
+    "negative budget": (["budget.factor=-1"], None, ["budget.factor", "-1", "> 0"]),
+    "reversed bounds": (["+extra_parameters.kick=[{name:x,low:1,high:0,init:0.5}]"], None,
+                        ["'x'", "low=1", "high=0", "low < high"]),
+    "hook with a wrong argument": (["plugins=[mymod]"], BAD_HOOK,
+                                   ["mymod", "pgrc_register_behaviors", "regster", "register"]),
+    "misspelled hook": (["plugins=[mymod]"], MISSPELLED_HOOK,
+                        ["mymod", "pgrc_register_behaviour", "pgrc_register_behaviors"]),
+    "two plugins, one name": (["plugins=[mymod]"], DUPLICATE,
+                              ["fast_approach", "synthetic", "registered twice", "'mymod'"]),
+    "missing plugin module": (["plugins=[nosuchmod]"], None, ["nosuchmod", "PYTHONPATH"]),
+}
+
+
+@pytest.mark.parametrize("case", list(ERRORS), ids=list(ERRORS))
+def test_bad_input_fails_with_one_line(case, tmp_path):
+    args, plugin_source, words = ERRORS[case]
+    env = dict(os.environ)
+    if plugin_source is not None:
+        (tmp_path / "mymod.py").write_text(plugin_source)
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(tmp_path), env.get("PYTHONPATH")]))
+    proc = run(SMALL + args, tmp_path, env)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("pgrc: error: ")
+    for word in words:
+        assert word in lines[0], f"{word!r} not in {lines[0]!r}"
+    assert all(p.stat().st_size == 0 for p in tmp_path.rglob("evaluations.jsonl"))  # before any experiment
+
+
+# -- commands that work ----------------------------------------------------------------------------
+
+
+def test_help_lists_the_config_groups(tmp_path):
+    proc = run(["--help"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    for group in ("algorithm: pg, pgrc", "scenario:", "strategies:", "experiment:", "rerun:"):
+        assert group in proc.stdout
+
+
+def test_cfg_job_prints_the_config_without_running(tmp_path):
+    proc = run(["--cfg", "job", "algorithm=pg"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "algorithm:\n  name: pg" in proc.stdout
+    assert "strategies:" in proc.stdout
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_run_from_another_directory_writes_the_run_directory(tmp_path):
+    proc = run(SMALL, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (run_dir,) = [p.parent for p in (tmp_path / "outputs").rglob("results.json")]
+    for name in ("evaluations.jsonl", "iterations.jsonl", "results.json"):
+        assert (run_dir / name).stat().st_size > 0, name
+    results = json.loads((run_dir / "results.json").read_text())
+    assert results["best"]["strategy"] in results["strategies"]
+
+
+SWEEP = ["-m", "algorithm=pg,pgrc", "seed=0,1"] + SMALL
+
+
+def best_fitness_by_job(sweep: Path) -> dict[str, float]:
+    return {p.parent.name: json.loads(p.read_text())["best"]["fitness"] for p in sweep.rglob("results.json")}
+
+
+@pytest.fixture(scope="module")
+def basic_sweep(tmp_path_factory) -> Path:
+    base = tmp_path_factory.mktemp("basic")
+    proc = run(SWEEP + [f"hydra.sweep.dir={base / 'multirun'}"], base)
+    assert proc.returncode == 0, proc.stderr
+    return base / "multirun"
+
+
+def test_multirun_with_the_basic_launcher_writes_one_directory_per_job(basic_sweep):
+    jobs = best_fitness_by_job(basic_sweep)
+    assert len(jobs) == 4
+    assert all(isinstance(f, float) for f in jobs.values())
+
+
+def test_multirun_with_joblib_gives_the_same_results(tmp_path, basic_sweep):
+    pytest.importorskip("hydra_plugins.hydra_joblib_launcher")
+    proc = run(SWEEP + ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'mr'}"],
+               tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert best_fitness_by_job(tmp_path / "mr") == best_fitness_by_job(basic_sweep)
+    compare = run([str(tmp_path / "mr")], tmp_path, script="pgrc-compare")
+    assert compare.returncode == 0, compare.stderr
+    assert "algorithm=pgrc" in compare.stdout
+
+
+def test_compare_prints_a_row_per_configuration_and_writes_the_plot(basic_sweep, tmp_path):
+    proc = run([str(basic_sweep)], tmp_path, script="pgrc-compare")
+    assert proc.returncode == 0, proc.stderr
+    rows = [line for line in proc.stdout.splitlines() if line.startswith("│ algorithm=")]
+    assert [r.split()[1] for r in rows] == ["algorithm=pg", "algorithm=pgrc"]
+    assert all(r.split("│")[2].strip() == "2" for r in rows)  # two seeds each
+    assert (basic_sweep / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_compare_accepts_run_directories(basic_sweep, tmp_path):
+    jobs = sorted(str(p.parent) for p in basic_sweep.rglob("results.json"))
+    out = tmp_path / "curves.png"
+    proc = run(jobs[:2] + ["--target", "1.0", "--output", str(out)], tmp_path, script="pgrc-compare")
+    assert proc.returncode == 0, proc.stderr
+    assert "target fitness 1" in proc.stdout
+    assert out.exists()
+
+
+@pytest.mark.parametrize("make", ["missing", "empty"])
+def test_compare_refuses_a_missing_or_empty_directory(make, tmp_path):
+    target = tmp_path / "runs"
+    if make == "empty":
+        target.mkdir()
+    proc = run([str(target)], tmp_path, script="pgrc-compare")
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert len(lines) == 1 and str(target) in lines[0]
