@@ -38,14 +38,15 @@ def _full_error() -> bool:
 def precheck(argv: list[str]) -> None:
     """Compose the config once with the public compose API, so a bad override fails with one
     line (Hydra's own messages span several). Multiruns and Hydra's flags are left to Hydra."""
-    if any(a.startswith("-") for a in argv) or any("," in a.split("=", 1)[-1] and not a.split("=", 1)[-1].startswith("[") for a in argv):
+    if any(a.startswith("-") for a in argv) or any("," in a.split("=", 1)[-1] and not a.split("=", 1)[-1].startswith(("[", "{")) for a in argv):
         return
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
     from .config import RunConfig, validate
 
-    overrides = [a for a in argv if not a.startswith("hydra.")]
+    # Hydra's own keys are Hydra's business, except the search path: it adds config options
+    overrides = [a for a in argv if not a.startswith("hydra.") or a.startswith("hydra.searchpath=")]
     try:
         with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
             cfg = compose("config", overrides=overrides)

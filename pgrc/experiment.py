@@ -63,6 +63,8 @@ class Outcome:
             "wall_time": self.wall_time,
             "status": self.status,
             "error": self.error,
+            # a world's own per-experiment figures (JSON scalars), e.g. {"goal": true, "ball_travel": 1.2}
+            "summary": dict(self.trace.data.get("summary", {})) if self.trace is not None else {},
         }
 
 

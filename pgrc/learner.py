@@ -164,14 +164,13 @@ class Learner:
 
     def _evaluate(self, requests: list[tuple[Session, np.ndarray, str, int]]) -> list[dict[str, Any]]:
         """Evaluate (session, point, role, index-in-role) requests in one evaluator batch."""
-        jobs, want = [], []
+        jobs = []
         for s, x, role, k in requests:
             params = self.space.as_dict(x)
             record = any(sk.record_rollouts(role) for sk in self.sinks)
             for r in range(self.cfg.repeats):
                 seed = experiment_seed(self.cfg.seed, s.plan.layer, s.plan.index, s.iteration, role, k, r)
                 jobs.append(Job(s.plan.prefix, params, s.weights, seed, record))
-            want.append(record)
         outcomes = self.evaluator.run(jobs)
         records = []
         for n, (s, x, role, k) in enumerate(requests):
@@ -351,37 +350,41 @@ class Learner:
         return next(s for s in self.sessions.values() if s.plan.layer == last and strategy in s.plan.strategies)
 
     def _reevaluate(self) -> dict[str, dict[str, Any]]:
-        """Each strategy's best point on ``final.repeats`` fresh seeds, outside the budget."""
+        """Each strategy's best point on ``final.repeats`` fresh seeds, outside the budget.
+
+        Sinks that want ``final`` rollouts get the first repeat of each strategy recorded."""
         n = self.cfg.final.repeats
         if n == 0:
             return {}
-        names = list(self.strategies)
+        record = any(sk.record_rollouts("final") for sk in self.sinks)
         jobs = []
-        for si, name in enumerate(names):
+        for si, name in enumerate(self.strategies):
             s = self._final_session(name)
             params = self.space.as_dict(s.best_x)
-            record = any(sk.record_rollouts("final") for sk in self.sinks)
             for r in range(n):
                 seed = experiment_seed(self.cfg.seed, 0, si, 0, "final", 0, r)
-                jobs.append(Job(tuple(self.strategies[name]), params, self.layer_terms[s.plan.layer], seed, record))
+                jobs.append(Job(tuple(self.strategies[name]), params, s.weights, seed, record and r == 0))
         outs = self.evaluator.run(jobs)
         finals = {}
-        for si, name in enumerate(names):
+        for si, name in enumerate(self.strategies):
             o = outs[si * n : (si + 1) * n]
             fit = np.array([x.fitness for x in o])
             finals[name] = {
                 "fitness": float(fit.mean()),
                 "std": float(fit.std(ddof=1)) if n > 1 else 0.0,
                 "experiments": [x.record() for x in o],
-                "data": [x.trace.data if x.trace is not None else {} for x in o],
             }
+            s = self._final_session(name)
+            rec = {
+                "index": None, "layer": s.plan.layer, "session": "final", "strategies": [name], "iteration": 0,
+                "role": "final", "params": self.space.as_dict(s.best_x), "fitness": finals[name]["fitness"],
+                "terms": {t: float(np.mean([x.terms.get(t) or 0.0 for x in o])) for t in s.weights},
+                "experiments": finals[name]["experiments"],
+                "status": "failed" if any(x.status != "ok" for x in o) else "ok",
+                "error": next((x.error for x in o if x.error), ""),
+            }
+            self._emit("evaluation", rec, [x.trace for x in o if x.trace is not None and x.trace.frames is not None])
             self._emit("message", f"final {name}: {fit.mean():.4f} ± {finals[name]['std']:.4f} over {n} fresh seeds")
-            for x in o:
-                if x.trace is not None and x.trace.frames is not None:
-                    self._emit("evaluation", {"index": None, "role": "final", "strategies": [name],
-                                              "layer": len(self.strategies[name]), "fitness": x.fitness,
-                                              "session": "final", "iteration": 0, "params": self.space.as_dict(self._final_session(name).best_x),
-                                              "terms": x.terms, "experiments": [x.record()], "status": x.status, "error": x.error}, [x.trace])
         return finals
 
     def _results(self, finals: dict, status: str, error: str, wall: float) -> dict[str, Any]:

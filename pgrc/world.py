@@ -63,7 +63,9 @@ class Trace:
     sim_time: float = 0.0
     status: str = "ok"  # "ok" | "failed" (a fault, not a poor score)
     error: str = ""
-    data: dict[str, Any] = field(default_factory=dict)  # world-specific, whole-experiment
+    # world-specific, whole-experiment; data["summary"] (JSON scalars: goal scored, ball travel...)
+    # is copied into the experiment's record in evaluations.jsonl and results.json
+    data: dict[str, Any] = field(default_factory=dict)
     frames: Frames | None = None  # only when the scenario was asked to record
 
     def phase(self, role: str) -> Phase | None:
