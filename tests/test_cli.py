@@ -175,6 +175,21 @@ def test_run_from_another_directory_writes_the_run_directory(tmp_path):
     assert results["best"]["strategy"] in results["strategies"]
 
 
+def test_strategy_sets_from_the_command_line_and_the_users_config_dir(tmp_path):
+    only = run(SMALL + ["~strategies", "+strategies.S6=[fast_approach,gradual_reach,head_straight_kick]",
+                        f"hydra.run.dir={tmp_path / 'only'}"], tmp_path)
+    assert only.returncode == 0, only.stderr
+    assert list(json.loads((tmp_path / "only" / "results.json").read_text())["strategies"]) == ["S6"]
+
+    (tmp_path / "myconf" / "strategies").mkdir(parents=True)
+    (tmp_path / "myconf" / "strategies" / "mine.yaml").write_text(
+        "S6: [fast_approach, gradual_reach, head_straight_kick]\nS7: [aligning_approach, rotational_carry, lateral_head_kick]\n")
+    mine = run(SMALL + ["strategies=mine", "hydra.searchpath=[file://myconf]", f"hydra.run.dir={tmp_path / 'mine'}"],
+               tmp_path)
+    assert mine.returncode == 0, mine.stderr
+    assert list(json.loads((tmp_path / "mine" / "results.json").read_text())["strategies"]) == ["S6", "S7"]
+
+
 SWEEP = ["-m", "algorithm=pg,pgrc", "seed=0,1"] + SMALL
 
 
