@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from math import acos as _acos, atan2 as _atan2, cos as _cos, pi as _pi, sin as _sin, sqrt as _sqrt
 
 import numpy as np
 
@@ -81,13 +82,16 @@ class LegKinematics:
     sign: np.ndarray  # (4, 3) mirror (s_x, s_y, 1): canonical = sign·(p − shoulder)
     thigh: float
     shin: np.ndarray  # (4,)
+    shoulder_list: tuple  # the same as plain floats, for the per-tick path
+    sign_list: tuple
+    shin_list: tuple
 
     @classmethod
     def of(cls, g: RobotGeometry) -> "LegKinematics":
         shoulder = np.array([g.shoulder(i) for i in range(4)], float)
         sign = np.array([(sx, sy, 1.0) for sx, sy in LEG_SIGNS], float)
         shin = np.array([g.shin(i) for i in range(4)], float)
-        return cls(shoulder, sign, g.thigh, shin)
+        return cls(shoulder, sign, g.thigh, shin, tuple(map(tuple, shoulder.tolist())), tuple(map(tuple, sign.tolist())), tuple(shin.tolist()))
 
 
 def leg_fk(kin: LegKinematics, q: np.ndarray) -> np.ndarray:
@@ -104,37 +108,30 @@ def leg_fk(kin: LegKinematics, q: np.ndarray) -> np.ndarray:
     return canon * kin.sign + kin.shoulder
 
 
-class LegIK:
-    """Analytic inverse of ``leg_fk`` for the four legs at once, with preallocated buffers.
+def leg_ik(kin: LegKinematics, leg: int, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """(J1, J2, J3) placing leg ``leg``'s paw center at (x, y, z), trunk frame; inverse of ``leg_fk``.
 
-    In canonical leg coordinates p = (x, y, z):  cos q₃ = (|p|² − l₁² − l₂²)/(2 l₁ l₂), q₃ ≥ 0;
-    v_x = l₂ sin q₃, v_z = −l₁ − l₂ cos q₃, w = −√(x² + z² − v_x²);
-    q₂ = atan2(y, −w);  q₁ = atan2(z, x) − atan2(w, v_x).
-    Unreachable targets are clamped to the nearest reachable distance.
+    In canonical leg coordinates p = (x_c, y_c, z_c) (module ``robot``):
+    cos q₃ = (|p|² − l₁² − l₂²)/(2 l₁ l₂), q₃ ≥ 0;  v_x = l₂ sin q₃,  w = −√(x_c² + z_c² − v_x²);
+    q₂ = atan2(y_c, −w);  q₁ = atan2(z_c, x_c) − atan2(w, v_x).
+    Unreachable targets are clamped to the nearest reachable distance. Plain floats: for four
+    legs this is ~4× faster than numpy on (4, 3) arrays, and it runs every control tick.
     """
+    sx, sy, _ = kin.sign_list[leg]
+    ox, oy, _ = kin.shoulder_list[leg]
+    l1, l2 = kin.thigh, kin.shin_list[leg]
+    xc, yc = sx * (x - ox), sy * (y - oy)
+    xz2 = xc * xc + z * z
+    c3 = (xz2 + yc * yc - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    c3 = 1.0 if c3 > 1.0 else (-1.0 if c3 < -1.0 else c3)
+    vx = l2 * _sqrt(1.0 - c3 * c3)
+    w = -_sqrt(max(xz2 - vx * vx, 1e-12))
+    return _atan2(z, xc) - _atan2(w, vx), _atan2(yc, -w), _acos(c3)
 
-    def __init__(self, kin: LegKinematics) -> None:
-        self.kin = kin
-        l1, l2 = kin.thigh, kin.shin
-        self._c0 = l1 * l1 + l2 * l2
-        self._c1 = 1.0 / (2 * l1 * l2)
-        self._p = np.zeros((4, 3))
-        self.q = np.zeros((4, 3))
 
-    def solve(self, paws: np.ndarray) -> np.ndarray:
-        """Joint angles (4, 3) placing the paw centers at ``paws`` (4, 3), trunk frame (a view)."""
-        kin, p, q = self.kin, self._p, self.q
-        np.subtract(paws, kin.shoulder, out=p)
-        p *= kin.sign
-        x, y, z = p[:, 0], p[:, 1], p[:, 2]
-        xz2 = x * x + z * z
-        c3 = np.clip(((xz2 + y * y) - self._c0) * self._c1, -1.0, 1.0)
-        np.arccos(c3, out=q[:, 2])
-        vx = kin.shin * np.sqrt(1.0 - c3 * c3)
-        w = -np.sqrt(np.maximum(xz2 - vx * vx, 1e-12))
-        np.arctan2(y, -w, out=q[:, 1])
-        np.subtract(np.arctan2(z, x), np.arctan2(w, vx), out=q[:, 0])
-        return q
+def legs_ik(kin: LegKinematics, paws: np.ndarray) -> np.ndarray:
+    """Joint angles (4, 3) for paw centers (4, 3) in the trunk frame (``leg_ik`` per leg)."""
+    return np.array([leg_ik(kin, i, *map(float, paws[i])) for i in range(4)])
 
 
 # -- the trot -----------------------------------------------------------------------------------
@@ -164,83 +161,93 @@ def check_gait(gait: dict[str, float]) -> None:
 
 
 class TrotGait:
-    """Trot walking engine: ``command(vx, vy, w)`` then ``step(dt)`` → 12 joint targets each tick."""
+    """Trot walking engine: ``command(vx, vy, w)`` then ``step(dt)`` → 12 joint targets each tick.
+
+    The per-tick path (``step``) works on plain floats per leg, allocation-light: it is the
+    controller's whole cost beside the physics (``experiments/bench_world.py``).
+    """
 
     def __init__(self, geometry: RobotGeometry = RobotGeometry()) -> None:
         self.geometry = geometry
-        self.ik = LegIK(LegKinematics.of(geometry))
-        self._paws = np.zeros((4, 3))  # current paw targets, trunk frame
-        self._offset = np.zeros((4, 2))  # paw xy relative to neutral
-        self._liftoff = np.zeros((4, 2))
-        self._stride = np.zeros((4, 2))
+        self.kin = LegKinematics.of(geometry)
+        self.q = [0.0] * 12  # joint targets of the last step, (J1, J2, J3) × (FL, FR, RL, RR)
         self.configure(default_gait())
 
     def configure(self, gait: dict[str, float]) -> None:
         """Set the 11 gait parameters (raw units) and restart the cycle at the neutral stance."""
         check_gait(gait)
-        self.params = dict(gait)
-        self.period = float(gait["period"])
-        self.beta = float(gait["ground_fraction"])
-        self.max_stride = float(gait["max_stride"])
-        self.neutral = neutral_paws(self.geometry, gait)
-        sx = np.array([s for s, _ in LEG_SIGNS], float)
-        self.swing_height = np.where(sx > 0, gait["swing_height_front"], gait["swing_height_rear"])
+        self.params = {p.name: float(gait[p.name]) for p in GAIT_PARAMETERS}
+        self.period = self.params["period"]
+        self.beta = self.params["ground_fraction"]
+        self.max_stride = self.params["max_stride"]
+        self.neutral = neutral_paws(self.geometry, self.params)
+        self._neutral = self.neutral.tolist()
+        front = [sx > 0 for sx, _ in LEG_SIGNS]
+        self._lift = [self.params["swing_height_front"] if f else self.params["swing_height_rear"] for f in front]
         xy = self.neutral[:, :2]
-        self._turn_dir = np.stack([-xy[:, 1], xy[:, 0]], axis=1) / np.hypot(xy[:, 0], xy[:, 1]).max()
+        r_max = float(np.hypot(xy[:, 0], xy[:, 1]).max())
+        self._turn_dir = [(-float(y) / r_max, float(x) / r_max) for x, y in xy]
         self.reset()
 
     def reset(self) -> None:
         """Paws at the neutral stance, pair (FL, RR) at the start of stance, (FR, RL) half a cycle on."""
-        self.phase = np.array([0.0, 0.5, 0.5, 0.0])
-        self._offset[:] = 0.0
-        self._liftoff[:] = 0.0
-        self._stride[:] = 0.0
+        self.phase = [0.0, 0.5, 0.5, 0.0]
+        self._offset = [[0.0, 0.0] for _ in range(4)]  # paw xy relative to neutral
+        self._liftoff = [[0.0, 0.0] for _ in range(4)]
         self.command(0.0, 0.0, 0.0)
 
     def command(self, vx: float, vy: float, w: float) -> None:
         """Set the walk command (each clipped to [−1, 1]): per-leg strides s_i (module docstring)."""
         vx, vy, w = (min(1.0, max(-1.0, float(c))) for c in (vx, vy, w))
         L = self.max_stride
-        s = self._stride
-        s[:, 0] = L * vx
-        s[:, 1] = L * LATERAL_STRIDE_SCALE * vy
-        s += (w * L) * self._turn_dir
-        peak = math.sqrt(float((s * s).sum(axis=1).max()))
+        fx, fy = L * vx, L * LATERAL_STRIDE_SCALE * vy
+        strides = [[fx + w * L * tx, fy + w * L * ty] for tx, ty in self._turn_dir]
+        peak = max(math.hypot(sx, sy) for sx, sy in strides)
         if peak > L:
-            s *= L / peak
+            k = L / peak
+            strides = [[sx * k, sy * k] for sx, sy in strides]
+        self._stride = strides
         self.cmd = (vx, vy, w)
 
     def body_speed(self) -> float:
         """Nominal forward speed at full command, L/(β·T) (m/s)."""
         return self.max_stride / (self.beta * self.period)
 
-    def paw_targets(self, dt: float) -> np.ndarray:
-        """Advance the cycle by dt and return the paw targets (4, 3) in the trunk frame (a view)."""
-        T, beta = self.period, self.beta
-        old = self.phase
-        new = old + dt / T
-        new -= np.floor(new)
-        stance = new < beta
-        lifting = (old < beta) & ~stance
-        self.phase = new
-        off = self._offset
-        if lifting.any():
-            self._liftoff[lifting] = off[lifting]
-        # stance: slide against the stride; swing: half ellipse from lift-off to +s/2
-        sigma = np.clip((new - beta) / (1.0 - beta), 0.0, 1.0)
-        blend = 0.5 - 0.5 * np.cos(np.pi * sigma)
-        swing_xy = self._liftoff + (0.5 * self._stride - self._liftoff) * blend[:, None]
-        stance_xy = off - self._stride * (dt / (beta * T))
-        np.copyto(off, np.where(stance[:, None], stance_xy, swing_xy))
-        paws = self._paws
-        paws[:, :2] = self.neutral[:, :2] + off
-        paws[:, 2] = self.neutral[:, 2] + np.where(stance, 0.0, self.swing_height * np.sin(np.pi * sigma))
-        return paws
+    def _paw(self, i: int, old: float, new: float, dt: float) -> tuple[float, float, float]:
+        """Advance leg i's paw from phase ``old`` to ``new``; its target (trunk frame)."""
+        beta, off, stride = self.beta, self._offset[i], self._stride[i]
+        n = self._neutral[i]
+        if new < beta:  # stance: slide against the stride
+            k = dt / (beta * self.period)
+            off[0] -= stride[0] * k
+            off[1] -= stride[1] * k
+            return n[0] + off[0], n[1] + off[1], n[2]
+        lift = self._liftoff[i]
+        if old < beta:  # lift-off this tick
+            lift[0], lift[1] = off[0], off[1]
+        sigma = (new - beta) / (1.0 - beta)
+        b = 0.5 - 0.5 * _cos(_pi * sigma)
+        off[0] = lift[0] + (0.5 * stride[0] - lift[0]) * b
+        off[1] = lift[1] + (0.5 * stride[1] - lift[1]) * b
+        return n[0] + off[0], n[1] + off[1], n[2] + self._lift[i] * _sin(_pi * sigma)
 
-    def step(self, dt: float) -> np.ndarray:
-        """Joint targets (4, 3) for the next tick (a view into the IK buffer)."""
-        return self.ik.solve(self.paw_targets(dt))
+    def step(self, dt: float) -> list[float]:
+        """Advance the cycle by dt; the 12 joint targets (a list reused between calls)."""
+        inc, q, ph, kin = dt / self.period, self.q, self.phase, self.kin
+        for i in range(4):
+            old = ph[i]
+            new = old + inc
+            if new >= 1.0:
+                new -= 1.0
+            ph[i] = new
+            x, y, z = self._paw(i, old, new, dt)
+            q[3 * i], q[3 * i + 1], q[3 * i + 2] = leg_ik(kin, i, x, y, z)
+        return q
+
+    def paw_targets(self) -> np.ndarray:
+        """Current paw targets (4, 3) in the trunk frame (from the offsets and phases)."""
+        return leg_fk(self.kin, np.array(self.q).reshape(4, 3))
 
     def stance_angles(self) -> np.ndarray:
-        """Joint angles (4, 3) of the neutral stance (a copy)."""
-        return self.ik.solve(self.neutral).copy()
+        """Joint angles (4, 3) of the neutral stance."""
+        return legs_ik(self.kin, self.neutral)

@@ -141,11 +141,11 @@ def _leg_xml(g: RobotGeometry, leg: int) -> str:
       <body name="{name}_thigh" pos="{_vec(*g.shoulder(leg))}">
         <joint name="{name}_J1" axis="{a1}" {_range_attr(name + '_J1')}/>
         <joint name="{name}_J2" axis="{a2}" {_range_attr(name + '_J2')}/>
-        <geom name="{name}_shoulder" type="sphere" size="0.016" mass="0.001" material="robot_dark"/>
-        <geom name="{name}_thigh" type="capsule" fromto="0 0 0 0 0 {-g.thigh:.5f}" size="0.013" mass="{g.thigh_mass}" material="robot_white"/>
+        <geom name="{name}_shoulder" type="sphere" size="0.016" mass="0.001" material="robot_dark" class="ball_only"/>
+        <geom name="{name}_thigh" type="capsule" fromto="0 0 0 0 0 {-g.thigh:.5f}" size="0.013" mass="{g.thigh_mass}" material="robot_white" class="ball_only"/>
         <body name="{name}_shin" pos="0 0 {-g.thigh:.5f}">
           <joint name="{name}_J3" axis="{a3}" {_range_attr(name + '_J3')}/>
-          <geom name="{name}_shin" type="capsule" fromto="0 0 0 0 0 {-(shin - g.paw_radius):.5f}" size="0.009" mass="{g.shin_mass}" material="robot_white"/>
+          <geom name="{name}_shin" type="capsule" fromto="0 0 0 0 0 {-(shin - g.paw_radius):.5f}" size="0.009" mass="{g.shin_mass}" material="robot_white" class="ball_only"/>
           <geom name="{name}_paw" class="paw" pos="0 0 {-shin:.5f}" size="{g.paw_radius}" mass="{g.paw_mass}"/>
         </body>
       </body>"""
@@ -156,26 +156,38 @@ def _head_xml(g: RobotGeometry) -> str:
     return f"""
       <body name="neck" pos="{_vec(*pivot)}">
         <joint name="tilt1" axis="0 -1 0" {_range_attr('tilt1')}/>
-        <geom name="neck" type="capsule" fromto="0 0 0 0 0 {g.neck_length}" size="0.016" mass="{g.neck_mass}" material="robot_dark"/>
+        <geom name="neck" type="capsule" fromto="0 0 0 0 0 {g.neck_length}" size="0.016" mass="{g.neck_mass}" material="robot_dark" class="ball_only"/>
         <body name="head" pos="0 0 {g.neck_length}">
           <joint name="pan" axis="0 0 1" {_range_attr('pan')}/>
           <joint name="tilt2" axis="0 -1 0" {_range_attr('tilt2')}/>
           <geom name="skull" type="box" pos="0.02 0 0.015" size="0.042 0.038 0.032" mass="{g.head_mass * 0.7:.4f}" material="robot_white"/>
           <geom name="head_front" type="box" pos="0.07 0 0.0" size="0.012 0.03 0.022" mass="{g.head_mass * 0.3:.4f}" material="robot_dark"/>
           <geom name="chin" type="box" pos="0.05 0 -0.027" size="0.028 0.022 0.008" mass="{g.chin_mass}" material="robot_dark"/>
-          <geom name="ear_l" type="box" pos="0.0 0.042 0.03" size="0.02 0.004 0.012" mass="0.001" material="robot_dark"/>
-          <geom name="ear_r" type="box" pos="0.0 -0.042 0.03" size="0.02 0.004 0.012" mass="0.001" material="robot_dark"/>
+          <geom name="ear_l" type="box" pos="0.0 0.042 0.03" size="0.02 0.004 0.012" mass="0.001" material="robot_dark" class="visual"/>
+          <geom name="ear_r" type="box" pos="0.0 -0.042 0.03" size="0.02 0.004 0.012" mass="0.001" material="robot_dark" class="visual"/>
           <site name="chin_tip" pos="0.078 0 -0.027" size="0.004"/>
         </body>
       </body>"""
 
 
 def robot_defaults_xml(g: RobotGeometry = RobotGeometry()) -> str:
-    """``<default>`` classes of the robot (joint damping/armature, paw contact)."""
+    """``<default>`` classes of the robot (joint damping/armature, paw contact).
+
+    Collision bits: the robot's geoms have contype 2; the floor and goals contype 1 (conaffinity
+    0); the ball contype 4, conaffinity 3. Trunk, head and paws (conaffinity 1) touch the floor;
+    legs and neck (class ``ball_only``) touch only the ball, which saves narrow-phase tests
+    that a walking robot never needs (a fall still lands on the trunk and head).
+    """
     return f"""
     <default class="robot">
       <joint type="hinge" damping="{g.damping}" armature="{g.armature}" limited="true"/>
       <geom contype="2" conaffinity="1" condim="3" friction="0.6 0.005 0.0001"/>
+      <default class="ball_only">
+        <geom conaffinity="0"/>
+      </default>
+      <default class="visual">
+        <geom contype="0" conaffinity="0"/>
+      </default>
       <default class="paw">
         <geom type="sphere" priority="1" friction="{g.paw_friction} 0.005 0.0001" material="robot_dark"/>
       </default>
@@ -196,7 +208,7 @@ def robot_body_xml(g: RobotGeometry = RobotGeometry(), pos: tuple[float, float, 
     <body name="trunk" pos="{_vec(*pos)}" childclass="robot">
       <freejoint name="root"/>
       <geom name="trunk" type="box" pos="0 0 0.012" size="{half_len:.4f} 0.048 0.038" mass="{g.trunk_mass}" material="robot_white"/>
-      <geom name="back" type="box" pos="-0.01 0 0.05" size="{half_len - 0.03:.4f} 0.035 0.004" mass="0.001" material="robot_dark"/>
+      <geom name="back" type="box" pos="-0.01 0 0.05" size="{half_len - 0.03:.4f} 0.035 0.004" mass="0.001" material="robot_dark" class="visual"/>
       <site name="imu" pos="0 0 0" size="0.005"/>{_head_xml(g)}{legs}
     </body>"""
 

@@ -38,6 +38,13 @@ MAX_SPEED = 50.0  # |qvel| above this (m/s or rad/s) means the simulation diverg
 DEFAULT_HEAD = (0.0, 0.0, 0.0)  # tilt1, pan, tilt2 (rad)
 SETTLE_TIME = 0.2  # s of standing before the clock of the first behavior starts
 
+# The ball is "ready to be controlled" when its center is in a small window just in front of the
+# chin, between the front paws' reach and the head: robot frame x ∈ READY_X ± READY_TOL_X,
+# |y| ≤ READY_TOL_Y (and the robot still standing).
+READY_X = 0.20  # m ahead of the trunk center (front paws reach ≈ 0.155 m + paw and ball radii)
+READY_TOL_X = 0.04
+READY_TOL_Y = 0.03
+
 _MODELS: dict[SceneOptions, mujoco.MjModel] = {}  # the per-process model cache
 
 
@@ -47,6 +54,11 @@ def compiled_model(opts: SceneOptions) -> mujoco.MjModel:
     if model is None:
         model = _MODELS[opts] = mujoco.MjModel.from_xml_string(scene_xml(opts))
     return copy.copy(model)
+
+
+def wrap_angle(a: float) -> float:
+    """a wrapped to (−π, π]."""
+    return math.atan2(math.sin(a), math.cos(a))
 
 
 def yaw_quat(heading: float) -> tuple[float, float, float, float]:
@@ -91,6 +103,7 @@ class SoccerWorld:
         self.data = mujoco.MjData(self.model)
         self.gait = TrotGait(options.robot)
         self.goal_center = options.field.goal_center
+        self.ready_x = READY_X
         self._ids()
         self._servo_arrays()
         self._base_friction = self.model.geom_friction.copy()
@@ -116,6 +129,8 @@ class SoccerWorld:
         self._low = np.array([joint_range(j)[0] for j in JOINT_NAMES])
         self._high = np.array([joint_range(j)[1] for j in JOINT_NAMES])
         self._max_delta = np.array([joint_speed(j) * CONTROL_DT for j in JOINT_NAMES])
+        self._min_delta = -self._max_delta
+        self._any_held = False
         self._desired = np.zeros(n)  # targets before the speed limit
         self._cmd = np.zeros(n)  # targets after it (what the servos receive, before noise)
         self._delta = np.zeros(n)
@@ -152,7 +167,7 @@ class SoccerWorld:
         self._desired[12:] = DEFAULT_HEAD
         np.clip(self._desired, self._low, self._high, out=self._desired)
         self._cmd[:] = self._desired
-        self._held[:] = False
+        self.release_joints()
         self._walking = False
         self._bias[:] = 0.0 if servo_bias is None else servo_bias
         self._noise_std, self._rng, self._noise_row = float(servo_noise), rng, 0
@@ -165,7 +180,7 @@ class SoccerWorld:
         d.qpos[self.ball_qpos : self.ball_qpos + 7] = (ball_xy[0], ball_xy[1], r, 1, 0, 0, 0)
         d.ctrl[:] = self._cmd
         mujoco.mj_forward(m, d)
-        self.fallen, self.fault = False, ""
+        self.fallen, self.fault, self._ticks = False, "", 0
         self.stats = TrunkStats()
         self._settle(settle, ball_xy)
 
@@ -179,6 +194,10 @@ class SoccerWorld:
         d.qvel[self.ball_qvel : self.ball_qvel + 6] = 0.0
         d.time = 0.0
         mujoco.mj_forward(self.model, d)
+        self.stats = TrunkStats()
+
+    def reset_stats(self) -> None:
+        """Restart the trunk statistics (the scenario does so at the start of every phase)."""
         self.stats = TrunkStats()
 
     def _apply_friction(self, scale: float) -> None:
@@ -213,21 +232,27 @@ class SoccerWorld:
             self._desired[i] = min(self._high[i], max(self._low[i], float(value)))
             if i < 12:
                 self._held[i] = True
+                self._any_held = True
 
     def release_joints(self) -> None:
         """Give every leg joint back to the walking engine."""
         self._held[:] = False
+        self._any_held = False
 
     # -- the control tick ---------------------------------------------------------------------
 
     def tick(self) -> None:
         """One 8 ms control tick: gait → speed-limited servo targets (+ noise) → 4 physics steps."""
         if self._walking:
-            q = self.gait.step(CONTROL_DT).reshape(12)
-            np.copyto(self._desired[:12], q, where=~self._held)
+            q = self.gait.step(CONTROL_DT)
+            if self._any_held:
+                np.copyto(self._desired[:12], q, where=~self._held)
+            else:
+                self._desired[:12] = q
         delta = self._delta
         np.subtract(self._desired, self._cmd, out=delta)
-        np.clip(delta, -self._max_delta, self._max_delta, out=delta)
+        np.minimum(delta, self._max_delta, out=delta)
+        np.maximum(delta, self._min_delta, out=delta)
         self._cmd += delta
         ctrl = self.data.ctrl
         np.add(self._cmd, self._bias, out=ctrl)
@@ -257,15 +282,19 @@ class SoccerWorld:
         self._check_divergence()
 
     def _check_divergence(self) -> None:
+        """MuJoCo flags NaN/inf/huge qpos, qvel, qacc, ctrl (and resets); we also bound |qvel|."""
         d = self.data
+        self._ticks += 1
         if d.warning.number.any():
             names = [w.name for w in mujoco.mjtWarning if w.value < len(d.warning) and d.warning[w.value].number]
             self.fault = "MuJoCo warning: " + ", ".join(names)
             return
-        s = float(np.abs(d.qvel).max()) + float(d.qpos.sum())
-        if not math.isfinite(s):
+        if self._ticks % 4:
+            return
+        speed = float(np.abs(d.qvel).max())
+        if not math.isfinite(speed + float(d.qpos.sum())):
             self.fault = "simulation diverged: NaN/inf in the state"
-        elif float(np.abs(d.qvel).max()) > MAX_SPEED:
+        elif speed > MAX_SPEED:
             self.fault = f"simulation diverged: |qvel| > {MAX_SPEED}"
 
     # -- accessors (field frame) --------------------------------------------------------------
@@ -300,6 +329,25 @@ class SoccerWorld:
 
     def goal_in_robot(self) -> tuple[float, float]:
         return self.to_robot(*self.goal_center)
+
+    def ready_error(self) -> tuple[float, float]:
+        """(x − READY_X, y) of the ball in the robot frame: how far it is from the ready point."""
+        bx, by = self.ball_in_robot()
+        return bx - READY_X, by
+
+    def ball_ready(self) -> bool:
+        """True when the ball sits in the ready window in front of the chin."""
+        ex, ey = self.ready_error()
+        return abs(ex) <= READY_TOL_X and abs(ey) <= READY_TOL_Y
+
+    def goal_heading(self) -> float:
+        """Direction (rad, field frame) from the ball to the opponent goal center."""
+        b = self.data.xpos[self.ball_id]
+        return math.atan2(self.goal_center[1] - b[1], self.goal_center[0] - b[0])
+
+    def heading_error_to_goal(self) -> float:
+        """Goal direction (from the ball) minus the robot heading, wrapped to (−π, π]."""
+        return wrap_angle(self.goal_heading() - self.robot_pose()[2])
 
     def chin_position(self) -> np.ndarray:
         """Field position (3,) of the chin tip site."""

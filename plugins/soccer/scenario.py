@@ -1,0 +1,242 @@
+"""``attack_left``: the paper's task in the MuJoCo soccer world.
+
+The robot stands at the origin facing +x, the ball 0.5 m ahead, the opponent goal to its left
+(mouth centered at (0.5, 1.5) m in the field frame of ``pgrc_plugins.soccer.field``). Each
+experiment draws its own noise from the passed generator: start jitter of robot and ball,
+a friction scale, a servo calibration bias per joint and per-tick servo noise, so two repeats
+differ and one seed always gives the same trace.
+
+Importing this module does not import mujoco: ``world`` (which does) is imported when the first
+experiment builds its world, so plugin discovery stays cheap.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING, Any, Sequence
+
+import numpy as np
+
+from pgrc.errors import ConfigError
+from pgrc.world import Behavior, Frames, GroupParams, Phase, Scenario, Trace
+
+from .field import SceneOptions, scene_xml
+from .gait import default_gait
+from .robot import JOINT_NAMES
+
+if TYPE_CHECKING:
+    from .world import SoccerWorld
+
+#: Options (constructor keywords) with their defaults.
+DEFAULT_OPTIONS: dict[str, float] = {
+    "ball_distance": 0.5,  # m ahead of the robot
+    "robot_jitter": 0.01,  # σ (m) of the robot's start x, y
+    "heading_jitter": 0.03,  # σ (rad) of its start heading
+    "ball_jitter": 0.02,  # σ (m) of the ball's start x, y
+    "friction_noise": 0.1,  # friction scale drawn uniformly in [1 − a, 1 + a]
+    "servo_bias": 0.01,  # σ (rad) of each servo's calibration error, per experiment
+    "servo_noise": 0.005,  # σ (rad) of each servo's target noise, per tick
+    "settle": 0.2,  # s of standing before the first behavior starts
+}
+
+
+class AttackLeft(Scenario):
+    """Robot at the origin facing +x, ball 0.5 m ahead, opponent goal to the left (paper §5)."""
+
+    name = "attack_left"
+    world = "soccer"
+    doc = "AIBO-like attacker, ball 50 cm ahead, goal to its left (MuJoCo)"
+
+    def __init__(self, **options: Any) -> None:
+        unknown = sorted(set(options) - set(DEFAULT_OPTIONS))
+        if unknown:
+            raise ConfigError(
+                f"scenario attack_left: unknown option(s) {unknown}; known: {', '.join(DEFAULT_OPTIONS)}"
+            )
+        merged = {**DEFAULT_OPTIONS, **options}
+        for key, value in merged.items():
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ConfigError(f"scenario attack_left: {key}={value!r} must be a finite number ≥ 0")
+        super().__init__(**merged)
+        self.scene = SceneOptions()
+        self._world: "SoccerWorld | None" = None
+
+    # -- pickling: the world (MjModel/MjData) is rebuilt in the receiving process --------------
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_world"] = None
+        return state
+
+    def world_instance(self) -> "SoccerWorld":
+        """This scenario's world, built on first use (the compiled model is cached per process)."""
+        if self._world is None:
+            from .world import SoccerWorld
+
+            self._world = SoccerWorld(self.scene)
+        return self._world
+
+    def scene_xml(self) -> str:
+        return scene_xml(self.scene)
+
+    # -- one experiment -----------------------------------------------------------------------
+
+    def reset_world(self, params: GroupParams, rng: np.random.Generator) -> "SoccerWorld":
+        """Draw this experiment's noise from ``rng`` and put the world at the start."""
+        o = self.options
+        world = self.world_instance()
+        gait = dict(default_gait())
+        gait.update(params.get("gait", {}))
+        start = (
+            rng.normal(0.0, o["robot_jitter"]),
+            rng.normal(0.0, o["robot_jitter"]),
+            rng.normal(0.0, o["heading_jitter"]),
+        )
+        ball = (o["ball_distance"] + rng.normal(0.0, o["ball_jitter"]), rng.normal(0.0, o["ball_jitter"]))
+        friction = 1.0 + rng.uniform(-o["friction_noise"], o["friction_noise"])
+        bias = rng.normal(0.0, o["servo_bias"], size=len(JOINT_NAMES))
+        world.reset(
+            gait=gait,
+            robot_pose=start,
+            ball_xy=ball,
+            friction_scale=friction,
+            servo_bias=bias,
+            servo_noise=o["servo_noise"],
+            rng=rng,
+            settle=o["settle"],
+        )
+        return world
+
+    def run(
+        self,
+        chain: Sequence[Behavior],
+        params: GroupParams,
+        rng: np.random.Generator,
+        record: bool = False,
+    ) -> Trace:
+        wall = time.perf_counter()
+        behaviors = [b() if isinstance(b, type) else b for b in chain]
+        phases = [Phase(behavior=b.name, role=b.role) for b in behaviors]
+        noise_rng, behavior_rng = rng.spawn(2)
+        try:
+            world = self.reset_world(params, noise_rng)
+        except ValueError as exc:  # a non-finite gait parameter
+            return Trace(phases=phases, status="failed", error=f"attack_left: {exc}")
+        recorder = FrameRecorder(world) if record else None
+        status, error = "ok", ""
+        for behavior, phase in zip(behaviors, phases):
+            self._run_phase(world, behavior, phase, params, behavior_rng, recorder)
+            if phase.outcome == "failed":
+                status, error = "failed", f"{behavior.name}: {world.fault}"
+            if phase.outcome != "done":
+                break
+        data = {
+            "wall_time": time.perf_counter() - wall,
+            "ball_final": world.ball_position().tolist(),
+            "robot_final": list(world.robot_pose()),
+            "summary": summary(phases, world.fallen),
+        }
+        return Trace(
+            phases=phases,
+            sim_time=world.time,
+            status=status,
+            error=error,
+            data=data,
+            frames=recorder.frames() if recorder else None,
+        )
+
+    def _run_phase(
+        self,
+        world: "SoccerWorld",
+        behavior: Behavior,
+        phase: Phase,
+        params: GroupParams,
+        rng: np.random.Generator,
+        recorder: "FrameRecorder | None",
+    ) -> None:
+        """Start the behavior, tick until done / timeout / fall / fault; fill ``phase``."""
+        phase.start_time = world.time
+        world.reset_stats()
+        ball_start = world.ball_position()
+        behavior.start(world, {g: params[g] for g in behavior.groups if g in params}, rng)
+        deadline = world.time + behavior.timeout
+        outcome = "timeout"
+        while world.time < deadline - 1e-9:
+            if behavior.done(world):
+                outcome = "done"
+                break
+            behavior.act(world, rng)
+            world.tick()
+            if recorder is not None:
+                recorder.add()
+            if world.fault:
+                outcome = "failed"
+                break
+            if world.fallen:
+                outcome = "fell"
+                break
+        else:
+            if behavior.done(world):
+                outcome = "done"
+        phase.end_time = world.time
+        phase.outcome = outcome
+        phase.data = phase_measurements(world, ball_start, behavior.timeout)
+
+
+def summary(phases: list[Phase], fell: bool) -> dict[str, Any]:
+    """JSON scalars for the experiment's record: each phase's outcome and duration, and the fall."""
+    out: dict[str, Any] = {"fell": bool(fell)}
+    for p in phases:
+        out[f"{p.role}_outcome"] = p.outcome
+        if p.outcome != "skipped":
+            out[f"{p.role}_time"] = round(p.end_time - p.start_time, 4)
+    return out
+
+
+def phase_measurements(world: "SoccerWorld", ball_start: np.ndarray, timeout: float) -> dict[str, Any]:
+    """What a phase leaves for the fitness terms (all plain floats/lists, JSON-friendly)."""
+    roll_std, pitch_std = world.stats.std()
+    ex, ey = world.ready_error()
+    ball = world.ball_position()
+    return {
+        "timeout": timeout,
+        "ball_in_robot": list(world.ball_in_robot()),
+        "ready_error": [ex, ey],
+        "ready_distance": math.hypot(ex, ey),
+        "heading_error_to_goal": world.heading_error_to_goal(),
+        "robot_pose": list(world.robot_pose()),
+        "ball": ball.tolist(),
+        "ball_moved": float(np.hypot(*(ball[:2] - ball_start[:2]))),
+        "roll_std": roll_std,
+        "pitch_std": pitch_std,
+        "min_trunk_height": world.stats.min_height if world.stats.n else world.trunk_height(),
+        "fell": world.fallen,
+    }
+
+
+class FrameRecorder:
+    """Every body's pose and the ball's position at every control tick, as ``Frames``."""
+
+    def __init__(self, world: "SoccerWorld") -> None:
+        self.world = world
+        self.time: list[float] = []
+        self.xpos: list[np.ndarray] = []
+        self.xquat: list[np.ndarray] = []
+        self.add()
+
+    def add(self) -> None:
+        d = self.world.data
+        self.time.append(float(d.time))
+        self.xpos.append(d.xpos.copy())
+        self.xquat.append(d.xquat.copy())
+
+    def frames(self) -> Frames:
+        xpos = np.array(self.xpos)
+        return Frames(
+            time=np.array(self.time),
+            body_names=list(self.world.body_names),
+            xpos=xpos,
+            xquat=np.array(self.xquat),
+            extra={"ball": xpos[:, self.world.ball_id, :].copy()},
+        )
