@@ -129,6 +129,7 @@ class AttackLeft(Scenario):
             self._run_phase(world, behavior, phase, params, behavior_rng, recorder)
             if phase.outcome == "failed":
                 status, error = "failed", f"{behavior.name}: {world.fault}"
+                self._world = None  # a diverged world may be corrupt: the next experiment rebuilds it
             if phase.outcome != "done":
                 break
         data = {

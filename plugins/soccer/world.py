@@ -45,6 +45,11 @@ READY_X = 0.20  # m ahead of the trunk center (front paws reach ≈ 0.155 m + pa
 READY_TOL_X = 0.04
 READY_TOL_Y = 0.03
 
+#: mjtWarning names by index (mjWARN_INERTIA, ..., mjWARN_BADCTRL).
+WARNING_NAMES = tuple(
+    name for name, _ in sorted(mujoco.mjtWarning.__members__.items(), key=lambda kv: int(kv[1])) if name != "mjNWARNING"
+)
+
 _MODELS: dict[SceneOptions, mujoco.MjModel] = {}  # the per-process model cache
 
 
@@ -286,8 +291,8 @@ class SoccerWorld:
         d = self.data
         self._ticks += 1
         if d.warning.number.any():
-            names = [w.name for w in mujoco.mjtWarning if w.value < len(d.warning) and d.warning[w.value].number]
-            self.fault = "MuJoCo warning: " + ", ".join(names)
+            counts = d.warning.number
+            self.fault = "MuJoCo warning: " + ", ".join(n for n, c in zip(WARNING_NAMES, counts) if c)
             return
         if self._ticks % 4:
             return
