@@ -96,6 +96,12 @@ class Group:
 # -- reading -------------------------------------------------------------------------------------
 
 
+def unfinished_run_dirs(dirs: Sequence[str | Path]) -> list[Path]:
+    """Hydra job directories (with ``.hydra/``) below ``dirs`` that have no results.json: failed jobs."""
+    return sorted(p.parent for d in map(Path, dirs) if d.is_dir() for p in d.rglob(".hydra")
+                  if not (p.parent / "results.json").is_file())
+
+
 def find_run_dirs(dirs: Sequence[str | Path]) -> list[Path]:
     """Run directories in ``dirs``: each one itself, or every directory below it with a results.json."""
     found: list[Path] = []
@@ -268,7 +274,10 @@ def compare(dirs: Sequence[str | Path], target: float | None = None, output: str
     out = Path(output) if output is not None else (Path(dirs[0]) if len(dirs) == 1 else Path.cwd()) / "compare.png"
     plot(groups, target, out, title=", ".join(str(d) for d in dirs)[-80:])
     console.print(f"{len(runs)} runs, {len(groups)} configurations; learning curves: {out}")
-    return {"target": target, "configurations": rows, "plot": str(out)}
+    unfinished = unfinished_run_dirs(dirs)
+    if unfinished:
+        console.print(f"not compared, no results.json (failed or unfinished): {', '.join(map(str, unfinished))}")
+    return {"target": target, "configurations": rows, "plot": str(out), "unfinished": [str(p) for p in unfinished]}
 
 
 def main(argv: Sequence[str] | None = None) -> None:

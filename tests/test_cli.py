@@ -249,3 +249,26 @@ def test_compare_refuses_a_missing_or_empty_directory(make, tmp_path):
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode != 0 and "Traceback" not in proc.stderr
     assert len(lines) == 1 and str(target) in lines[0]
+
+
+def test_compare_names_jobs_that_left_no_results(basic_sweep, tmp_path):
+    sweep = tmp_path / "sweep"
+    shutil.copytree(basic_sweep, sweep)
+    failed = next(sweep.rglob("results.json")).parent
+    (failed / "results.json").unlink()
+    proc = run([str(sweep)], tmp_path, script="pgrc-compare")
+    assert proc.returncode == 0, proc.stderr
+    assert "3 runs, 2 configurations" in proc.stdout
+    assert failed.name in proc.stdout.replace("\n", "")
+
+
+def test_plugins_lists_groups_with_bounds_and_refuses_an_unknown_world(tmp_path):
+    table = run(["--world", "synthetic"], tmp_path, script="pgrc-plugins")
+    assert table.returncode == 0, table.stderr
+    assert "period [0.3, 0.8] 0.5" in table.stdout and "fast_approach" in table.stdout
+    data = json.loads(run(["--json"], tmp_path, script="pgrc-plugins").stdout)
+    assert {"pg", "pgrc"} <= {o["name"] for o in data["optimizers"]}
+    assert {"S1", "S2", "S3", "S4", "S5"} <= {s["name"] for s in data["strategies"]}
+    bad = run(["--world", "nowhere"], tmp_path, script="pgrc-plugins")
+    lines = [line for line in bad.stderr.splitlines() if line.strip()]
+    assert bad.returncode != 0 and len(lines) == 1 and "nowhere" in lines[0] and "synthetic" in lines[0]
