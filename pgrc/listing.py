@@ -129,13 +129,14 @@ _COLUMNS = {  # section: [(header, how to show a row)]
 }
 
 
-def print_tables(data: dict[str, Any], console: Any) -> None:
+def print_tables(data: dict[str, Any], console: Any, omit: Sequence[str] = ()) -> None:
     from rich.table import Table
     from rich.text import Text
 
     wrapping = {"doc", "behaviors", "object", "module", "options", "parameters [low, high] init"}
     for section, columns in _COLUMNS.items():
         rows = data[section]
+        columns = [c for c in columns if c[0] not in omit]
         table = Table(title=f"{section.replace('_', ' ')} ({len(rows)})", title_justify="left")
         for header, _ in columns:  # names never wrap; documentation does
             table.add_column(Text(header), overflow="fold", no_wrap=header not in wrapping)
@@ -165,7 +166,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         return
     from rich.console import Console
 
-    print_tables(data, Console())
+    print_tables(data, Console(), omit=["world"] if args.world else [])  # one world: no need to repeat it
 
 
 if __name__ == "__main__":
