@@ -183,6 +183,10 @@ class AttackLeft(Scenario):
         phase.end_time = world.time
         phase.outcome = outcome
         phase.data = phase_measurements(world, ball_start, behavior.timeout)
+        # A behavior may add its own measurements (JSON scalars/lists) with ``measurements(world)``.
+        measurements = getattr(behavior, "measurements", None)
+        if callable(measurements):
+            phase.data.update(measurements(world))
 
 
 def summary(phases: list[Phase], fell: bool) -> dict[str, Any]:
