@@ -16,7 +16,22 @@ seed: 0                   # run seed: every experiment's seed derives from it
 repeats: 2                # experiments per evaluation (paper: 2)
 
 hydra:
+  help:
+    app_name: pgrc
+    header: |
+      pgrc: learn which strategy a robot should use and the parameters of its behaviors at once
+      (PG and PG-RC, Cherubini et al. 2010), layer by layer: walk, ball control, kick.
+
+        pgrc                                   the demo (PG-RC, the paper's five strategies)
+        pgrc experiment=paper algorithm=pg     the paper's protocol with plain PG
+        pgrc -m algorithm=pg,pgrc seed=0,1,2   a multirun; then: pgrc-compare multirun/DATE/TIME
+        pgrc-plugins                           installed behaviors, parameter groups, terms, scenarios
+    footer: |
+      Override any key: pgrc algorithm.eta=2 budget.factor=5 evaluator=process evaluator.workers=2
+      Add a strategy: pgrc '+strategies.S6=[fast_approach,gradual_reach,head_straight_kick]'
+      Show the composed config: pgrc --cfg job
   job:
+    name: pgrc
     chdir: false
   run:
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
