@@ -63,7 +63,7 @@ class FastApproach(Behavior):
 
     def act(self, world, rng: np.random.Generator) -> None:
         bx, by = world.ball_in_robot()
-        vx, vy = translation_command(*world.ready_error())
+        vx, vy = translation_command(bx - world.ready_x, by)
         world.walk(vx, vy, _clip(TURN_GAIN * math.atan2(by, bx)))
         look_at_ball(world, bx, by)
 

@@ -9,7 +9,8 @@ placed so that the opponent goal is to the robot's left, as in the paper's task:
 - the field's long axis is along y: x ∈ [−1.3, 2.3] m, y ∈ [−3.9, 1.5] m, center (0.5, −1.2);
 - the own goal line is y = −3.9 m.
 
-The ball is a hollow 42 mm sphere (≈45 g, inertia 2/3·m·r²) with condim 6 and rolling friction.
+The ball is a hollow 42 mm sphere (≈45 g, inertia 2/3·m·r²) with condim 6 and rolling friction
+0.005 (m): a ball at 2 m/s rolls about 2.9 m on the carpet (measured; DESIGN §3 asks 2–3 m).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ class FieldGeometry:
     ball_radius: float = 0.042
     ball_mass: float = 0.045
     ball_slide_friction: float = 0.5
-    ball_roll_friction: float = 0.0025
+    ball_roll_friction: float = 0.005  # 1 m/s → 0.73 m, 2 m/s → ~2.9 m (0.0025 gave 1.43 m from 1 m/s)
     ball_solref_time: float = 0.006  # ≥ 2 timesteps of 2 ms
 
     @property
@@ -134,6 +135,7 @@ class SceneOptions:
     field: FieldGeometry = field(default_factory=FieldGeometry)
     timestep: float = 0.002
     impratio: float = 10.0
+    tolerance: float = 1e-8  # solver tolerance (MuJoCo's default)
     lines: bool = True  # draw the field lines (visual only)
 
 
@@ -145,18 +147,19 @@ def scene_xml(opts: SceneOptions = SceneOptions()) -> str:
     lines = _lines_xml(f) if opts.lines else ""
     return f"""<mujoco model="pgrc_soccer">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{opts.timestep}" integrator="implicitfast" cone="elliptic" impratio="{opts.impratio}"/>
+  <option timestep="{opts.timestep}" integrator="implicitfast" cone="elliptic" impratio="{opts.impratio}" tolerance="{opts.tolerance}"/>
   <size memory="4M"/>
   <visual>
     <global offwidth="1280" offheight="960"/>
-    <quality shadowsize="4096"/>
+    <quality shadowsize="8192"/>
+    <map znear="0.01" shadowscale="0.5"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
   <default>{robot_defaults_xml(opts.robot)}
   </default>
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.65 0.8" rgb2="0.1 0.12 0.15" width="256" height="256"/>
-    <texture name="carpet" type="2d" builtin="checker" rgb1="0.16 0.52 0.2" rgb2="0.15 0.49 0.19" width="256" height="256"/>
+    <texture name="carpet" type="2d" builtin="checker" rgb1="0.17 0.5 0.21" rgb2="0.165 0.485 0.205" width="256" height="256"/>
     <material name="carpet" texture="carpet" texrepeat="12 18" reflectance="0.0"/>
     <material name="line" rgba="0.97 0.97 0.97 1"/>
     <material name="goal_opp" rgba="0.95 0.85 0.1 1"/>
@@ -168,7 +171,7 @@ def scene_xml(opts: SceneOptions = SceneOptions()) -> str:
     <material name="ball" rgba="1.0 0.45 0.05 1" specular="0.5"/>{robot_materials_xml()}
   </asset>
   <worldbody>
-    <light name="sun" pos="{cx} {cy} 6" dir="0 0 -1" directional="true" diffuse="0.6 0.6 0.6" castshadow="true"/>
+    <light name="sun" pos="{cx} {cy} 6" dir="0 0 -1" directional="true" diffuse="0.6 0.6 0.6" castshadow="false"/>
     <geom name="floor" type="plane" pos="{cx} {cy} 0" size="{floor_half[0]:.3f} {floor_half[1]:.3f} 0.05" material="carpet" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001"/>
 {lines}{_goal_xml(f, 'goal_opp', f.goal_center, -1, 'goal_opp')}{_goal_xml(f, 'goal_own', f.own_goal_center, 1, 'goal_own')}{_walls_xml(f)}{_ball_xml(f, (0.5, 0.0))}{robot_body_xml(opts.robot)}
     <camera name="overview" pos="{cx + 0.2:.3f} -1.6 1.3" xyaxes="1 0 0 0 0.6 0.8" fovy="45"/>

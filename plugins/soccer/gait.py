@@ -198,13 +198,15 @@ class TrotGait:
 
     def command(self, vx: float, vy: float, w: float) -> None:
         """Set the walk command (each clipped to [−1, 1]): per-leg strides s_i (module docstring)."""
-        vx, vy, w = (min(1.0, max(-1.0, float(c))) for c in (vx, vy, w))
+        vx = -1.0 if vx < -1.0 else (1.0 if vx > 1.0 else float(vx))
+        vy = -1.0 if vy < -1.0 else (1.0 if vy > 1.0 else float(vy))
+        w = -1.0 if w < -1.0 else (1.0 if w > 1.0 else float(w))
         L = self.max_stride
-        fx, fy = L * vx, L * LATERAL_STRIDE_SCALE * vy
-        strides = [[fx + w * L * tx, fy + w * L * ty] for tx, ty in self._turn_dir]
-        peak = max(math.hypot(sx, sy) for sx, sy in strides)
-        if peak > L:
-            k = L / peak
+        fx, fy, wl = L * vx, L * LATERAL_STRIDE_SCALE * vy, w * L
+        strides = [[fx + wl * tx, fy + wl * ty] for tx, ty in self._turn_dir]
+        peak2 = max(sx * sx + sy * sy for sx, sy in strides)
+        if peak2 > L * L:
+            k = L / _sqrt(peak2)
             strides = [[sx * k, sy * k] for sx, sy in strides]
         self._stride = strides
         self.cmd = (vx, vy, w)

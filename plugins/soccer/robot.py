@@ -209,7 +209,8 @@ def robot_body_xml(g: RobotGeometry = RobotGeometry(), pos: tuple[float, float, 
       <freejoint name="root"/>
       <geom name="trunk" type="box" pos="0 0 0.012" size="{half_len:.4f} 0.048 0.038" mass="{g.trunk_mass}" material="robot_white"/>
       <geom name="back" type="box" pos="-0.01 0 0.05" size="{half_len - 0.03:.4f} 0.035 0.004" mass="0.001" material="robot_dark" class="visual"/>
-      <site name="imu" pos="0 0 0" size="0.005"/>{_head_xml(g)}{legs}
+      <site name="imu" pos="0 0 0" size="0.005"/>
+      <light name="robot_spot" mode="trackcom" pos="0.4 -0.4 2.0" dir="-0.2 0.2 -1" diffuse="0.3 0.3 0.3" cutoff="35" exponent="1" castshadow="false"/>{_head_xml(g)}{legs}
     </body>"""
 
 

@@ -135,6 +135,7 @@ class SoccerWorld:
         self._high = np.array([joint_range(j)[1] for j in JOINT_NAMES])
         self._max_delta = np.array([joint_speed(j) * CONTROL_DT for j in JOINT_NAMES])
         self._min_delta = -self._max_delta
+        self._head_low, self._head_high = self._low[12:].tolist(), self._high[12:].tolist()
         self._any_held = False
         self._desired = np.zeros(n)  # targets before the speed limit
         self._cmd = np.zeros(n)  # targets after it (what the servos receive, before noise)
@@ -228,7 +229,12 @@ class SoccerWorld:
 
     def set_head(self, tilt1: float, pan: float, tilt2: float) -> None:
         """Head servo targets (rad), clipped to the joint ranges."""
-        self._desired[12:] = np.clip((tilt1, pan, tilt2), self._low[12:], self._high[12:])
+        lo, hi = self._head_low, self._head_high
+        self._desired[12:] = (
+            min(hi[0], max(lo[0], tilt1)),
+            min(hi[1], max(lo[1], pan)),
+            min(hi[2], max(lo[2], tilt2)),
+        )
 
     def set_joint_targets(self, targets: dict[str, float]) -> None:
         """Hold the named joints of ``JOINT_NAMES`` at these angles (rad) until ``release_joints``."""
