@@ -16,7 +16,7 @@ class ProgressSink(Sink):
 
         self.enabled = enabled
         self.console = Console(stderr=True)
-        self.out = Console(file=sys.stdout)
+        self.out = Console(file=sys.stdout, width=None if sys.stdout.isatty() else 110)
         self.progress = None
         self.tasks: dict[str, Any] = {}
         self.best: dict[str, float] = {}
@@ -81,7 +81,7 @@ class ProgressSink(Sink):
             re = s.get("reevaluation")
             fit = f"{re['fitness']:.4f} ± {re['std']:.4f}" if re else "–"
             lf = s.get("learning_fitness")
-            table.add_row(("★ " if name == best else "") + name, " ".join(s["behaviors"]), fit,
+            table.add_row(("★ " if name == best else "") + name, " › ".join(s["behaviors"]), fit,
                           f"{lf:.4f}" if lf is not None else "–", str(s["evaluations"]))
         self.out.print(table)
         if results.get("status") != "ok":
