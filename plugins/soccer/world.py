@@ -12,7 +12,9 @@ opponent goal centered at (0.5, 1.5) m):
   at the given angles (the gait no longer drives them) until ``release_joints()``; every target
   goes through the servo speed limits.
 
-The scenario calls ``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms). ``fallen``
+Accessors read a cache refreshed after every tick (and at reset): a behavior that moves bodies
+itself through ``data`` must call ``mujoco.mj_forward`` and ``refresh()``. The scenario calls
+``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms). ``fallen``
 and ``fault`` tell it when to stop: a fall (trunk center lower than ``FALL_HEIGHT`` or its up axis
 tilted more than 60°) ends the chain; a fault (MuJoCo warning, NaN/inf or absurd velocity) fails
 the experiment.
@@ -186,6 +188,7 @@ class SoccerWorld:
         d.qpos[self.ball_qpos : self.ball_qpos + 7] = (ball_xy[0], ball_xy[1], r, 1, 0, 0, 0)
         d.ctrl[:] = self._cmd
         mujoco.mj_forward(m, d)
+        self.refresh()
         self.fallen, self.fault, self._ticks = False, "", 0
         self.stats = TrunkStats()
         self._settle(settle, ball_xy)
@@ -200,6 +203,7 @@ class SoccerWorld:
         d.qvel[self.ball_qvel : self.ball_qvel + 6] = 0.0
         d.time = 0.0
         mujoco.mj_forward(self.model, d)
+        self.refresh()
         self.stats = TrunkStats()
 
     def reset_stats(self) -> None:
@@ -280,11 +284,18 @@ class SoccerWorld:
         self._noise_row += 1
         return row
 
-    def _observe(self) -> None:
-        """Update the trunk statistics, the fall flag and the fault reason."""
+    def refresh(self) -> None:
+        """Cache the trunk pose and ball position as floats (accessors read them many times a tick)."""
         d = self.data
-        R = d.xmat[self.trunk_id]
-        z = d.xpos[self.trunk_id, 2]
+        self._R = R = d.xmat[self.trunk_id].tolist()
+        x, y, self._z = d.xpos[self.trunk_id].tolist()
+        self._pose = (x, y, math.atan2(R[3], R[0]))
+        self._ball = d.xpos[self.ball_id].tolist()
+
+    def _observe(self) -> None:
+        """Refresh the cache; update the trunk statistics, the fall flag and the fault reason."""
+        self.refresh()
+        R, z = self._R, self._z
         roll = math.atan2(R[7], R[8])
         pitch = -math.asin(max(-1.0, min(1.0, R[6])))
         self.stats.add(roll, pitch, z)
@@ -316,11 +327,11 @@ class SoccerWorld:
 
     def robot_pose(self) -> tuple[float, float, float]:
         """(x, y, heading) of the trunk center; heading = angle of the trunk's x axis from field x."""
-        p, R = self.data.xpos[self.trunk_id], self.data.xmat[self.trunk_id]
-        return float(p[0]), float(p[1]), math.atan2(R[3], R[0])
+        return self._pose
 
     def ball_position(self) -> np.ndarray:
-        return self.data.xpos[self.ball_id].copy()
+        """Ball center (3,) in the field frame."""
+        return np.array(self._ball)
 
     def ball_velocity(self) -> np.ndarray:
         """Linear velocity (3,) of the ball in the field frame."""
@@ -335,7 +346,8 @@ class SoccerWorld:
         return c * dx + s * dy, -s * dx + c * dy
 
     def ball_in_robot(self) -> tuple[float, float]:
-        b = self.data.xpos[self.ball_id]
+        """Ball center (x forward, y left) in the robot frame."""
+        b = self._ball
         return self.to_robot(b[0], b[1])
 
     def goal_in_robot(self) -> tuple[float, float]:
@@ -353,7 +365,7 @@ class SoccerWorld:
 
     def goal_heading(self) -> float:
         """Direction (rad, field frame) from the ball to the opponent goal center."""
-        b = self.data.xpos[self.ball_id]
+        b = self._ball
         return math.atan2(self.goal_center[1] - b[1], self.goal_center[0] - b[0])
 
     def heading_error_to_goal(self) -> float:
@@ -365,7 +377,7 @@ class SoccerWorld:
         return self.data.site_xpos[self.chin_site].copy()
 
     def trunk_height(self) -> float:
-        return float(self.data.xpos[self.trunk_id, 2])
+        return self._z
 
     def joint_angles(self) -> np.ndarray:
         """Measured angles (15,) in the order of ``JOINT_NAMES``."""
