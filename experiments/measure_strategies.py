@@ -1,0 +1,102 @@
+"""Measure the paper's five strategies with the default parameters in the ``attack_left`` scenario.
+
+For each strategy S1..S5 (conf/strategies/paper.yaml) over N seeds: the chain completion rate
+without a fall, the mean f_BC and f_BK, the kick's mean ball travel and progress toward the goal,
+its mean angular error, the kick's peak ball speed, and goals scored. The defaults come from the
+groups' initial values (gait, control, kick).
+
+    python experiments/measure_strategies.py            # 10 seeds
+    python experiments/measure_strategies.py --seeds 20 --first-seed 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+from pgrc.params import ParameterSpace, split_groups
+from pgrc_plugins.behaviors.approach import AligningApproach, FastApproach
+from pgrc_plugins.behaviors.control import GradualReach, RotationalCarry
+from pgrc_plugins.behaviors.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
+from pgrc_plugins.fitness.control import ControlTerm
+from pgrc_plugins.fitness.kick import KickTerm
+from pgrc_plugins.soccer.gait import GAIT_GROUP
+from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
+from pgrc_plugins.soccer.scenario import AttackLeft
+
+STRATEGIES = {
+    "S1": (FastApproach, RotationalCarry, HeadStraightKick),
+    "S2": (FastApproach, RotationalCarry, HeadSpanningKick),
+    "S3": (FastApproach, GradualReach, LateralHeadKick),
+    "S4": (AligningApproach, GradualReach, HeadStraightKick),
+    "S5": (AligningApproach, GradualReach, HeadSpanningKick),
+}
+
+
+def default_params() -> dict[str, dict[str, float]]:
+    space = ParameterSpace.from_groups([GAIT_GROUP, CONTROL_GROUP, KICK_GROUP])
+    return split_groups(space.as_dict(space.init_unit()))
+
+
+def measure(chain, params, seeds, scenario: AttackLeft) -> dict[str, float]:
+    rows = []
+    for seed in seeds:
+        trace = scenario.run(chain, params, np.random.default_rng(seed))
+        kick = trace.phase("kick")
+        complete = all(p.outcome == "done" for p in trace.phases) and trace.status == "ok"
+        k = kick.data if kick is not None and kick.outcome in ("done", "timeout") else {}
+        rows.append(
+            {
+                "complete": complete,
+                "f_BC": ControlTerm().score(trace),
+                "f_BK": KickTerm().score(trace),
+                "travel": k.get("kick_travel", math.nan),
+                "progress": k.get("kick_progress", math.nan),
+                "angle": math.degrees(k.get("kick_angle_error", math.nan)),
+                "peak": k.get("kick_peak_speed", math.nan),
+                "goal": bool(k.get("goal", False)),
+                "sim": trace.sim_time,
+                "outcomes": "/".join(p.outcome[0] for p in trace.phases),
+            }
+        )
+    mean = lambda key: float(np.nanmean([r[key] for r in rows])) if any(not math.isnan(r[key]) for r in rows) else math.nan  # noqa: E731
+    return {
+        "complete": sum(r["complete"] for r in rows) / len(rows),
+        "f_BC": mean("f_BC"),
+        "f_BK": mean("f_BK"),
+        "travel": mean("travel"),
+        "progress": mean("progress"),
+        "angle": mean("angle"),
+        "peak": mean("peak"),
+        "goals": sum(r["goal"] for r in rows),
+        "sim": mean("sim"),
+        "outcomes": " ".join(r["outcomes"] for r in rows),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--outcomes", action="store_true", help="print each seed's phase outcomes (d/t/f/s)")
+    args = ap.parse_args()
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    params, scenario = default_params(), AttackLeft()
+    print(f"{'':4} {'complete':>8} {'f_BC':>6} {'f_BK':>6} {'travel m':>8} {'toward m':>8} {'angle °':>7} {'peak m/s':>8} {'goals':>5} {'sim s':>6}")
+    wall = time.perf_counter()
+    for name, chain in STRATEGIES.items():
+        r = measure(chain, params, seeds, scenario)
+        print(
+            f"{name:4} {r['complete']:8.0%} {r['f_BC']:6.3f} {r['f_BK']:6.3f} {r['travel']:8.2f} {r['progress']:8.2f} "
+            f"{r['angle']:7.1f} {r['peak']:8.2f} {r['goals']:>2}/{args.seeds:<2} {r['sim']:6.2f}"
+        )
+        if args.outcomes:
+            print(f"     {r['outcomes']}")
+    print(f"({args.seeds} seeds from {args.first_seed}; {time.perf_counter() - wall:.1f} s wall)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+"""f_BK, the kick term of the soccer world (paper eq. 2): ball travel toward the goal, direction, goal.
+
+No mujoco import: the term reads the trace's kick phase, ``phase.data`` as filled by the kicks
+(``pgrc_plugins.soccer.kick_motion.BallWatch.summary``): the ball's displacement from the kick's
+start to its end (ball at rest, in the goal, or 3 s after the start).
+"""
+
+from __future__ import annotations
+
+import math
+
+from pgrc.world import FitnessTerm, Trace
+
+PROGRESS_WEIGHT = 0.45
+PRECISION_WEIGHT = 0.25
+GOAL_WEIGHT = 0.30
+PRECISION_TRAVEL = 0.3  # m: travel from which the direction counts fully
+
+
+class KickTerm(FitnessTerm):
+    """f_BK ∈ [0, 1] of the kick phase.
+
+    With b₀ the ball at the kick's start, b₁ at its end, D = |goal center − b₀|, u the unit vector
+    b₀ → goal center, Δ = b₁ − b₀, α the angle between Δ and u, G = 1 if the ball crossed the goal
+    line between the posts:
+
+        progress  p = clip(Δ·u / D, 0, 1)
+        precision a = max(0, cos α) · min(1, |Δ|/0.3)
+        f_BK      = 0.45·p + 0.25·a + 0.30·G,
+
+    and f_BK = 0 if the kick did not run, fell, or the experiment failed.
+    """
+
+    name = "kick"
+    world = "soccer"
+    role = "kick"
+    doc = "f_BK: ball travel toward the goal, angular error of its direction, goal scored"
+
+    def score(self, trace: Trace) -> float:
+        phase = trace.phase("kick")
+        if trace.status != "ok" or phase is None or phase.outcome not in ("done", "timeout"):
+            return 0.0
+        d = phase.data
+        progress = min(1.0, max(0.0, d["kick_progress"] / max(d["kick_goal_distance"], 1e-6)))
+        precision = max(0.0, math.cos(d["kick_angle_error"])) * min(1.0, d["kick_travel"] / PRECISION_TRAVEL)
+        value = PROGRESS_WEIGHT * progress + PRECISION_WEIGHT * precision + GOAL_WEIGHT * float(d["goal"])
+        return min(1.0, max(0.0, value)) if math.isfinite(value) else 0.0
+

@@ -1,0 +1,108 @@
+"""A keyframe kick player and the ball's watch during a kick, on a ``SoccerWorld``.
+
+No mujoco import. A kick is three keyframes of the 7 kick joints (``groups_attack.KICK_JOINTS``:
+tilt1, pan, tilt2, FL_J1, FL_J3, FR_J1, FR_J3) and two hold times: keyframe 1 is commanded at
+t = 0, keyframe 2 at t = hold_1, keyframe 3 at t = hold_1 + hold_2 and held to the end. The world's
+servos move toward each target at their speed limits (J1 4.9, J3 5.3, tilt1 3.2, pan 10.1,
+tilt2 5.8 rad/s), so a keyframe held shorter than its travel time is never reached: that is
+the kick's speed. The back legs (and the front J2) hold the gait's stance.
+
+``BallWatch`` follows the ball from the kick's start: its peak speed and whether it entered the
+goal, and tells when the kick is over — the keyframes played, then ``SETTLE`` seconds, then the
+ball slower than ``REST_SPEED`` or in the goal, or ``ROLL_LIMIT`` seconds after the start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .ballcontrol import ball_in_goal, ball_speed
+from .groups_attack import KICK_JOINTS
+
+SETTLE = 0.3  # s after keyframe 3 is commanded before the ball may be judged at rest
+REST_SPEED = 0.05  # m/s
+ROLL_LIMIT = 3.0  # s after the kick's start: the kick is over whatever the ball does
+
+HEAD_INDEX = (0, 1, 2)  # tilt1, pan, tilt2 in a keyframe row
+LEG_JOINTS = tuple(joint for _, joint in KICK_JOINTS[3:])
+
+
+def keyframes_from(kick: dict[str, float]) -> np.ndarray:
+    """The (3, 7) keyframe array (rad) from the ``kick`` group's ``k{1,2,3}_{joint}`` values."""
+    return np.array([[float(kick[f"k{k}_{suffix}"]) for suffix, _ in KICK_JOINTS] for k in (1, 2, 3)])
+
+
+@dataclass
+class KickPlayer:
+    """Commands keyframe k when its time comes: k1 at 0, k2 at hold_1, k3 at hold_1 + hold_2."""
+
+    keyframes: np.ndarray  # (3, 7) rad
+    hold_1: float
+    hold_2: float
+    stage: int = -1
+
+    @property
+    def duration(self) -> float:
+        """Time at which the last keyframe is commanded (s)."""
+        return self.hold_1 + self.hold_2
+
+    def stage_at(self, elapsed: float) -> int:
+        return 0 if elapsed < self.hold_1 else 1 if elapsed < self.hold_1 + self.hold_2 else 2
+
+    def update(self, world, elapsed: float) -> None:
+        """Command the keyframe of ``elapsed`` if it is not the one already commanded."""
+        k = self.stage_at(elapsed)
+        if k == self.stage:
+            return
+        self.stage = k
+        row = self.keyframes[k]
+        world.set_head(float(row[0]), float(row[1]), float(row[2]))
+        world.set_joint_targets({joint: float(q) for joint, q in zip(LEG_JOINTS, row[3:])})
+
+
+@dataclass
+class BallWatch:
+    """The ball during a kick: start position, peak speed, goal; when the kick is over."""
+
+    start: np.ndarray  # ball (x, y, z) at the kick's start
+    t0: float
+    peak_speed: float = 0.0
+    goal: bool = False
+    goal_time: float | None = None
+
+    def update(self, world) -> None:
+        s = ball_speed(world)
+        if s > self.peak_speed:
+            self.peak_speed = s
+        if not self.goal and ball_in_goal(world):
+            self.goal, self.goal_time = True, world.time - self.t0
+
+    def over(self, world, motion_duration: float) -> bool:
+        elapsed = world.time - self.t0
+        if self.goal or elapsed >= ROLL_LIMIT:
+            return True
+        return elapsed >= motion_duration + SETTLE and ball_speed(world) < REST_SPEED
+
+    def summary(self, world) -> dict:
+        """JSON scalars for ``Phase.data``: the ball's start, end, travel, direction and goal."""
+        end = world.ball_position()
+        dx, dy = float(end[0] - self.start[0]), float(end[1] - self.start[1])
+        gx, gy = world.goal_center
+        to_goal = math.atan2(gy - self.start[1], gx - self.start[0])
+        travel = math.hypot(dx, dy)
+        direction = math.atan2(dy, dx) if travel > 1e-6 else to_goal + math.pi
+        err = (direction - to_goal + math.pi) % (2 * math.pi) - math.pi
+        return {
+            "kick_ball_start": [float(v) for v in self.start[:2]],
+            "kick_ball_end": [float(v) for v in end[:2]],
+            "kick_travel": travel,
+            "kick_progress": dx * math.cos(to_goal) + dy * math.sin(to_goal),
+            "kick_goal_distance": math.hypot(gx - self.start[0], gy - self.start[1]),
+            "kick_angle_error": abs(err),
+            "kick_peak_speed": self.peak_speed,
+            "kick_end_speed": ball_speed(world),
+            "goal": self.goal,
+        }
