@@ -203,3 +203,15 @@ def test_plugins_register_the_soccer_world():
     assert "attack_left" in registry.scenarios.names()
     assert "approach" in registry.terms.names("soccer")
     assert "gait" in registry.groups.names("soccer")
+
+
+def test_servo_targets_move_no_faster_than_the_speed_limits(world):
+    world.reset(gait=default_gait())  # no servo noise or bias by default
+    before = world.data.ctrl.copy()
+    world.set_joint_targets({"pan": 1.5, "FL_J1": 2.0, "tilt1": -1.2})
+    world.tick()
+    step = np.abs(world.data.ctrl - before)
+    index = {name: i for i, name in enumerate(JOINT_NAMES)}
+    assert step[index["pan"]] == pytest.approx(10.1 * 0.008)
+    assert step[index["FL_J1"]] == pytest.approx(4.9 * 0.008)
+    assert step[index["tilt1"]] == pytest.approx(3.2 * 0.008)
