@@ -215,3 +215,14 @@ def test_servo_targets_move_no_faster_than_the_speed_limits(world):
     assert step[index["pan"]] == pytest.approx(10.1 * 0.008)
     assert step[index["FL_J1"]] == pytest.approx(4.9 * 0.008)
     assert step[index["tilt1"]] == pytest.approx(3.2 * 0.008)
+
+
+def test_plugin_modules_import_without_mujoco():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, pgrc_plugins.soccer.plugin, pgrc_plugins.behaviors.approach, pgrc_plugins.fitness.approach; "
+        "assert 'mujoco' not in sys.modules, 'plugin discovery imported mujoco'"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
