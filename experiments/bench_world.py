@@ -115,6 +115,7 @@ def main() -> None:
     print(f"ratio full / fixed controls               {full / fixed:9.2f}   (target ≥ 0.7)")
     print(f"ratio full / replayed walk (controller)   {full / replay:9.2f}")
     print(f"real-time factor, one core                {rtf:9.1f} ×   (target ≥ 60)")
+    print(f"load average before the worker runs     {os.getloadavg()[0]:9.2f}   (2 workers need 2 idle cores)")
     e1 = evaluations_per_second(1, 4 * args.experiments)
     e2 = evaluations_per_second(2, 4 * args.experiments)
     print(f"evaluations/s, 1 worker                   {e1:9.2f}")

@@ -76,7 +76,7 @@ LATERAL_STRIDE_SCALE = 0.7  # k_y
 
 @dataclass(frozen=True)
 class LegKinematics:
-    """Constant arrays of the four legs, for vectorized IK/FK in the trunk frame."""
+    """Constant geometry of the four legs: arrays for the vectorized FK, floats for the per-leg IK."""
 
     shoulder: np.ndarray  # (4, 3) joint positions in the trunk frame
     sign: np.ndarray  # (4, 3) mirror (s_x, s_y, 1): canonical = sign·(p − shoulder)

@@ -52,12 +52,12 @@ class AttackLeft(Scenario):
         unknown = sorted(set(options) - set(DEFAULT_OPTIONS))
         if unknown:
             raise ConfigError(
-                f"scenario attack_left: unknown option(s) {unknown}; known: {', '.join(DEFAULT_OPTIONS)}"
+                f"scenario.options.{unknown[0]}: unknown option of attack_left; known: {', '.join(DEFAULT_OPTIONS)}"
             )
         merged = {**DEFAULT_OPTIONS, **options}
         for key, value in merged.items():
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ConfigError(f"scenario attack_left: {key}={value!r} must be a finite number ≥ 0")
+                raise ConfigError(f"scenario.options.{key}={value!r}: must be a finite number ≥ 0")
         super().__init__(**merged)
         self.scene = SceneOptions()
         self._world: "SoccerWorld | None" = None
