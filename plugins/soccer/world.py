@@ -166,6 +166,8 @@ class SoccerWorld:
         rolling friction); ``servo_bias`` (15,) is added to every servo target; ``servo_noise`` is
         the σ (rad) of fresh Gaussian noise per tick, drawn from ``rng``.
         """
+        if servo_noise > 0 and rng is None:
+            raise ValueError("SoccerWorld.reset: servo_noise > 0 needs an rng to draw it from")
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         self._apply_friction(friction_scale)
