@@ -85,7 +85,7 @@ class RunConfig:
     faults: FaultConfig = field(default_factory=FaultConfig)
     seed: int = 0  # run seed: every experiment's seed derives from it
     repeats: int = 2  # experiments per evaluation (paper 2)
-    layers: Optional[list[int]] = None  # which layers to learn (1-based); None = all
+    layers: Optional[list[int]] = None  # which layers learn (1-based); None = all, [] = none (start points only)
     # parameters appended to a group that no behavior reads (paper: the 24th kick parameter)
     extra_parameters: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     plugins: list[str] = field(default_factory=list)  # extra plugin modules to import and register

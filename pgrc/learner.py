@@ -82,6 +82,9 @@ class Learner:
                     raise ConfigError(f"strategies.{name}: {exc}") from None
         groups_of = {b: tuple(c.groups) for b, c in self.behavior_cls.items()}
         self.layers = plan_layers(self.strategies, groups_of)
+        for layer in cfg.layers or []:
+            if not 1 <= layer <= len(self.layers):
+                raise ConfigError(f"layers: {layer} is not a layer of these strategies; valid: 1..{len(self.layers)}")
         groups = self._groups(space_groups(self.strategies, groups_of))
         self.space = ParameterSpace.from_groups(groups, cfg.algorithm.eps)
         self.layer_terms = {lp.layer: self._terms_for(lp.layer) for lp in self.layers}
@@ -145,7 +148,7 @@ class Learner:
 
     def _mask(self, plan: SessionPlan) -> np.ndarray:
         """The parameters a session learns: its groups, if its layer is learned at all."""
-        if self.cfg.layers and plan.layer not in self.cfg.layers:
+        if self.cfg.layers is not None and plan.layer not in self.cfg.layers:
             return np.zeros(len(self.space), bool)
         return np.array([n.split(".", 1)[0] in plan.learn_groups for n in self.space.names])
 
