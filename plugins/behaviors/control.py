@@ -9,7 +9,8 @@ lowered chin) with a translation ∝ the ball's offset from it:
 
 and both leave the ball there with the head down, the pose every kick starts from. They differ
 in the rotation and in when they are done (see the classes). Each reports the chin gap statistics
-of ``PossessionMonitor`` in ``Phase.data`` (``chin_gap_mean``, ``chin_gap_max``, ``ball_lost``).
+of ``PossessionMonitor`` in ``Phase.data`` (``chin_gap_mean``, ``chin_gap_max``, ``ball_lost``),
+counted from the moment the chin is down (HEAD_DOWN_TIME after it was commanded).
 
 No mujoco import here: behaviors talk to the world object they receive.
 """
@@ -86,13 +87,13 @@ class RotationalCarry(_Control):
     doc = "B3: trap the ball under the chin and turn toward the goal with it"
 
     def act(self, world, rng: np.random.Generator) -> None:
-        self.monitor.add(world)
         self.lower_chin(world)
         bx, by = world.ball_in_robot()
         vx, vy = self.trap_translation(bx, by)
         if world.time - self.t0 < HEAD_DOWN_TIME:
             world.walk(vx, vy, 0.0)
             return
+        self.monitor.add(world)
         w = clip(self.rotation_gain * world.heading_error_to_goal(), self.turn_rate)
         world.walk(vx, vy - PIVOT_RATIO * w, w)
 
@@ -128,7 +129,6 @@ class GradualReach(_Control):
         self.chin_since: float | None = None
 
     def act(self, world, rng: np.random.Generator) -> None:
-        self.monitor.add(world)
         bx, by = world.ball_in_robot()
         vx, vy = self.trap_translation(bx, by)
         w = clip(self.rotation_gain * math.atan2(by, bx), self.turn_rate)
@@ -137,6 +137,8 @@ class GradualReach(_Control):
             self.chin_since = world.time
         if self.chin_since is not None:
             self.lower_chin(world)
+            if world.time - self.chin_since >= HEAD_DOWN_TIME:
+                self.monitor.add(world)
 
     def done(self, world) -> bool:
         if self.chin_since is None or world.time - self.chin_since < HEAD_DOWN_TIME:

@@ -7,9 +7,9 @@ tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
 
 - B5 ``head_straight_kick``: P zeroes the pan column (pan held at 0), O = 0;
 - B6 ``head_spanning_kick``: P = identity, O sweeps the pan from −SPAN to +SPAN around the
-  keyframes' pan (k1 − SPAN, k2 and k3 + SPAN): the head swings across as it dives;
-- B7 ``lateral_head_kick``: P = identity, O turns the head to the right at k1 and sweeps it to the
-  left at k2 (LATERAL_OFFSET), hitting the ball toward the robot's left, where the goal is when
+  keyframes' pan (k1 − SPAN, k2 and k3 + SPAN, SPAN = 20°): the head swings across as it dives;
+- B7 ``lateral_head_kick``: P = identity, O lowers the head, turns it to the right at k1 and sweeps
+  it to the left at k2 (LATERAL_OFFSET), hitting the ball toward the robot's left, where the goal is when
   the robot has not turned (S3 = B1 B4 B7).
 
 So the same Θ_BK serves three kicks, as in the paper, and the pan parameters are irrelevant to
@@ -31,14 +31,15 @@ from pgrc.world import Behavior
 from ..soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
 
 _D = math.radians
-SPAN = _D(50.0)  # B6's pan sweep amplitude (rad)
+SPAN = _D(20.0)  # B6's pan sweep amplitude (rad)
 SPAN_OFFSET = np.array([[0.0, -SPAN, 0, 0, 0, 0, 0], [0.0, SPAN, 0, 0, 0, 0, 0], [0.0, SPAN, 0, 0, 0, 0, 0]])
-#: B7's fixed offsets (rad): head right (pan −70°) and low at k1, swept left (+60°) at k2.
+#: B7's fixed offsets (rad): neck 40° lower and nose 20° down throughout, head turned right
+#: (pan −60°) at k1 and swept left (+40°) at k2 and k3 (a grid search on S3's control end states).
 LATERAL_OFFSET = np.array(
     [
-        [0.0, _D(-70.0), 0, 0, 0, 0, 0],
-        [0.0, _D(60.0), 0, 0, 0, 0, 0],
-        [0.0, _D(60.0), 0, 0, 0, 0, 0],
+        [_D(-40.0), _D(-60.0), _D(-20.0), 0, 0, 0, 0],
+        [_D(-40.0), _D(40.0), _D(-20.0), 0, 0, 0, 0],
+        [_D(-40.0), _D(40.0), _D(-20.0), 0, 0, 0, 0],
     ]
 )
 
@@ -86,7 +87,7 @@ class HeadStraightKick(_HeadKick):
 
 
 class HeadSpanningKick(_HeadKick):
-    """B6: dive with a pan sweep, K' = K + SPAN_OFFSET (pan −50° → +50° around K's pan)."""
+    """B6: dive with a pan sweep, K' = K + SPAN_OFFSET (pan −20° → +20° around K's pan)."""
 
     name = "head_spanning_kick"
     doc = "B6: dive with a pan sweep: stronger, less precise"

@@ -63,13 +63,15 @@ _KICK_BOUNDS_DEG = {
     "fr_j3": (0.0, 120.0),
 }
 
-#: Hand-tuned keyframes (deg): k1 wind-up, k2 strike, k3 follow-through; left and right legs equal.
+#: Start keyframes (deg): k1 crouch back (front paws forward, knees bent), k2 strike (neck down, front
+#: legs swing back: the body lunges), k3 follow-through; left and right legs equal. Found by a
+#: (1+1) local search on f_BK of B5 from S1/S4 control end states (see the module docstring).
 KICK_DEFAULTS_DEG = {
-    1: {"tilt1": -49.0, "pan": 0.0, "tilt2": 8.0, "fl_j1": -39.0, "fl_j3": 50.0, "fr_j1": -39.0, "fr_j3": 50.0},
-    2: {"tilt1": -33.0, "pan": 0.0, "tilt2": -11.0, "fl_j1": 32.0, "fl_j3": 106.0, "fr_j1": 32.0, "fr_j3": 106.0},
-    3: {"tilt1": -52.0, "pan": 0.0, "tilt2": 39.0, "fl_j1": -80.0, "fl_j3": 8.0, "fr_j1": -80.0, "fr_j3": 8.0},
+    1: {"tilt1": -18.7, "pan": -8.5, "tilt2": 32.5, "fl_j1": -87.1, "fl_j3": 110.3, "fr_j1": -87.1, "fr_j3": 110.3},
+    2: {"tilt1": -52.2, "pan": -56.9, "tilt2": -7.4, "fl_j1": 60.0, "fl_j3": 39.9, "fr_j1": 60.0, "fr_j3": 39.9},
+    3: {"tilt1": -5.9, "pan": 24.6, "tilt2": 30.9, "fl_j1": -58.4, "fl_j3": 45.0, "fr_j1": -58.4, "fr_j3": 45.0},
 }
-KICK_TIMING_DEFAULTS = {"hold_1": 0.52, "hold_2": 0.55}  # s
+KICK_TIMING_DEFAULTS = {"hold_1": 0.263, "hold_2": 0.05}  # s
 _TIMING_BOUNDS = (0.05, 0.8)
 
 _JOINT_DOC = {

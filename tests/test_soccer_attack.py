@@ -1,0 +1,108 @@
+"""Ball control, head kicks and the full attacker task in the real MuJoCo soccer world."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pgrc.params import ParameterSpace, split_groups
+from pgrc.world import Phase, Trace
+from pgrc_plugins.behaviors.approach import AligningApproach, FastApproach
+from pgrc_plugins.behaviors.control import HEAD_DOWN_TIME, GradualReach, RotationalCarry
+from pgrc_plugins.behaviors.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
+from pgrc_plugins.fitness.control import ControlTerm
+from pgrc_plugins.fitness.kick import KickTerm
+from pgrc_plugins.soccer.ballcontrol import TRAP_X
+from pgrc_plugins.soccer.gait import GAIT_GROUP
+from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
+from pgrc_plugins.soccer.scenario import AttackLeft
+
+STRATEGIES = {
+    "S1": (FastApproach, RotationalCarry, HeadStraightKick),
+    "S2": (FastApproach, RotationalCarry, HeadSpanningKick),
+    "S3": (FastApproach, GradualReach, LateralHeadKick),
+    "S4": (AligningApproach, GradualReach, HeadStraightKick),
+    "S5": (AligningApproach, GradualReach, HeadSpanningKick),
+}
+
+
+@pytest.fixture(scope="module")
+def params():
+    space = ParameterSpace.from_groups([GAIT_GROUP, CONTROL_GROUP, KICK_GROUP])
+    return split_groups(space.as_dict(space.init_unit()))
+
+
+@pytest.fixture(scope="module")
+def ball_at_chin():
+    """The robot right behind the ball: the ball starts at the trap point."""
+    return AttackLeft(ball_distance=TRAP_X, ball_jitter=0.005)
+
+
+def test_groups_have_the_papers_sizes():
+    assert len(CONTROL_GROUP.parameters) == 4
+    assert len(KICK_GROUP.parameters) == 23
+
+
+def test_chin_trap_holds_the_ball_through_a_turn(params, ball_at_chin):
+    trace = ball_at_chin.run([RotationalCarry], params, np.random.default_rng(3))
+    phase = trace.phase("control")
+    assert phase.outcome == "done"
+    turned = abs(phase.data["robot_pose"][2])
+    assert turned > math.radians(45)
+    assert phase.data["chin_gap_max"] < 0.04  # m, from the moment the chin is down
+    assert not phase.data["ball_lost"]
+    assert phase.end_time - phase.start_time > HEAD_DOWN_TIME
+
+
+@pytest.mark.parametrize("kick", [HeadStraightKick, HeadSpanningKick, LateralHeadKick])
+def test_each_kick_moves_the_ball(params, ball_at_chin, kick):
+    trace = ball_at_chin.run([GradualReach, kick], params, np.random.default_rng(5))
+    control, phase = trace.phases
+    assert control.outcome == "done"
+    assert phase.outcome == "done"
+    assert phase.data["kick_travel"] > 0.05  # m
+    assert 0.0 <= KickTerm().score(trace) <= 1.0
+
+
+def test_straight_kick_goes_forward_and_lateral_kick_goes_left(params, ball_at_chin):
+    rng = np.random.default_rng
+    straight = ball_at_chin.run([GradualReach, HeadStraightKick], params, rng(7)).phase("kick").data
+    lateral = ball_at_chin.run([GradualReach, LateralHeadKick], params, rng(7)).phase("kick").data
+    sx, sy = np.subtract(straight["kick_ball_end"], straight["kick_ball_start"])
+    lx, ly = np.subtract(lateral["kick_ball_end"], lateral["kick_ball_start"])
+    assert sx > abs(sy)  # the robot faces +x: a straight kick goes ahead
+    assert ly > abs(lx)  # a lateral kick goes to the robot's left
+
+
+class _QuickCarry(RotationalCarry):
+    """B3 with no time to turn: it must time out."""
+
+    timeout = 0.3
+
+
+def test_a_chain_whose_control_times_out_ends_with_the_kick_skipped_and_scored_0(params):
+    trace = AttackLeft().run([FastApproach, _QuickCarry, HeadStraightKick], params, np.random.default_rng(1))
+    assert [p.outcome for p in trace.phases] == ["done", "timeout", "skipped"]
+    assert trace.status == "ok"
+    assert KickTerm().score(trace) == 0.0
+    assert 0.0 <= ControlTerm().score(trace) <= 0.5  # a timed-out control is scored at most half
+
+
+def test_terms_are_0_when_their_phase_did_not_run():
+    trace = Trace(phases=[Phase("fast_approach", "approach", outcome="fell")])
+    assert ControlTerm().score(trace) == 0.0
+    assert KickTerm().score(trace) == 0.0
+
+
+@pytest.mark.parametrize("name", sorted(STRATEGIES))
+def test_each_strategy_runs_to_the_end_with_terms_in_0_1(params, name):
+    trace = AttackLeft().run(STRATEGIES[name], params, np.random.default_rng(11))
+    assert trace.status == "ok"
+    assert [p.outcome for p in trace.phases] == ["done", "done", "done"]
+    for term in (ControlTerm(), KickTerm()):
+        assert 0.0 <= term.score(trace) <= 1.0
+    kick = trace.phase("kick")
+    assert kick.end_time - kick.start_time <= 3.0 + 1e-6  # kick + roll
+    assert trace.phase("control").end_time - trace.phase("control").start_time <= 4.0 + 1e-6
