@@ -136,7 +136,7 @@ def test_contiguity_adopts_the_better_point_of_a_near_session(tmp_path, registry
     b.optimizer.set_center(off)
     b.center_fitness = learner._evaluate([(b, off, "center", 0)])[0]["fitness"]
     clusters = learner._contiguity([a, b])
-    assert clusters["B"] if False else clusters[b.plan.id] == [a.plan.id]
+    assert clusters[b.plan.id] == [a.plan.id]
     assert np.allclose(b.optimizer.x, opt_b)  # B continues from A's point
     assert b.used == 2  # its own center + one contiguity trial, on its own budget
 
