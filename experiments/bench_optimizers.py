@@ -21,14 +21,9 @@ from pgrc.api import run
 from pgrc.config import AlgorithmConfig, FinalConfig, RunConfig
 from pgrc.journal import read_jsonl
 from pgrc.plugins import load_registry
+from pgrc.presets import strategies
 
-PAPER = {
-    "S1": ["fast_approach", "rotational_carry", "head_straight_kick"],
-    "S2": ["fast_approach", "rotational_carry", "head_spanning_kick"],
-    "S3": ["fast_approach", "gradual_reach", "lateral_head_kick"],
-    "S4": ["aligning_approach", "gradual_reach", "head_straight_kick"],
-    "S5": ["aligning_approach", "gradual_reach", "head_spanning_kick"],
-}
+PAPER = strategies("paper")  # conf/strategies/paper.yaml: S1..S5
 UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
 PAPER_RC = dict(relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75)
 VARIANTS = {

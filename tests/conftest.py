@@ -2,13 +2,9 @@ import os
 
 import pytest
 
-PAPER = {
-    "S1": ["fast_approach", "rotational_carry", "head_straight_kick"],
-    "S2": ["fast_approach", "rotational_carry", "head_spanning_kick"],
-    "S3": ["fast_approach", "gradual_reach", "lateral_head_kick"],
-    "S4": ["aligning_approach", "gradual_reach", "head_straight_kick"],
-    "S5": ["aligning_approach", "gradual_reach", "head_spanning_kick"],
-}
+from pgrc.presets import strategies
+
+PAPER = strategies("paper")  # conf/strategies/paper.yaml: S1..S5
 UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
 
 

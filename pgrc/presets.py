@@ -1,0 +1,19 @@
+"""Read config presets shipped in ``conf/`` from Python (the Hydra files stay the one source)."""
+
+from __future__ import annotations
+
+from importlib import resources
+
+from .errors import ConfigError
+
+
+def strategies(name: str = "paper") -> dict[str, list[str]]:
+    """The strategy set ``conf/strategies/<name>.yaml``: {strategy: [behavior, ...]}."""
+    from omegaconf import OmegaConf
+
+    folder = resources.files("pgrc_conf") / "strategies"
+    path = folder / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+        raise ConfigError(f"unknown strategies '{name}'; known: {', '.join(known)}")
+    return {k: list(v) for k, v in OmegaConf.to_container(OmegaConf.load(str(path))).items()}
