@@ -4,13 +4,13 @@
 defaults:
   - pgrc_schema           # the typed schema (pgrc.config.RunConfig): typos and wrong types fail here
   - algorithm: pgrc       # pg | pgrc: the optimizer and its constants (η, ε, Λ; T_r, λ, T_c)
-  - scenario: synthetic   # attack_left (MuJoCo soccer world) | synthetic (analytic, no physics)
+  - scenario: attack_left # attack_left (MuJoCo soccer world) | synthetic (analytic, no physics)
   - strategies: paper     # the behavior chains to learn: the paper's S1..S5
   - fitness: paper        # weights K_WG, K_BC, K_BK of paper eq. 2, and the terms per layer
   - evaluator: serial     # serial | process (with evaluator.workers)
   - rerun: save           # off | save | spawn | connect
+  - _self_                # the keys below, before the preset so that a preset can change them
   - experiment: demo      # a preset that sets budgets and repeats: demo | paper | ...
-  - _self_
 
 seed: 0                   # run seed: every experiment's seed derives from it
 repeats: 2                # experiments per evaluation (paper: 2)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-SMALL = ["rerun=off", "budget.factor=2", "final.repeats=2", "progress=false"]
+SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2", "progress=false"]
 
 
 def command(name: str) -> list[str]:

@@ -51,7 +51,7 @@ def example_env(tmp_path) -> dict[str, str]:
 def test_example_behavior_runs_in_a_command_line_strategy(tmp_path, example_env):
     run_dir = tmp_path / "run"
     proc = subprocess.run(
-        command("pgrc") + ["rerun=off", "+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]",
+        command("pgrc") + ["scenario=synthetic", "evaluator=serial", "rerun=off", "+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]",
                            "budget.factor=2", "final.repeats=1", "progress=false", f"hydra.run.dir={run_dir}"],
         cwd=tmp_path, env=example_env, capture_output=True, text=True, timeout=120,
     )
