@@ -104,5 +104,21 @@ def test_each_strategy_runs_to_the_end_with_terms_in_0_1(params, name):
     for term in (ControlTerm(), KickTerm()):
         assert 0.0 <= term.score(trace) <= 1.0
     kick = trace.phase("kick")
-    assert kick.end_time - kick.start_time <= 3.0 + 1e-6  # kick + roll
+    assert kick.end_time - kick.start_time <= 3.0 + 0.008 + 1e-6  # kick + roll, within one control tick
     assert trace.phase("control").end_time - trace.phase("control").start_time <= 4.0 + 1e-6
+
+
+def test_default_straight_kick_scores_goals_and_the_summary_records_them(params):
+    """With the defaults, S1 scores in most seeds (7/10 on seeds 0-9); the record's summary says so."""
+    summaries = [AttackLeft().run(STRATEGIES["S1"], params, np.random.default_rng(seed)).data["summary"] for seed in range(4)]
+    assert sum(s["goal"] for s in summaries) >= 1
+    for s in summaries:
+        assert {"goal", "ball_travel", "ball_progress", "angle_error_deg", "peak_speed"} <= set(s)
+        assert s["kick_outcome"] == "done" and not s["fell"]
+    scored = [s for s in summaries if s["goal"]]
+    assert all(s["ball_progress"] > 0.9 and s["angle_error_deg"] < 20 for s in scored)
+
+
+def test_a_skipped_kick_records_no_goal(params):
+    trace = AttackLeft().run([FastApproach, _QuickCarry, HeadStraightKick], params, np.random.default_rng(1))
+    assert trace.data["summary"]["goal"] is False

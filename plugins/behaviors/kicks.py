@@ -8,12 +8,12 @@ tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
 - B5 ``head_straight_kick``: P zeroes the pan column (pan held at 0), O = 0;
 - B6 ``head_spanning_kick``: P = identity, O sweeps the pan from −SPAN to +SPAN around the
   keyframes' pan (k1 − SPAN, k2 and k3 + SPAN, SPAN = 20°): the head swings across as it dives;
-- B7 ``lateral_head_kick``: P = identity, O lowers the head, turns it to the right at k1 and sweeps
-  it to the left at k2 (LATERAL_OFFSET), hitting the ball toward the robot's left, where the goal is when
-  the robot has not turned (S3 = B1 B4 B7).
+- B7 ``lateral_head_kick``: P zeroes the pan column, O swipes the pan to +88° (left) at k2 and k3
+  (LATERAL_OFFSET), pushing the ball toward the robot's left, where the goal is when the robot has
+  not turned (S3 = B1 B4 B7).
 
 So the same Θ_BK serves three kicks, as in the paper, and the pan parameters are irrelevant to
-B5 by construction (PG-RC should find that). A kick is done when the keyframes have played and
+B5 and B7 by construction (PG-RC should find that). A kick is done when the keyframes have played and
 the ball has come to rest, entered the goal, or 3 s have passed (``BallWatch``), so the ball's
 travel is measured; the kick's measurements go to ``Phase.data``.
 
@@ -33,15 +33,10 @@ from ..soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
 _D = math.radians
 SPAN = _D(20.0)  # B6's pan sweep amplitude (rad)
 SPAN_OFFSET = np.array([[0.0, -SPAN, 0, 0, 0, 0, 0], [0.0, SPAN, 0, 0, 0, 0, 0], [0.0, SPAN, 0, 0, 0, 0, 0]])
-#: B7's fixed offsets (rad): neck 40° lower and nose 20° down throughout, head turned right
-#: (pan −60°) at k1 and swept left (+40°) at k2 and k3 (a grid search on S3's control end states).
-LATERAL_OFFSET = np.array(
-    [
-        [_D(-40.0), _D(-60.0), _D(-20.0), 0, 0, 0, 0],
-        [_D(-40.0), _D(40.0), _D(-20.0), 0, 0, 0, 0],
-        [_D(-40.0), _D(40.0), _D(-20.0), 0, 0, 0, 0],
-    ]
-)
+#: B7's fixed offsets (rad): with the keyframes' pan zeroed, the head stays straight at k1 and swipes
+#: to the left (pan +88°, the servo's limit, at 10.1 rad/s) at k2 and k3: the ball goes to the robot's
+#: left, where the goal is when the robot has not turned (S3 = B1 B4 B7).
+LATERAL_OFFSET = np.array([[0.0, 0.0, 0, 0, 0, 0, 0], [0.0, _D(88.0), 0, 0, 0, 0, 0], [0.0, _D(88.0), 0, 0, 0, 0, 0]])
 
 
 class _HeadKick(Behavior):
@@ -97,10 +92,12 @@ class HeadSpanningKick(_HeadKick):
 
 
 class LateralHeadKick(_HeadKick):
-    """B7: hit the ball sideways (to the robot's left) with the pan, K' = K + LATERAL_OFFSET."""
+    """B7: hit the ball sideways (to the robot's left) with the pan, K' = K with pan = 0, + LATERAL_OFFSET."""
 
     name = "lateral_head_kick"
     doc = "B7: hit the ball laterally with a pan sweep"
 
     def plan(self, keyframes: np.ndarray) -> np.ndarray:
-        return keyframes + LATERAL_OFFSET
+        out = keyframes.copy()
+        out[:, 1] = 0.0
+        return out + LATERAL_OFFSET

@@ -37,8 +37,9 @@ class FieldGeometry:
     ball_radius: float = 0.042
     ball_mass: float = 0.045
     ball_slide_friction: float = 0.5
-    ball_roll_friction: float = 0.005  # 1 m/s → 0.73 m, 2 m/s → ~2.9 m (0.0025 gave 1.43 m from 1 m/s)
+    ball_roll_friction: float = 0.0025  # rolling ball: 1 m/s → 1.43 m (0.005 gave 0.73 m)
     ball_solref_time: float = 0.006  # ≥ 2 timesteps of 2 ms
+    ball_solref_damping: float = 0.4  # damping ratio < 1: a bouncy hollow shell (see the module docstring)
 
     @property
     def center(self) -> tuple[float, float]:
@@ -123,7 +124,7 @@ def _ball_xml(f: FieldGeometry, pos: tuple[float, float]) -> str:
       <freejoint name="ball"/>
       <inertial pos="0 0 0" mass="{f.ball_mass}" diaginertia="{inertia:.4g} {inertia:.4g} {inertia:.4g}"/>
       <geom name="ball" type="sphere" size="{f.ball_radius}" material="ball" contype="4" conaffinity="3" condim="6"
-            friction="{f.ball_slide_friction} 0.003 {f.ball_roll_friction}" solref="{f.ball_solref_time} 1" priority="2"/>
+            friction="{f.ball_slide_friction} 0.003 {f.ball_roll_friction}" solref="{f.ball_solref_time} {f.ball_solref_damping}" priority="2"/>
     </body>"""
 
 

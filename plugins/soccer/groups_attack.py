@@ -55,23 +55,23 @@ KICK_JOINTS = (
 #: Bounds (deg) per joint suffix: the servo ranges, legs narrowed to poses that keep the robot up.
 _KICK_BOUNDS_DEG = {
     "tilt1": (-75.0, 0.0),
-    "pan": (-60.0, 60.0),
+    "pan": (-88.0, 88.0),
     "tilt2": (-15.0, 45.0),
-    "fl_j1": (-100.0, 60.0),
-    "fl_j3": (0.0, 120.0),
-    "fr_j1": (-100.0, 60.0),
-    "fr_j3": (0.0, 120.0),
+    "fl_j1": (-115.0, 100.0),
+    "fl_j3": (-25.0, 122.0),
+    "fr_j1": (-115.0, 100.0),
+    "fr_j3": (-25.0, 122.0),
 }
 
 #: Start keyframes (deg): k1 crouch back (front paws forward, knees bent), k2 strike (neck down, front
 #: legs swing back: the body lunges), k3 follow-through; left and right legs equal. Found by a
 #: (1+1) local search on f_BK of B5 from S1/S4 control end states (see the module docstring).
 KICK_DEFAULTS_DEG = {
-    1: {"tilt1": -18.7, "pan": -8.5, "tilt2": 32.5, "fl_j1": -87.1, "fl_j3": 110.3, "fr_j1": -87.1, "fr_j3": 110.3},
-    2: {"tilt1": -52.2, "pan": -56.9, "tilt2": -7.4, "fl_j1": 60.0, "fl_j3": 39.9, "fr_j1": 60.0, "fr_j3": 39.9},
-    3: {"tilt1": -5.9, "pan": 24.6, "tilt2": 30.9, "fl_j1": -58.4, "fl_j3": 45.0, "fr_j1": -58.4, "fr_j3": 45.0},
+    1: {"tilt1": -58.59, "pan": 0.0, "tilt2": 1.77, "fl_j1": 29.55, "fl_j3": 120.0, "fr_j1": -1.72, "fr_j3": 71.1},
+    2: {"tilt1": -16.85, "pan": 30.0, "tilt2": 18.75, "fl_j1": 60.0, "fl_j3": 80.69, "fr_j1": -38.36, "fr_j3": 0.0},
+    3: {"tilt1": -60.14, "pan": 30.0, "tilt2": -13.22, "fl_j1": -79.05, "fl_j3": 85.51, "fr_j1": 58.25, "fr_j3": 30.97},
 }
-KICK_TIMING_DEFAULTS = {"hold_1": 0.263, "hold_2": 0.05}  # s
+KICK_TIMING_DEFAULTS = {"hold_1": 0.3529, "hold_2": 0.4645}  # s
 _TIMING_BOUNDS = (0.05, 0.8)
 
 _JOINT_DOC = {

@@ -105,4 +105,12 @@ class BallWatch:
             "kick_peak_speed": self.peak_speed,
             "kick_end_speed": ball_speed(world),
             "goal": self.goal,
+            # copied into the experiment's summary (scenario.summary → results.json)
+            "summary": {
+                "goal": self.goal,
+                "ball_travel": round(travel, 4),
+                "ball_progress": round(dx * math.cos(to_goal) + dy * math.sin(to_goal), 4),
+                "angle_error_deg": round(math.degrees(abs(err)), 2),
+                "peak_speed": round(self.peak_speed, 4),
+            },
         }

@@ -190,12 +190,17 @@ class AttackLeft(Scenario):
 
 
 def summary(phases: list[Phase], fell: bool) -> dict[str, Any]:
-    """JSON scalars for the experiment's record: each phase's outcome and duration, and the fall."""
-    out: dict[str, Any] = {"fell": bool(fell)}
+    """JSON scalars for the experiment's record: each phase's outcome and duration, and the fall.
+
+    A behavior may add its own scalars by putting a ``"summary"`` dict in its measurements (the
+    kicks do: ``goal``, ``ball_travel``, ``ball_progress``, ``angle_error_deg``, ``peak_speed``).
+    """
+    out: dict[str, Any] = {"fell": bool(fell), "goal": False}
     for p in phases:
         out[f"{p.role}_outcome"] = p.outcome
         if p.outcome != "skipped":
             out[f"{p.role}_time"] = round(p.end_time - p.start_time, 4)
+            out.update(p.data.get("summary", {}))
     return out
 
 
