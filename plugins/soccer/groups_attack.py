@@ -63,9 +63,11 @@ _KICK_BOUNDS_DEG = {
     "fr_j3": (-25.0, 122.0),
 }
 
-#: Start keyframes (deg): k1 crouch back (front paws forward, knees bent), k2 strike (neck down, front
-#: legs swing back: the body lunges), k3 follow-through; left and right legs equal. Found by a
-#: (1+1) local search on f_BK of B5 from S1/S4 control end states (see the module docstring).
+#: Start keyframes (deg), found by a random search (600 samples) then a (1+8) elitist search on B5's
+#: f_BK from the S1/S4 control end states (seeds 0-9): k1 (0.35 s) neck low, nose level, left knee
+#: folded; k2 (0.46 s) neck up and the front legs scissoring (FL forward, FR back): the body pitches
+#: and the chin pinches the ball forward; k3 neck down again. The pan column (0, 30°, 30°) only
+#: matters to B6, which sweeps around it. Leg bounds are the servo ranges (J1 front −115…130 cut at 100).
 KICK_DEFAULTS_DEG = {
     1: {"tilt1": -58.59, "pan": 0.0, "tilt2": 1.77, "fl_j1": 29.55, "fl_j3": 120.0, "fr_j1": -1.72, "fr_j3": 71.1},
     2: {"tilt1": -16.85, "pan": 30.0, "tilt2": 18.75, "fl_j1": 60.0, "fl_j3": 80.69, "fr_j1": -38.36, "fr_j3": 0.0},
