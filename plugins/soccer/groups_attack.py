@@ -66,7 +66,7 @@ _KICK_BOUNDS_DEG = {
 #: Start keyframes (deg), found by a random search (600 samples) then a (1+8) elitist search on B5's
 #: f_BK from the S1/S4 control end states (seeds 0-9): k1 (0.35 s) neck low, nose level, left knee
 #: folded; k2 (0.46 s) neck up and the front legs scissoring (FL forward, FR back): the body pitches
-#: and the chin pinches the ball forward; k3 neck down again. The pan column (0, 30°, 30°) only
+#: forward (a search result, not a designed motion); k3 neck down again. The pan column (0, 30°, 30°) only
 #: matters to B6, which sweeps around it. Leg bounds are the servo ranges (J1 front −115…130 cut at 100).
 KICK_DEFAULTS_DEG = {
     1: {"tilt1": -58.59, "pan": 0.0, "tilt2": 1.77, "fl_j1": 29.55, "fl_j3": 120.0, "fr_j1": -1.72, "fr_j3": 71.1},
