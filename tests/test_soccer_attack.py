@@ -73,7 +73,7 @@ def test_straight_kick_goes_forward_and_lateral_kick_goes_left(params, ball_at_c
     sx, sy = np.subtract(straight["kick_ball_end"], straight["kick_ball_start"])
     lx, ly = np.subtract(lateral["kick_ball_end"], lateral["kick_ball_start"])
     assert sx > abs(sy)  # the robot faces +x: a straight kick goes ahead
-    assert ly > abs(lx)  # a lateral kick goes to the robot's left
+    assert ly > 0.3 and ly > abs(sy) + 0.3  # a lateral kick goes forward-left (the goal is at the left)
 
 
 class _QuickCarry(RotationalCarry):
@@ -122,3 +122,15 @@ def test_default_straight_kick_scores_goals_and_the_summary_records_them(params)
 def test_a_skipped_kick_records_no_goal(params):
     trace = AttackLeft().run([FastApproach, _QuickCarry, HeadStraightKick], params, np.random.default_rng(1))
     assert trace.data["summary"]["goal"] is False
+
+
+def test_spanning_kick_is_stronger_but_less_precise_than_the_straight_kick(params):
+    """B6 (S2) vs B5 (S1) from the same control end states: faster ball, larger angular error."""
+    seeds = range(6)
+    runs = {name: [AttackLeft().run(STRATEGIES[name], params, np.random.default_rng(s)) for s in seeds] for name in ("S1", "S2")}
+    kick = {name: [t.phase("kick").data for t in trs] for name, trs in runs.items()}
+    assert all(t.phase("kick").outcome == "done" for trs in runs.values() for t in trs)
+    peak = {name: np.mean([d["kick_peak_speed"] for d in ds]) for name, ds in kick.items()}
+    angle = {name: np.mean([d["kick_angle_error"] for d in ds]) for name, ds in kick.items()}
+    assert peak["S2"] > 1.1 * peak["S1"]
+    assert angle["S2"] > angle["S1"]

@@ -31,12 +31,22 @@ from pgrc.world import Behavior
 from ..soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
 
 _D = math.radians
-SPAN = _D(20.0)  # B6's pan sweep amplitude (rad)
-SPAN_OFFSET = np.array([[0.0, -SPAN, 0, 0, 0, 0, 0], [0.0, SPAN, 0, 0, 0, 0, 0], [0.0, SPAN, 0, 0, 0, 0, 0]])
-#: B7's fixed offsets (rad): with the keyframes' pan zeroed, the head stays straight at k1 and swipes
-#: to the left (pan +88°, the servo's limit, at 10.1 rad/s) at k2 and k3: the ball goes to the robot's
-#: left, where the goal is when the robot has not turned (S3 = B1 B4 B7).
-LATERAL_OFFSET = np.array([[0.0, 0.0, 0, 0, 0, 0, 0], [0.0, _D(88.0), 0, 0, 0, 0, 0], [0.0, _D(88.0), 0, 0, 0, 0, 0]])
+#: B6's pan sweep, on top of B5's motion (the keyframes with pan 0 at k1): the head winds up to the
+#: left, to the k2 pan + SPAN, WINDUP_DELAY after k2 is commanded (mid-dive, when the neck is rising
+#: and the front legs scissor), then sweeps right, to the k3 pan − SWEEP, SWEEP_DELAY after k3 is
+#: commanded, through the strike (the front-right paw meets the ball ≈ 0.2–0.28 s after k3).
+SPAN = _D(30.0)  # rad: k2 pan 30° + 30° = 60° left with the defaults
+WINDUP_DELAY = 0.18  # s after k2 (hold_1)
+SWEEP = _D(118.0)  # rad: k3 pan 30° − 118° = −88° (the servo's limit) with the defaults
+SWEEP_DELAY = 0.25  # s after k3 (hold_1 + hold_2)
+#: B7's own head schedule (deg; s after k2 is commanded), on top of the keyframes' leg motion (the
+#: legs' dive and scissor): the head starts low with the nose up (k1 pose), lifts at LATERAL_LIFT
+#: to the strike pose, and swipes left (pan +88°, the servo's limit, at 10.1 rad/s) at
+#: LATERAL_SWIPE, pushing the ball to the robot's left, where the goal is when the robot has not
+#: turned (S3 = B1 B4 B7). B7 reads only the legs and timing of Θ_BK: K's head columns are its own.
+LATERAL_HEAD_DEG = {"start": (-63.43, -7.67, 28.86), "lift": (-51.57, -7.67, 38.67), "swipe": (-64.14, 88.0, 6.94)}
+LATERAL_LIFT = 0.167  # s after hold_1
+LATERAL_SWIPE = 0.207  # s after hold_1
 
 
 class _HeadKick(Behavior):
@@ -51,10 +61,15 @@ class _HeadKick(Behavior):
         """The keyframes this kick plays, from the group's (3, 7) array."""
         return keyframes
 
+    def head_events(self, keyframes: np.ndarray, hold_1: float, hold_2: float) -> tuple:
+        """Head commands ((t, tilt1, pan, tilt2), ...; None keeps the keyframe's) from t on (none by default)."""
+        return ()
+
     def start(self, world, params, rng: np.random.Generator) -> None:
         super().start(world, params, rng)
         kick = params["kick"]
-        self.player = KickPlayer(self.plan(keyframes_from(kick)), float(kick["hold_1"]), float(kick["hold_2"]))
+        keyframes, h1, h2 = keyframes_from(kick), float(kick["hold_1"]), float(kick["hold_2"])
+        self.player = KickPlayer(self.plan(keyframes), h1, h2, head_events=self.head_events(keyframes, h1, h2))
         self.watch = BallWatch(start=world.ball_position(), t0=world.time)
         world.stand()
 
@@ -82,22 +97,34 @@ class HeadStraightKick(_HeadKick):
 
 
 class HeadSpanningKick(_HeadKick):
-    """B6: dive with a pan sweep, K' = K + SPAN_OFFSET (pan −20° → +20° around K's pan)."""
+    """B6: B5's dive with a pan sweep: wind-up left to k2 pan + SPAN during the dive, sweep right to
+    k3 pan − SWEEP through the strike (K's pan column gives the sweep's amplitude)."""
 
     name = "head_spanning_kick"
     doc = "B6: dive with a pan sweep: stronger, less precise"
 
     def plan(self, keyframes: np.ndarray) -> np.ndarray:
-        return keyframes + SPAN_OFFSET
+        out = keyframes.copy()
+        out[:, 1] = 0.0  # the pan follows head_events from the wind-up on
+        return out
+
+    def head_events(self, keyframes, hold_1, hold_2):
+        return (
+            (hold_1 + WINDUP_DELAY, None, float(keyframes[1, 1]) + SPAN, None),
+            (hold_1 + hold_2 + SWEEP_DELAY, None, float(keyframes[2, 1]) - SWEEP, None),
+        )
 
 
 class LateralHeadKick(_HeadKick):
-    """B7: hit the ball sideways (to the robot's left) with the pan, K' = K with pan = 0, + LATERAL_OFFSET."""
+    """B7: hit the ball sideways (to the robot's left) with a pan swipe to +88°, on K's leg motion."""
 
     name = "lateral_head_kick"
     doc = "B7: hit the ball laterally with a pan sweep"
 
-    def plan(self, keyframes: np.ndarray) -> np.ndarray:
-        out = keyframes.copy()
-        out[:, 1] = 0.0
-        return out + LATERAL_OFFSET
+    def head_events(self, keyframes, hold_1, hold_2):
+        rad = lambda key: tuple(_D(v) for v in LATERAL_HEAD_DEG[key])  # noqa: E731
+        return (
+            (0.0, *rad("start")),
+            (hold_1 + LATERAL_LIFT, *rad("lift")),
+            (hold_1 + LATERAL_SWIPE, *rad("swipe")),
+        )

@@ -42,7 +42,12 @@ class KickPlayer:
     keyframes: np.ndarray  # (3, 7) rad
     hold_1: float
     hold_2: float
+    #: optional head schedule ((t, tilt1, pan, tilt2), ...), t (s) after the kick's start, increasing:
+    #: from an event's t on, its non-None angles replace the keyframes' head columns (None: keep the
+    #: keyframe's). The kicks' own timing (B6's pan sweep, B7's lateral swipe).
+    head_events: tuple[tuple[float, float | None, float | None, float | None], ...] = ()
     stage: int = -1
+    event: int = -1
 
     @property
     def duration(self) -> float:
@@ -52,15 +57,28 @@ class KickPlayer:
     def stage_at(self, elapsed: float) -> int:
         return 0 if elapsed < self.hold_1 else 1 if elapsed < self.hold_1 + self.hold_2 else 2
 
+    def event_at(self, elapsed: float) -> int:
+        """Index of the last head event due at ``elapsed`` (−1 before the first)."""
+        i = -1
+        for j, event in enumerate(self.head_events):
+            if elapsed >= event[0]:
+                i = j
+        return i
+
     def update(self, world, elapsed: float) -> None:
-        """Command the keyframe of ``elapsed`` if it is not the one already commanded."""
-        k = self.stage_at(elapsed)
-        if k == self.stage:
+        """Command the keyframe (and head event) of ``elapsed`` if not the one already commanded."""
+        k, e = self.stage_at(elapsed), self.event_at(elapsed)
+        if k == self.stage and e == self.event:
             return
-        self.stage = k
+        legs = k != self.stage
+        self.stage, self.event = k, e
         row = self.keyframes[k]
-        world.set_head(float(row[0]), float(row[1]), float(row[2]))
-        world.set_joint_targets({joint: float(q) for joint, q in zip(LEG_JOINTS, row[3:])})
+        head = [float(row[i]) for i in HEAD_INDEX]
+        if e >= 0:
+            head = [h if v is None else float(v) for h, v in zip(head, self.head_events[e][1:])]
+        world.set_head(*head)
+        if legs:
+            world.set_joint_targets({joint: float(q) for joint, q in zip(LEG_JOINTS, row[3:])})
 
 
 @dataclass
