@@ -5,15 +5,19 @@ pose the control behaviors leave — ball under the lowered chin — and each re
 its own way: with K the (3, 7) keyframe array of the group (rows k1..k3; columns tilt1, pan,
 tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
 
-- B5 ``head_straight_kick``: P zeroes the pan column (pan held at 0), O = 0;
-- B6 ``head_spanning_kick``: P = identity, O sweeps the pan from −SPAN to +SPAN around the
-  keyframes' pan (k1 − SPAN, k2 and k3 + SPAN, SPAN = 20°): the head swings across as it dives;
-- B7 ``lateral_head_kick``: P zeroes the pan column, O swipes the pan to +88° (left) at k2 and k3
-  (LATERAL_OFFSET), pushing the ball toward the robot's left, where the goal is when the robot has
-  not turned (S3 = B1 B4 B7).
+- B5 ``head_straight_kick``: P zeroes the pan column (pan held at 0), O = 0. With the searched
+  defaults the strike that sends the ball is the front-right paw's (≈ 0.2–0.28 s after k3 is
+  commanded), after the body's forward dive; the head does not touch the ball then;
+- B6 ``head_spanning_kick``: B5's motion plus its own pan timing (``KickPlayer.head_events``): pan
+  to k2 pan + SPAN (60° left) WINDUP_DELAY after k2 is commanded, then to k3 pan − SWEEP (−88°)
+  SWEEP_DELAY after k3. The mid-dive wind-up changes the body's yaw at the strike: the ball leaves
+  faster (peak ≈ 2.1 vs 1.7 m/s) and less precisely (≈ 10° vs 5° error) than B5's, S2 vs S1;
+- B7 ``lateral_head_kick``: K's legs and timing with its own head schedule (LATERAL_HEAD_DEG): head
+  low, nose up, then a pan swipe to +88° (left) mid-dive: the ball goes forward-left (≈ 60° off the
+  goal direction when the robot has not turned, S3), ≈ 1 m toward the goal.
 
-So the same Θ_BK serves three kicks, as in the paper, and the pan parameters are irrelevant to
-B5 and B7 by construction (PG-RC should find that). A kick is done when the keyframes have played and
+So the same Θ_BK serves three kicks, as in the paper; the pan parameters are irrelevant to B5 and
+B7, and B7 ignores K's head columns (PG-RC should find that). A kick is done when the keyframes have played and
 the ball has come to rest, entered the goal, or 3 s have passed (``BallWatch``), so the ball's
 travel is measured; the kick's measurements go to ``Phase.data``.
 
