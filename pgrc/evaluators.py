@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing as mp
+import os
+import threading
 import time
 from typing import Sequence
 
@@ -34,7 +36,19 @@ _WORKER: ExperimentRunner | None = None
 
 def _init_worker(spec: RunnerSpec) -> None:
     global _WORKER
+    _exit_with_parent(os.getppid())
     _WORKER = ExperimentRunner(spec)
+
+
+def _exit_with_parent(parent: int) -> None:
+    """A worker whose parent was killed (a timeout, Ctrl-C) must not linger: watch and exit."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="pgrc-parent-watch", daemon=True).start()
 
 
 def _run_in_worker(job: Job) -> Outcome:

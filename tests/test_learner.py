@@ -213,3 +213,20 @@ def test_too_many_failures_stop_the_run_and_keep_the_journal(tmp_path):
         run(cfg, tmp_path, registry=reg)
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["status"] == "stopped" and saved["evaluations"] == len(read_jsonl(tmp_path / "evaluations.jsonl"))
+
+
+def test_a_dead_worker_is_recorded_and_the_run_goes_on(tmp_path, monkeypatch):
+    import sys
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).parent / "plugins"))
+    cfg = config(strategies={"X": ["fast_approach", "gradual_reach", "suicidal_kick"]}, extra_parameters={},
+                 algorithm=AlgorithmConfig(name="pg"), budget=BudgetConfig(factor=2), plugins=["dying_worker"],
+                 evaluator=EvaluatorConfig(name="process", workers=2))
+    cfg.faults.max_failure_rate = 1.0
+    res = run(cfg, tmp_path)
+    evals = read_jsonl(tmp_path / "evaluations.jsonl")
+    died = [x for e in evals for x in e["experiments"] if "worker died" in x["error"]]
+    assert died and res["status"] == "ok"
+    assert res["evaluations"] == len(evals)  # every evaluation recorded, none lost
+    assert any(x["status"] == "ok" for e in evals if e["layer"] == 3 for x in e["experiments"])  # pool rebuilt
