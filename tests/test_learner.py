@@ -230,3 +230,34 @@ def test_a_dead_worker_is_recorded_and_the_run_goes_on(tmp_path, monkeypatch):
     assert died and res["status"] == "ok"
     assert res["evaluations"] == len(evals)  # every evaluation recorded, none lost
     assert any(x["status"] == "ok" for e in evals if e["layer"] == 3 for x in e["experiments"])  # pool rebuilt
+
+
+class NanTerm:
+    """A plugin adding a fitness term that returns NaN for some traces."""
+
+    from pgrc.world import FitnessTerm
+
+    class Broken(FitnessTerm):
+        name, world, role = "broken_kick_term", "synthetic", "kick"
+
+        def score(self, trace):
+            return float("nan") if trace.phase("kick").data["value"] > 0.45 else 0.1
+
+    @staticmethod
+    @hookimpl
+    def pgrc_register_fitness_terms(register):
+        register(NanTerm.Broken)
+
+
+def test_a_nan_fitness_is_recorded_failed_with_the_penalty(tmp_path):
+    reg = load_registry([NanTerm])
+    cfg = config(strategies={"S1": PAPER["S1"]}, extra_parameters={}, algorithm=AlgorithmConfig(name="pg"),
+                 budget=BudgetConfig(factor=2))
+    cfg.faults.max_failure_rate = 1.0
+    cfg.faults.failure_penalty = -1.0
+    res = run(cfg, tmp_path, registry=reg)
+    l3 = [x for e in read_jsonl(tmp_path / "evaluations.jsonl") if e["layer"] == 3 for x in e["experiments"]]
+    failed = [x for x in l3 if x["status"] == "failed"]
+    assert failed and all("non-finite fitness" in x["error"] and "broken_kick_term" in x["error"] for x in failed)
+    assert all(x["fitness"] == -1.0 for x in failed) and res["status"] == "ok"
+    assert all(math.isfinite(e["fitness"]) for e in read_jsonl(tmp_path / "evaluations.jsonl"))
