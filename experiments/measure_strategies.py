@@ -2,7 +2,9 @@
 
 For each strategy S1..S5 (conf/strategies/paper.yaml) over N seeds: the chain completion rate
 without a fall, the mean f_BC and f_BK, the kick's mean ball travel and progress toward the goal,
-its mean angular error, the kick's peak ball speed, and goals scored. The defaults come from the
+its mean angular error, the kick's peak ball speed, goals scored, and the striker: the share of
+kicks whose ball was struck by the head (``kick_motion.HEAD_GEOMS``) and the most frequent striker
+geom (``kick_motion.BallWatch``). The defaults come from the
 groups' initial values (gait, control, kick).
 
     python experiments/measure_strategies.py            # 10 seeds
@@ -12,6 +14,7 @@ groups' initial values (gait, control, kick).
 from __future__ import annotations
 
 import argparse
+import collections
 import math
 import time
 
@@ -58,6 +61,8 @@ def measure(chain, params, seeds, scenario: AttackLeft) -> dict[str, float]:
                 "angle": math.degrees(k.get("kick_angle_error", math.nan)),
                 "peak": k.get("kick_peak_speed", math.nan),
                 "goal": bool(k.get("goal", False)),
+                "head": bool(k.get("head_strike", False)),
+                "striker": k.get("striker", "") or "-",
                 "sim": trace.sim_time,
                 "outcomes": "/".join(p.outcome[0] for p in trace.phases),
             }
@@ -72,6 +77,8 @@ def measure(chain, params, seeds, scenario: AttackLeft) -> dict[str, float]:
         "angle": mean("angle"),
         "peak": mean("peak"),
         "goals": sum(r["goal"] for r in rows),
+        "head": sum(r["head"] for r in rows) / len(rows),
+        "striker": collections.Counter(r["striker"] for r in rows).most_common(1)[0][0],
         "sim": mean("sim"),
         "outcomes": " ".join(r["outcomes"] for r in rows),
     }
@@ -85,13 +92,13 @@ def main() -> None:
     args = ap.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     params, scenario = default_params(), AttackLeft()
-    print(f"{'':4} {'complete':>8} {'f_BC':>6} {'f_BK':>6} {'travel m':>8} {'toward m':>8} {'angle °':>7} {'peak m/s':>8} {'goals':>5} {'sim s':>6}")
+    print(f"{'':4} {'complete':>8} {'f_BC':>6} {'f_BK':>6} {'travel m':>8} {'toward m':>8} {'angle °':>7} {'peak m/s':>8} {'goals':>5} {'head':>5} {'striker':>10} {'sim s':>6}")
     wall = time.perf_counter()
     for name, chain in STRATEGIES.items():
         r = measure(chain, params, seeds, scenario)
         print(
             f"{name:4} {r['complete']:8.0%} {r['f_BC']:6.3f} {r['f_BK']:6.3f} {r['travel']:8.2f} {r['progress']:8.2f} "
-            f"{r['angle']:7.1f} {r['peak']:8.2f} {r['goals']:>2}/{args.seeds:<2} {r['sim']:6.2f}"
+            f"{r['angle']:7.1f} {r['peak']:8.2f} {r['goals']:>2}/{args.seeds:<2} {r['head']:5.0%} {r['striker']:>10} {r['sim']:6.2f}"
         )
         if args.outcomes:
             print(f"     {r['outcomes']}")

@@ -6,15 +6,16 @@ its own way: with K the (3, 7) keyframe array of the group (rows k1..k3; columns
 tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
 
 - B5 ``head_straight_kick``: P zeroes the pan column (pan held at 0), O = 0. With the searched
-  defaults the strike that sends the ball is the front-right paw's (≈ 0.2–0.28 s after k3 is
-  commanded), after the body's forward dive; the head does not touch the ball then;
+  defaults the neck comes down on the ball at k3 while the front-left leg swings back (trunk pushed
+  forward): the striker (``BallWatch``) is a head geom in most kicks (≈ 70 % on S1/S4 seeds 0–9);
 - B6 ``head_spanning_kick``: B5's motion plus its own pan timing (``KickPlayer.head_events``): pan
   to k2 pan + SPAN (60° left) WINDUP_DELAY after k2 is commanded, then to k3 pan − SWEEP (−88°)
-  SWEEP_DELAY after k3. The mid-dive wind-up changes the body's yaw at the strike: the ball leaves
-  faster (peak ≈ 2.1 vs 1.7 m/s) and less precisely (≈ 10° vs 5° error) than B5's, S2 vs S1;
+  SWEEP_DELAY after k3 (timings re-gridded for head strikes). With the head-strike defaults it is
+  less precise than B5 but NOT stronger (see docs/soccer-world.md);
 - B7 ``lateral_head_kick``: K's legs and timing with its own head schedule (LATERAL_HEAD_DEG): head
   low, nose up, then a pan swipe to +88° (left) mid-dive: the ball goes forward-left (≈ 60° off the
-  goal direction when the robot has not turned, S3), ≈ 1 m toward the goal.
+  goal direction when the robot has not turned, S3). Timed (LATERAL_LIFT, LATERAL_SWIPE) so the
+  head, not a paw, strikes: a weak lateral push (≈ 0.1 m) with the current legs.
 
 So the same Θ_BK serves three kicks, as in the paper; the pan parameters are irrelevant to B5 and
 B7, and B7 ignores K's head columns (PG-RC should find that). A kick is done when the keyframes have played and
@@ -42,15 +43,15 @@ _D = math.radians
 SPAN = _D(30.0)  # rad: k2 pan 30° + 30° = 60° left with the defaults
 WINDUP_DELAY = 0.18  # s after k2 (hold_1)
 SWEEP = _D(118.0)  # rad: k3 pan 30° − 118° = −88° (the servo's limit) with the defaults
-SWEEP_DELAY = 0.25  # s after k3 (hold_1 + hold_2)
+SWEEP_DELAY = 0.10  # s after k3 (hold_1 + hold_2)
 #: B7's own head schedule (deg; s after k2 is commanded), on top of the keyframes' leg motion (the
 #: legs' dive and scissor): the head starts low with the nose up (k1 pose), lifts at LATERAL_LIFT
 #: to the strike pose, and swipes left (pan +88°, the servo's limit, at 10.1 rad/s) at
 #: LATERAL_SWIPE, pushing the ball to the robot's left, where the goal is when the robot has not
 #: turned (S3 = B1 B4 B7). B7 reads only the legs and timing of Θ_BK: K's head columns are its own.
 LATERAL_HEAD_DEG = {"start": (-63.43, -7.67, 28.86), "lift": (-51.57, -7.67, 38.67), "swipe": (-64.14, 88.0, 6.94)}
-LATERAL_LIFT = 0.167  # s after hold_1
-LATERAL_SWIPE = 0.207  # s after hold_1
+LATERAL_LIFT = 0.0  # s after hold_1
+LATERAL_SWIPE = 0.30  # s after hold_1
 
 
 class _HeadKick(Behavior):

@@ -15,6 +15,7 @@ PROGRESS_WEIGHT = 0.45
 PRECISION_WEIGHT = 0.25
 GOAL_WEIGHT = 0.30
 PRECISION_TRAVEL = 0.3  # m: travel from which the direction counts fully
+NON_HEAD_FACTOR = 0.5  # the kicks are head kicks: a ball struck by a leg scores half
 
 
 class KickTerm(FitnessTerm):
@@ -26,9 +27,13 @@ class KickTerm(FitnessTerm):
 
         progress  p = clip(Δ·u / D, 0, 1)
         precision a = max(0, cos α) · min(1, |Δ|/0.3)
-        f_BK      = 0.45·p + 0.25·a + 0.30·G,
+        h         = 1 if the striker (the robot geom that gave the ball its largest impulse,
+                    ``kick_motion.BallWatch``) is a head geom (neck, skull, head_front, chin), else 0.5
+        f_BK      = h · (0.45·p + 0.25·a + 0.30·G),
 
-    and f_BK = 0 if the kick did not run, fell, or the experiment failed.
+    and f_BK = 0 if the kick did not run, fell, or the experiment failed. The factor h keeps
+    learning from drifting toward paw kicks under a head-kick name (a record without a
+    ``head_strike`` entry counts as a head strike).
     """
 
     name = "kick"
@@ -44,5 +49,7 @@ class KickTerm(FitnessTerm):
         progress = min(1.0, max(0.0, d["kick_progress"] / max(d["kick_goal_distance"], 1e-6)))
         precision = max(0.0, math.cos(d["kick_angle_error"])) * min(1.0, d["kick_travel"] / PRECISION_TRAVEL)
         value = PROGRESS_WEIGHT * progress + PRECISION_WEIGHT * precision + GOAL_WEIGHT * float(d["goal"])
+        if not d.get("head_strike", True):
+            value *= NON_HEAD_FACTOR
         return min(1.0, max(0.0, value)) if math.isfinite(value) else 0.0
 

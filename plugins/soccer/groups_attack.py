@@ -63,17 +63,18 @@ _KICK_BOUNDS_DEG = {
     "fr_j3": (-25.0, 122.0),
 }
 
-#: Start keyframes (deg), found by a random search (600 samples) then a (1+8) elitist search on B5's
-#: f_BK from the S1/S4 control end states (seeds 0-9): k1 (0.35 s) neck low, nose level, left knee
-#: folded; k2 (0.46 s) neck up and the front legs scissoring (FL forward, FR back): the body pitches
-#: forward (a search result, not a designed motion); k3 neck down again. The pan column (0, 30°, 30°) only
+#: Start keyframes (deg): the earlier paw-kick defaults refined by a (1+1) elitist search on B5's
+#: head-only f_BK (f_BK if the striker — ``kick_motion.BallWatch`` — is a head geom, else 0) from the
+#: S1/S4 control end states (seeds 0-9): k1 (0.36 s) neck low, knees folded, legs forward; k2
+#: (0.57 s) neck up, front legs scissoring; k3 neck down onto the ball while FL swings fully back
+#: (J1 −115°: the trunk is pushed forward) — the head (mostly the chin / head_front) strikes. The pan column (0, 30°, 30°) only
 #: matters to B6, which sweeps around it. Leg bounds are the servo ranges (J1 front −115…130 cut at 100).
 KICK_DEFAULTS_DEG = {
-    1: {"tilt1": -58.59, "pan": 0.0, "tilt2": 1.77, "fl_j1": 29.55, "fl_j3": 120.0, "fr_j1": -1.72, "fr_j3": 71.1},
-    2: {"tilt1": -16.85, "pan": 30.0, "tilt2": 18.75, "fl_j1": 60.0, "fl_j3": 80.69, "fr_j1": -38.36, "fr_j3": 0.0},
-    3: {"tilt1": -60.14, "pan": 30.0, "tilt2": -13.22, "fl_j1": -79.05, "fl_j3": 85.51, "fr_j1": 58.25, "fr_j3": 30.97},
+    1: {"tilt1": -61.92, "pan": 27.32, "tilt2": 1.77, "fl_j1": 41.05, "fl_j3": 120.0, "fr_j1": 16.32, "fr_j3": 66.32},
+    2: {"tilt1": -13.93, "pan": 28.94, "tilt2": 18.75, "fl_j1": 74.23, "fl_j3": 80.69, "fr_j1": -38.36, "fr_j3": -4.24},
+    3: {"tilt1": -55.45, "pan": 30.0, "tilt2": -10.92, "fl_j1": -115.0, "fl_j3": 79.97, "fr_j1": 58.25, "fr_j3": 37.97},
 }
-KICK_TIMING_DEFAULTS = {"hold_1": 0.3529, "hold_2": 0.4645}  # s
+KICK_TIMING_DEFAULTS = {"hold_1": 0.3595, "hold_2": 0.5659}  # s
 _TIMING_BOUNDS = (0.05, 0.8)
 
 _JOINT_DOC = {

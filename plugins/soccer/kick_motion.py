@@ -7,9 +7,19 @@ servos move toward each target at their speed limits (J1 4.9, J3 5.3, tilt1 3.2,
 tilt2 5.8 rad/s), so a keyframe held shorter than its travel time is never reached: that is
 the kick's speed. The back legs (and the front J2) hold the gait's stance.
 
-``BallWatch`` follows the ball from the kick's start: its peak speed and whether it entered the
-goal, and tells when the kick is over — the keyframes played, then ``SETTLE`` seconds, then the
+``BallWatch`` follows the ball from the kick's start: its peak speed, whether it entered the
+goal, and which robot geom struck it (the *striker*, below), and tells when the kick is over — the keyframes played, then ``SETTLE`` seconds, then the
 ball slower than ``REST_SPEED`` or in the goal, or ``ROLL_LIMIT`` seconds after the start.
+
+*Striker*: every control tick, the change |Δv| of the ball's velocity (m/s, 3-D) is credited to the
+robot geoms touching the ball at the tick's end (split equally among them; ticks with no robot
+contact — the ball rolling, bouncing on the floor — credit nobody, nor do ticks with |Δv| <
+``JITTER_DV``, the jitter of a ball resting against the chin). The striker is the geom with
+the hardest hit: the tick of the kick with the largest |Δv| under robot contact (if several geoms
+touch the ball then, the one with the largest credited Σ|Δv| over the kick). A long series of
+small chin pushes thus does not outweigh one leg strike that launches the ball. ``HEAD_GEOMS`` (neck, skull, head_front,
+chin) count as a head strike. ``first_contact`` is the first robot geom whose tick gave the ball
+|Δv| > ``HIT_DV`` (the chin's resting contact at the start does not count).
 """
 
 from __future__ import annotations
@@ -28,6 +38,9 @@ ROLL_LIMIT = 3.0  # s after the kick's start: the kick is over whatever the ball
 
 HEAD_INDEX = (0, 1, 2)  # tilt1, pan, tilt2 in a keyframe row
 LEG_JOINTS = tuple(joint for _, joint in KICK_JOINTS[3:])
+HEAD_GEOMS = frozenset({"neck", "skull", "head_front", "chin"})  # a strike by one of them is a head strike
+JITTER_DV = 0.02  # m/s: a tick's |Δv| below it is resting-contact jitter (a held ball), credited to nobody
+HIT_DV = 0.05  # m/s: a tick's |Δv| from which a contact counts as a hit (first_contact)
 
 
 def keyframes_from(kick: dict[str, float]) -> np.ndarray:
@@ -90,6 +103,11 @@ class BallWatch:
     peak_speed: float = 0.0
     goal: bool = False
     goal_time: float | None = None
+    impulse: dict = None  # geom name -> Σ|Δv| credited (m/s)
+    first_contact: str = ""
+    hardest: tuple = (0.0, ())  # (|Δv| m/s, geoms touching) of the hardest-hit tick
+    _v: np.ndarray = None
+    _names: dict = None
 
     def update(self, world) -> None:
         s = ball_speed(world)
@@ -97,6 +115,47 @@ class BallWatch:
             self.peak_speed = s
         if not self.goal and ball_in_goal(world):
             self.goal, self.goal_time = True, world.time - self.t0
+        self._credit(world)
+
+    def _credit(self, world) -> None:
+        """Credit this tick's |Δv| of the ball to the robot geoms touching it (see the module doc)."""
+        if self.impulse is None:
+            self.impulse, self._names = {}, {}
+        v = world.ball_velocity()
+        prev, self._v = self._v, v
+        if prev is None:
+            return
+        d, ball, floor = world.data, world.ball_geom, world.floor_geom
+        touching = []
+        for i in range(int(d.ncon)):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if ball not in (g1, g2):
+                continue
+            other = g2 if g1 == ball else g1
+            if other == floor or int(world.model.body_rootid[world.model.geom_bodyid[other]]) != world.trunk_id:
+                continue  # the floor, a goal post: not the robot
+            name = self._names.get(other)
+            if name is None:
+                name = self._names[other] = world.model.geom(other).name or f"geom{other}"
+            if name not in touching:
+                touching.append(name)
+        dv = float(np.linalg.norm(v - prev))
+        if not touching or dv < JITTER_DV:
+            return
+        for name in touching:
+            self.impulse[name] = self.impulse.get(name, 0.0) + dv / len(touching)
+        if dv > self.hardest[0]:
+            self.hardest = (dv, tuple(touching))
+        if not self.first_contact and dv > HIT_DV:
+            self.first_contact = touching[0]
+
+    @property
+    def striker(self) -> str:
+        """The robot geom of the kick's hardest hit on the ball ("" if the robot never hit it)."""
+        if not self.hardest[1]:
+            return ""
+        return max(self.hardest[1], key=lambda g: self.impulse.get(g, 0.0))
 
     def over(self, world, motion_duration: float) -> bool:
         elapsed = world.time - self.t0
@@ -123,6 +182,11 @@ class BallWatch:
             "kick_peak_speed": self.peak_speed,
             "kick_end_speed": ball_speed(world),
             "goal": self.goal,
+            "striker": self.striker,
+            "head_strike": self.striker in HEAD_GEOMS,
+            "first_contact": self.first_contact,
+            "striker_dv": self.hardest[0],
+            "kick_impulse": {k: round(v, 4) for k, v in sorted((self.impulse or {}).items())},
             # copied into the experiment's summary (scenario.summary → results.json)
             "summary": {
                 "goal": self.goal,
@@ -130,5 +194,6 @@ class BallWatch:
                 "ball_progress": round(dx * math.cos(to_goal) + dy * math.sin(to_goal), 4),
                 "angle_error_deg": round(math.degrees(abs(err)), 2),
                 "peak_speed": round(self.peak_speed, 4),
+                "striker": self.striker,
             },
         }
