@@ -65,7 +65,6 @@ def main() -> None:
             t = time.perf_counter()
             res = run(cfg, Path(root) / name)
             wall = time.perf_counter() - t
-            before = {}
             # the default gait, re-evaluated through the same scenario and seeds as the final one
             cfg0 = RunConfig(algorithm=alg, scenario=ScenarioConfig(name="attack_left"), strategies=LAYER1,
                              seed=args.seed, evaluator=evaluator, final=FinalConfig(repeats=10),

@@ -1,4 +1,7 @@
 import os
+import shutil
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -22,3 +25,12 @@ def registry():
     from pgrc.plugins import load_registry
 
     return load_registry()
+
+
+def command(name: str) -> list[str]:
+    """An installed console script, preferably the one beside this interpreter."""
+    beside = Path(sys.executable).parent / name
+    found = str(beside) if beside.exists() else shutil.which(name)
+    if found is None:
+        pytest.fail(f"console script '{name}' not found: pip install -e .")
+    return [found]

@@ -11,22 +11,15 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 from importlib import resources
 from pathlib import Path
 
 import pytest
 
+from conftest import command
+
 SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2", "progress=false"]
 
-
-def command(name: str) -> list[str]:
-    """An installed console script, preferably the one beside this interpreter."""
-    beside = Path(sys.executable).parent / name
-    found = str(beside) if beside.exists() else shutil.which(name)
-    if found is None:
-        pytest.fail(f"console script '{name}' not found: pip install -e .")
-    return [found]
 
 
 def run(args: list[str], cwd: Path, env: dict[str, str] | None = None, script: str = "pgrc",

@@ -12,24 +12,16 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import pytest
 
+from conftest import command
+
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pgrc-example-plugin"
 
-
-def command(name: str) -> list[str]:
-    """An installed console script, preferably the one beside this interpreter."""
-    beside = Path(sys.executable).parent / name
-    found = str(beside) if beside.exists() else shutil.which(name)
-    if found is None:
-        pytest.fail(f"console script '{name}' not found: pip install -e .")
-    return [found]
 
 
 @pytest.fixture

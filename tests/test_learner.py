@@ -8,7 +8,7 @@ import pytest
 
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, EvaluatorConfig, FinalConfig, RunConfig
-from pgrc.errors import ConfigError, PgrcError
+from pgrc.errors import PgrcError
 from pgrc.hookspecs import hookimpl
 from pgrc.journal import read_jsonl
 from pgrc.layers import plan_layers
@@ -216,7 +216,6 @@ def test_too_many_failures_stop_the_run_and_keep_the_journal(tmp_path):
 
 
 def test_a_dead_worker_is_recorded_and_the_run_goes_on(tmp_path, monkeypatch):
-    import sys
     from pathlib import Path
 
     monkeypatch.syspath_prepend(str(Path(__file__).parent / "plugins"))

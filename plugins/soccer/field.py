@@ -110,7 +110,7 @@ def _goal_xml(f: FieldGeometry, name: str, center: tuple[float, float], inward: 
 def _walls_xml(f: FieldGeometry) -> str:
     """Low border walls around the carpet, so a ball kicked out stays near the field."""
     cx, cy = f.center
-    hw, hl, m, h = f.width / 2 + f.margin, f.length / 2 + f.margin + f.goal_depth, f.margin, 0.05
+    hw, hl, h = f.width / 2 + f.margin, f.length / 2 + f.margin + f.goal_depth, 0.05
     return "".join(
         [
             _box("wall_left", (cx - hw, cy, h), (0.01, hl, h), "wall", True),
