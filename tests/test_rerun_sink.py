@@ -18,11 +18,10 @@ import pytest
 from pgrc.sinks import RunInfo
 from pgrc.world import Behavior, Frames, Phase, Scenario, Trace
 
-mujoco = pytest.importorskip("mujoco")
-rr = pytest.importorskip("rerun")
+import mujoco  # noqa: E402  (real dependencies: no skipping)
+import rerun as rr  # noqa: E402
 from rerun.chunk import RrdReader  # noqa: E402
 
-from pgrc_plugins.sinks import entities as paths  # noqa: E402
 from pgrc_plugins.sinks.rerun_sink import RerunSink  # noqa: E402
 
 SCENE = """
