@@ -205,7 +205,7 @@ def test_multirun_with_the_basic_launcher_writes_one_directory_per_job(basic_swe
 
 
 def test_multirun_with_joblib_gives_the_same_results(tmp_path, basic_sweep):
-    pytest.importorskip("hydra_plugins.hydra_joblib_launcher")
+    import hydra_plugins.hydra_joblib_launcher  # noqa: F401  (the [test] extra installs it: no skipping)
     proc = run(SWEEP + ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'mr'}"],
                tmp_path)
     assert proc.returncode == 0, proc.stderr

@@ -19,7 +19,6 @@ from pgrc.sinks import RunInfo
 from pgrc.world import Behavior, Frames, Phase, Scenario, Trace
 
 import mujoco  # noqa: E402  (real dependencies: no skipping)
-import rerun as rr  # noqa: E402
 from rerun.chunk import RrdReader  # noqa: E402
 
 from pgrc_plugins.sinks.rerun_sink import RerunSink  # noqa: E402
