@@ -128,6 +128,9 @@ def _app(cfg: DictConfig) -> float | None:
         if _full_error():
             raise
         fail(str(exc))
+    except KeyboardInterrupt:
+        print(f"pgrc: interrupted; what was evaluated is in {run_dir}", file=sys.stderr)
+        raise SystemExit(130)
     best = results["best"]["fitness"]
     return float(best) if best is not None else None
 

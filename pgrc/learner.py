@@ -241,10 +241,14 @@ class Learner:
             finals = self._reevaluate()
         except TooManyFailures as exc:
             status, error, finals = "stopped", str(exc), {}
+        except KeyboardInterrupt:
+            status, error, finals = "interrupted", "interrupted by the user", {}
         finally:
             self.evaluator.close()
         results = self._results(finals, status, error, time.perf_counter() - t0)
-        self._emit("close", results)
+        self._emit("close", results)  # results.json is written whatever happened
+        if status == "interrupted":
+            raise KeyboardInterrupt
         if status != "ok":
             raise TooManyFailures(error)
         return results

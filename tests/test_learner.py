@@ -260,3 +260,18 @@ def test_a_nan_fitness_is_recorded_failed_with_the_penalty(tmp_path):
     assert failed and all("non-finite fitness" in x["error"] and "broken_kick_term" in x["error"] for x in failed)
     assert all(x["fitness"] == -1.0 for x in failed) and res["status"] == "ok"
     assert all(math.isfinite(e["fitness"]) for e in read_jsonl(tmp_path / "evaluations.jsonl"))
+
+
+def test_an_interrupted_run_keeps_its_journal_and_writes_its_results(tmp_path):
+    from pgrc.sinks import Sink
+
+    class CtrlC(Sink):
+        def evaluation(self, record, traces):
+            if record["index"] == 9:
+                raise KeyboardInterrupt  # the user pressed Ctrl-C during the 10th evaluation
+
+    with pytest.raises(KeyboardInterrupt):
+        run(config(), tmp_path, extra_sinks=[CtrlC()])
+    saved = json.loads((tmp_path / "results.json").read_text())
+    assert saved["status"] == "interrupted" and saved["evaluations"] >= 10
+    assert len(read_jsonl(tmp_path / "evaluations.jsonl")) >= 10
