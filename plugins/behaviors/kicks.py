@@ -12,13 +12,14 @@ tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
   to k2 pan + SPAN (60° left) WINDUP_DELAY after k2 is commanded, then to k3 pan − SWEEP (−88°)
   SWEEP_DELAY after k3 (timings re-gridded for head strikes). With the head-strike defaults it is
   less precise than B5 but NOT stronger (see docs/soccer-world.md);
-- B7 ``lateral_head_kick``: K's legs and timing with its own head schedule (LATERAL_HEAD_DEG): head
-  low, nose up, then a pan swipe to +88° (left) mid-dive: the ball goes forward-left (≈ 60° off the
-  goal direction when the robot has not turned, S3). Timed (LATERAL_LIFT, LATERAL_SWIPE) so the
-  head, not a paw, strikes: a weak lateral push (≈ 0.1 m) with the current legs.
+- B7 ``lateral_head_kick``: its own schedule on K's k1 legs and hold_1 (LATERAL_PREP,
+  LATERAL_HEAD_DEG, LATERAL_SWIPE): a 0.33 s step right-forward turning clockwise (the head ends at
+  the ball's right), the head low and wound up right (pan −28°), then a pan swipe to +88° (left)
+  with the neck raised to −35°: the side of the head pushes the ball to the robot's left, ≈ 0.6-0.8 m
+  toward +y on S3 (the goal to the left), the head striking in 80-90 % of kicks.
 
 So the same Θ_BK serves three kicks, as in the paper; the pan parameters are irrelevant to B5 and
-B7, and B7 ignores K's head columns (PG-RC should find that). A kick is done when the keyframes have played and
+B7, and B7 ignores all of K but k1's legs and hold_1 (PG-RC should find that). A kick is done when the keyframes have played and
 the ball has come to rest, entered the goal, or 3 s have passed (``BallWatch``), so the ball's
 travel is measured; the kick's measurements go to ``Phase.data``.
 
@@ -44,15 +45,17 @@ SPAN = _D(30.0)  # rad: k2 pan 30° + 30° = 60° left with the defaults
 WINDUP_DELAY = 0.18  # s after k2 (hold_1)
 SWEEP = _D(118.0)  # rad: k3 pan 30° − 118° = −88° (the servo's limit) with the defaults
 SWEEP_DELAY = 0.10  # s after k3 (hold_1 + hold_2)
-#: B7's own head schedule (deg; s after k2 is commanded), on top of the keyframes' leg motion (the
-#: legs' dive and scissor): the head starts low with the nose up (k1 pose), lifts at LATERAL_LIFT
-#: to the strike pose, and swipes left (pan +88°, the servo's limit, at 10.1 rad/s) at
-#: LATERAL_SWIPE, pushing the ball to the robot's left, where the goal is when the robot has not
-#: turned (S3 = B1 B4 B7). B7 reads only the legs and timing of Θ_BK: K's head columns are its own.
-LATERAL_HEAD_DEG = {"start": (-63.43, -7.67, 28.86), "lift": (-51.57, -7.67, 38.67), "swipe": (-64.14, 88.0, 6.94)}
-LATERAL_LIFT = 0.0  # s after hold_1
-LATERAL_SWIPE = 0.30  # s after hold_1
-
+#: B7's own schedule, on K's k1 leg pose and hold_1: a preparation step (LATERAL_PREP: walk forward
+#: 0.28, right 0.79, clockwise 0.99 for 0.33 s with the head in the start pose: the head ends at the
+#: ball's right), then the head starts low, wound up to the right (pan −28°, nose down, LATERAL_HEAD_DEG
+#: "start"), and LATERAL_SWIPE s after hold_1 it rises a little (tilt1 −35°: a head-side swipe; with
+#: the neck fully down the pan axis tilts and the head rolls) and swipes left (pan +88°, the servo's
+#: limit, at 10.1 rad/s): the side of head_front / the chin push the ball to the robot's left, where
+#: the goal is when the robot has not turned (S3 = B1 B4 B7). B7 reads only k1's legs and hold_1 of
+#: Θ_BK. Searched ((1+1) on S3 seeds 0-9, the B4 end states).
+LATERAL_HEAD_DEG = {"start": (-60.285, -28.037, -13.633), "swipe": (-34.849, 88.0, -3.605)}
+LATERAL_PREP = (0.277, -0.785, -0.988, 0.329)  # walk (vx, vy, w) and its duration (s)
+LATERAL_SWIPE = 0.013  # s after hold_1
 
 class _HeadKick(Behavior):
     """Plays ``plan(K)`` with the group's hold times and watches the ball until the kick is over."""
@@ -70,20 +73,34 @@ class _HeadKick(Behavior):
         """Head commands ((t, tilt1, pan, tilt2), ...; None keeps the keyframe's) from t on (none by default)."""
         return ()
 
+    #: optional preparation before the keyframes: (vx, vy, w, seconds, tilt1, pan, tilt2) — walk with
+    #: the omnidirectional command for ``seconds`` holding the head pose (deg), then stand and play the
+    #: keyframes (their times shifted by ``seconds``). None: no preparation.
+    prep: tuple | None = None
+
     def start(self, world, params, rng: np.random.Generator) -> None:
         super().start(world, params, rng)
         kick = params["kick"]
         keyframes, h1, h2 = keyframes_from(kick), float(kick["hold_1"]), float(kick["hold_2"])
+        self.prep_time = float(self.prep[3]) if self.prep else 0.0
         self.player = KickPlayer(self.plan(keyframes), h1, h2, head_events=self.head_events(keyframes, h1, h2))
         self.watch = BallWatch(start=world.ball_position(), t0=world.time)
         world.stand()
 
     def act(self, world, rng: np.random.Generator) -> None:
-        self.player.update(world, world.time - self.watch.t0)
+        elapsed = world.time - self.watch.t0
+        if elapsed < self.prep_time:
+            vx, vy, w, _, *head = self.prep
+            world.walk(vx, vy, w)
+            world.set_head(*(_D(v) for v in head))
+        else:
+            if self.prep_time and self.player.stage < 0:
+                world.stand()
+            self.player.update(world, elapsed - self.prep_time)
         self.watch.update(world)
 
     def done(self, world) -> bool:
-        return self.watch.over(world, self.player.duration)
+        return self.watch.over(world, self.prep_time + self.player.duration)
 
     def measurements(self, world) -> dict:
         return self.watch.summary(world)
@@ -121,15 +138,17 @@ class HeadSpanningKick(_HeadKick):
 
 
 class LateralHeadKick(_HeadKick):
-    """B7: hit the ball sideways (to the robot's left) with a pan swipe to +88°, on K's leg motion."""
+    """B7: step to the ball's right, then hit it sideways (to the robot's left) with a pan swipe to +88°."""
 
     name = "lateral_head_kick"
     doc = "B7: hit the ball laterally with a pan sweep"
+    prep = (*LATERAL_PREP, *LATERAL_HEAD_DEG["start"])
+
+    def plan(self, keyframes: np.ndarray) -> np.ndarray:
+        out = keyframes.copy()
+        out[:, 3:] = keyframes[0, 3:]  # the legs hold k1's pose (knees folded, feet forward)
+        return out
 
     def head_events(self, keyframes, hold_1, hold_2):
         rad = lambda key: tuple(_D(v) for v in LATERAL_HEAD_DEG[key])  # noqa: E731
-        return (
-            (0.0, *rad("start")),
-            (hold_1 + LATERAL_LIFT, *rad("lift")),
-            (hold_1 + LATERAL_SWIPE, *rad("swipe")),
-        )
+        return ((0.0, *rad("start")), (hold_1 + LATERAL_SWIPE, *rad("swipe")))
