@@ -20,8 +20,9 @@ from .sinks import Sink
 
 
 def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path) -> list[Sink]:
-    """The journal always; the progress display if ``cfg.progress``; Rerun unless ``rerun.mode=off``."""
-    sinks: list[Sink] = [registry.sinks.get("journal")(run_dir)]
+    """The journal and the learning-curve plot always; the progress display if ``cfg.progress``;
+    Rerun unless ``rerun.mode=off``."""
+    sinks: list[Sink] = [registry.sinks.get("journal")(run_dir), registry.sinks.get("plots")(run_dir)]
     sinks.append(registry.sinks.get("progress")(run_dir, enabled=cfg.progress))
     if cfg.rerun.mode != "off":
         factory = registry.sinks.get("rerun", hint=" (install the rerun sink plugin)")

@@ -27,7 +27,9 @@ def pgrc_register_evaluators(register):
 @hookimpl
 def pgrc_register_sinks(register):
     from .journal import JournalSink
+    from .plots import PlotSink
     from .progress import ProgressSink
 
     register("journal", JournalSink)
     register("progress", ProgressSink)
+    register("plots", PlotSink)

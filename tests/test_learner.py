@@ -68,6 +68,7 @@ def test_journal_records_follow_the_contract(tmp_path):
                        "active", "frozen", "cluster", "evaluations_used"}
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["best"]["strategy"] in PAPER and saved["best"]["fitness"] == res["best"]["fitness"]
+    assert (tmp_path / "learning_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert set(saved["strategies"]["S1"]["layers"]) == {"1", "2", "3"}
     assert "kick.unused" in saved["ground_truth"]["no_effect"]
     assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity"}
