@@ -90,6 +90,9 @@ def describe_composition_error(exc: BaseException) -> str:
         key = key_err.full_key
         parent = key.rsplit(".", 1)[0] if "." in key else ""
         valid = _valid_keys(parent)
+        if parent in ("strategies", "extra_parameters"):
+            return (f"unknown key '{key}'; add one with '+{key}=[...]', or replace the whole set with "
+                    f"'~{parent}' '+{parent}={{...}}'")
         return f"unknown key '{key}'" + (f"; valid keys of {parent or 'the config'}: {valid}" if valid else "")
     val_err = next((c for c in chain if isinstance(c, ValidationError)), None)
     if val_err is not None:
