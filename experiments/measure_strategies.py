@@ -21,22 +21,14 @@ import time
 import numpy as np
 
 from pgrc.params import ParameterSpace, split_groups
-from pgrc_plugins.behaviors.approach import AligningApproach, FastApproach
-from pgrc_plugins.behaviors.control import GradualReach, RotationalCarry
-from pgrc_plugins.behaviors.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
+from pgrc.presets import strategy_behaviors
 from pgrc_plugins.fitness.control import ControlTerm
 from pgrc_plugins.fitness.kick import KickTerm
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.scenario import AttackLeft
 
-STRATEGIES = {
-    "S1": (FastApproach, RotationalCarry, HeadStraightKick),
-    "S2": (FastApproach, RotationalCarry, HeadSpanningKick),
-    "S3": (FastApproach, GradualReach, LateralHeadKick),
-    "S4": (AligningApproach, GradualReach, HeadStraightKick),
-    "S5": (AligningApproach, GradualReach, HeadSpanningKick),
-}
+STRATEGIES = strategy_behaviors("soccer")  # conf/strategies/paper.yaml: S1..S5
 
 
 def default_params() -> dict[str, dict[str, float]]:

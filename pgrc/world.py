@@ -75,6 +75,12 @@ class Trace:
                 return p
         return None
 
+    def finished(self, role: str) -> Phase | None:
+        """The phase playing ``role`` if the experiment is ok and that phase ran to its end
+        (``done`` or ``timeout``); None if it was skipped, fell or failed — a term scores 0 then."""
+        p = self.phase(role)
+        return p if self.status == "ok" and p is not None and p.outcome in ("done", "timeout") else None
+
 
 class Behavior(abc.ABC):
     """A controller for one phase of a task.

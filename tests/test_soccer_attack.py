@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from pgrc.params import ParameterSpace, split_groups
+from pgrc.presets import strategy_behaviors
 from pgrc.world import Phase, Trace
-from pgrc_plugins.behaviors.approach import AligningApproach, FastApproach
+from pgrc_plugins.behaviors.approach import FastApproach
 from pgrc_plugins.behaviors.control import HEAD_DOWN_TIME, GradualReach, RotationalCarry
 from pgrc_plugins.behaviors.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
 from pgrc_plugins.fitness.control import ControlTerm
@@ -20,13 +21,7 @@ from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.kick_motion import HEAD_GEOMS
 from pgrc_plugins.soccer.scenario import AttackLeft
 
-STRATEGIES = {
-    "S1": (FastApproach, RotationalCarry, HeadStraightKick),
-    "S2": (FastApproach, RotationalCarry, HeadSpanningKick),
-    "S3": (FastApproach, GradualReach, LateralHeadKick),
-    "S4": (AligningApproach, GradualReach, HeadStraightKick),
-    "S5": (AligningApproach, GradualReach, HeadSpanningKick),
-}
+STRATEGIES = strategy_behaviors("soccer")  # conf/strategies/paper.yaml: S1..S5
 
 
 @pytest.fixture(scope="module")

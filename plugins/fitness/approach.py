@@ -40,8 +40,8 @@ class ApproachTerm(FitnessTerm):
     doc = "f_WG: time to reach the ball, ball-relative pose and alignment at the end, trunk stability"
 
     def score(self, trace: Trace) -> float:
-        phase = trace.phase("approach")
-        if trace.status != "ok" or phase is None or phase.outcome in ("skipped", "failed", "fell"):
+        phase = trace.finished("approach")
+        if phase is None:
             return 0.0
         d = phase.data
         duration = phase.end_time - phase.start_time

@@ -38,8 +38,8 @@ class ControlTerm(FitnessTerm):
     doc = "f_BC: ball kept near the chin during the phase, heading toward the goal at release"
 
     def score(self, trace: Trace) -> float:
-        phase = trace.phase("control")
-        if trace.status != "ok" or phase is None or phase.outcome not in ("done", "timeout"):
+        phase = trace.finished("control")
+        if phase is None:
             return 0.0
         d = phase.data
         keep = max(0.0, 1.0 - d["chin_gap_mean"] / GAP_SCALE) * (LOST_FACTOR if d["ball_lost"] else 1.0)

@@ -42,8 +42,8 @@ class KickTerm(FitnessTerm):
     doc = "f_BK: ball travel toward the goal, angular error of its direction, goal scored"
 
     def score(self, trace: Trace) -> float:
-        phase = trace.phase("kick")
-        if trace.status != "ok" or phase is None or phase.outcome not in ("done", "timeout"):
+        phase = trace.finished("kick")
+        if phase is None:
             return 0.0
         d = phase.data
         progress = min(1.0, max(0.0, d["kick_progress"] / max(d["kick_goal_distance"], 1e-6)))
