@@ -11,6 +11,9 @@ the learning used (``results.json`` ``evaluations``), mean ± std; and the evalu
 reach a target fitness — the number of evaluations up to and including the first ``center``
 evaluation whose best-so-far fitness reaches the target (median over the seeds that reached it,
 and how many did). The default target is 90 % of the best configuration's mean final fitness.
+When the experiments' summaries carry a task-success flag (``--success KEY``, default ``goal``, as
+the soccer world records), a column counts, per seed, the re-evaluation experiments of the best
+strategy that succeeded (``results.json`` ``strategies.<best>.reevaluation.experiments[].summary``).
 
 ``DIR/compare.png`` gets the learning curves: best-so-far center fitness against the evaluation
 index, the mean over seeds with a ±std band per configuration. A run that has stopped (budget
@@ -61,6 +64,16 @@ class Run:
     @property
     def best_strategy(self) -> str | None:
         return (self.results.get("best") or {}).get("strategy")
+
+    def successes(self, key: str) -> tuple[int, int] | None:
+        """(successes, experiments) of the best strategy's re-evaluation by ``summary[key]``;
+        None when no re-evaluation experiment records ``key``."""
+        entry = (self.results.get("strategies") or {}).get(self.best_strategy or "", {})
+        experiments = (entry.get("reevaluation") or {}).get("experiments") or []
+        flags = [e["summary"][key] for e in experiments if key in (e.get("summary") or {})]
+        if not flags:
+            return None
+        return sum(bool(f) for f in flags), len(flags)
 
     def evaluations_to(self, target: float) -> int | None:
         """Evaluations used when the best-so-far center fitness first reaches ``target``."""
@@ -185,11 +198,12 @@ def default_target(groups: list[Group]) -> float:
     return best - 0.1 * abs(best)
 
 
-def summarize(group: Group, target: float) -> dict[str, Any]:
+def summarize(group: Group, target: float, success: str = "goal") -> dict[str, Any]:
     final_mean, final_std = mean_std([r.final_fitness for r in group.runs])
     evals_mean, evals_std = mean_std([float(r.evaluations) for r in group.runs])
     reached = [n for n in (r.evaluations_to(target) for r in group.runs) if n is not None]
     strategies = Counter(r.best_strategy for r in group.runs if r.best_strategy)
+    hits = [r.successes(success) for r in group.runs]
     return {
         "configuration": group.label,
         "overrides": list(group.key),
@@ -198,6 +212,8 @@ def summarize(group: Group, target: float) -> dict[str, Any]:
         "evaluations": {"mean": evals_mean, "std": evals_std},
         "to_target": {"median": statistics.median(reached) if reached else None, "reached": len(reached)},
         "best_strategy": strategies.most_common(1)[0][0] if strategies else None,
+        "success": {"key": success, "per_seed": [list(h) if h else None for h in hits]}
+        if any(hits) else None,
     }
 
 
@@ -212,6 +228,9 @@ def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None
     for header in ("seeds", "final fitness", "evaluations", "to target\n(reached)"):
         table.add_column(header, justify="right", no_wrap=True)
     table.add_column("best", no_wrap=True)
+    success = next((r["success"]["key"] for r in rows if r.get("success")), None)
+    if success:
+        table.add_column(f"{success}s of the best\n(per seed)", no_wrap=True)
     for r in rows:
         f, e, t = r["final_fitness"], r["evaluations"], r["to_target"]
         table.add_row(
@@ -219,11 +238,23 @@ def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None
             f"{e['mean']:.0f} ± {e['std']:.0f}",
             f"{'—' if t['median'] is None else format(t['median'], 'g')} ({t['reached']}/{r['seeds']})",
             r["best_strategy"] or "—",
+            *([_successes_cell(r.get("success"))] if success else []),
         )
     console.print(table)
     console.print("final fitness: results.json best.fitness (re-evaluated on fresh seeds); evaluations: the "
                   "learning budget used; to target: median evaluations until the best-so-far center fitness "
-                  "reached the target, over the seeds that reached it; best: the most frequent best strategy")
+                  "reached the target, over the seeds that reached it; best: the most frequent best strategy"
+                  + (f"; {success}s: per seed, the best strategy's re-evaluation experiments with "
+                     f"summary.{success} true" if success else ""))
+
+
+def _successes_cell(success: dict[str, Any] | None) -> str:
+    if not success:
+        return "—"
+    cells = [f"{h[0]}/{h[1]}" if h else "—" for h in success["per_seed"]]
+    done = [h for h in success["per_seed"] if h]
+    total = sum(h[0] for h in done) / max(1, sum(h[1] for h in done))
+    return f"{', '.join(cells)} ({total:.0%})"
 
 
 def plot(groups: list[Group], target: float, out: Path, title: str) -> Path:
@@ -260,7 +291,7 @@ def plot(groups: list[Group], target: float, out: Path, title: str) -> Path:
 
 
 def compare(dirs: Sequence[str | Path], target: float | None = None, output: str | Path | None = None,
-            console: Any = None) -> dict[str, Any]:
+            console: Any = None, success: str = "goal") -> dict[str, Any]:
     """Read the runs in ``dirs``, print the table, write the plot; return the summary."""
     from rich.console import Console
 
@@ -269,7 +300,7 @@ def compare(dirs: Sequence[str | Path], target: float | None = None, output: str
     groups = group_runs(runs)
     if target is None:
         target = default_target(groups)
-    rows = [summarize(g, target) for g in groups]
+    rows = [summarize(g, target, success) for g in groups]
     print_table(rows, target, console)
     out = Path(output) if output is not None else (Path(dirs[0]) if len(dirs) == 1 else Path.cwd()) / "compare.png"
     plot(groups, target, out, title=", ".join(str(d) for d in dirs)[-80:])
@@ -288,9 +319,11 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="target fitness for 'evals to target' (default: 90%% of the best mean final fitness)")
     parser.add_argument("--output", "-o", default=None,
                         help="where to write the learning-curve plot (default: DIR/compare.png)")
+    parser.add_argument("--success", default="goal", metavar="KEY",
+                        help="experiment summary flag counted in the best strategy's re-evaluation (default: goal)")
     args = parser.parse_args(argv)
     try:
-        compare(args.dirs, args.target, args.output)
+        compare(args.dirs, args.target, args.output, success=args.success)
     except CompareError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None

@@ -221,6 +221,7 @@ def test_compare_prints_a_row_per_configuration_and_writes_the_plot(basic_sweep,
     rows = [line for line in proc.stdout.splitlines() if line.startswith("│ algorithm=")]
     assert [r.split()[1] for r in rows] == ["algorithm=pg", "algorithm=pgrc"]
     assert all(r.split("│")[2].strip() == "2" for r in rows)  # two seeds each
+    assert "goals of the best" not in proc.stdout  # the synthetic world records no goal
     assert (basic_sweep / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -265,3 +266,19 @@ def test_plugins_lists_groups_with_bounds_and_refuses_an_unknown_world(tmp_path)
     bad = run(["--world", "nowhere"], tmp_path, script="pgrc-plugins")
     lines = [line for line in bad.stderr.splitlines() if line.strip()]
     assert bad.returncode != 0 and len(lines) == 1 and "nowhere" in lines[0] and "synthetic" in lines[0]
+
+
+def test_compare_counts_the_goals_of_the_best_strategy_on_the_soccer_world(tmp_path):
+    """A real soccer run (layer 1 only, tiny budget): its re-evaluation runs the whole chain, and
+    pgrc-compare counts the experiments whose summary says goal, per seed."""
+    run_dir = tmp_path / "soccer"
+    proc = run(["layers=[1]", "budget.factor=0.5", "final.repeats=2", "repeats=1", "rerun=off",
+                "evaluator=serial", "progress=False", f"hydra.run.dir={run_dir}"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    results = json.loads((run_dir / "results.json").read_text())
+    best = results["strategies"][results["best"]["strategy"]]["reevaluation"]["experiments"]
+    goals = sum(bool(e["summary"]["goal"]) for e in best)
+    compare = run([str(run_dir)], tmp_path, script="pgrc-compare")
+    assert compare.returncode == 0, compare.stderr
+    assert "goals of the best" in compare.stdout
+    assert f"{goals}/2 ({goals / 2:.0%})" in compare.stdout
