@@ -25,13 +25,14 @@ from pgrc.presets import strategies
 
 PAPER = strategies("paper")  # conf/strategies/paper.yaml: S1..S5
 UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
-PAPER_RC = dict(relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75)
+PAPER_RC = dict(relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75)  # T_r, λ, T_c
+PAPER_RULE = dict(relevance_rule="paper", **PAPER_RC)
 VARIANTS = {
     "pg": AlgorithmConfig(name="pg"),
-    "pgrc": AlgorithmConfig(name="pgrc", **PAPER_RC),
-    "pgrc warmup=3": AlgorithmConfig(name="pgrc", relevance_warmup=3, **PAPER_RC),
-    "pgrc no contiguity": AlgorithmConfig(name="pgrc", relevance_threshold=0.03, forgetting=0.8),
-    "pgrc evidence": AlgorithmConfig(name="pgrc", relevance_rule="evidence", **PAPER_RC),
+    "pgrc paper rule": AlgorithmConfig(name="pgrc", **PAPER_RULE),
+    "pgrc warmup=3": AlgorithmConfig(name="pgrc", relevance_warmup=3, **PAPER_RULE),
+    "pgrc no contiguity": AlgorithmConfig(name="pgrc", relevance_threshold=0.03, forgetting=0.8, relevance_rule="paper"),
+    "pgrc evidence thr=1": AlgorithmConfig(name="pgrc", relevance_rule="evidence", evidence_threshold=1.0, **PAPER_RC),
     "pgrc evidence thr=0.5": AlgorithmConfig(name="pgrc", relevance_rule="evidence", evidence_threshold=0.5, **PAPER_RC),
 }
 

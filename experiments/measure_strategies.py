@@ -1,7 +1,8 @@
 """Measure the paper's five strategies with the default parameters in the ``attack_left`` scenario.
 
 For each strategy S1..S5 (conf/strategies/paper.yaml) over N seeds: the chain completion rate
-without a fall, the mean f_BC and f_BK, the kick's mean ball travel and progress toward the goal,
+without a fall, the mean f_WG, f_BC, f_BK and F = f_WG + f_BC + f_BK (paper eq. 2, unit weights as in
+conf/fitness/paper.yaml), the kick's mean ball travel and progress toward the goal,
 its mean angular error, the kick's peak ball speed, goals scored, and the striker: the share of
 kicks whose ball was struck by the head (``kick_motion.HEAD_GEOMS``) and the most frequent striker
 geom (``kick_motion.BallWatch``). The defaults come from the
@@ -22,6 +23,7 @@ import numpy as np
 
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
+from pgrc_plugins.fitness.approach import ApproachTerm
 from pgrc_plugins.fitness.control import ControlTerm
 from pgrc_plugins.fitness.kick import KickTerm
 from pgrc_plugins.soccer.gait import GAIT_GROUP
@@ -46,6 +48,7 @@ def measure(chain, params, seeds, scenario: AttackLeft) -> dict[str, float]:
         rows.append(
             {
                 "complete": complete,
+                "f_WG": ApproachTerm().score(trace),
                 "f_BC": ControlTerm().score(trace),
                 "f_BK": KickTerm().score(trace),
                 "travel": k.get("kick_travel", math.nan),
@@ -62,7 +65,9 @@ def measure(chain, params, seeds, scenario: AttackLeft) -> dict[str, float]:
     mean = lambda key: float(np.nanmean([r[key] for r in rows])) if any(not math.isnan(r[key]) for r in rows) else math.nan  # noqa: E731
     return {
         "complete": sum(r["complete"] for r in rows) / len(rows),
+        "f_WG": mean("f_WG"),
         "f_BC": mean("f_BC"),
+        "F": mean("f_WG") + mean("f_BC") + mean("f_BK"),
         "f_BK": mean("f_BK"),
         "travel": mean("travel"),
         "progress": mean("progress"),
@@ -84,12 +89,12 @@ def main() -> None:
     args = ap.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     params, scenario = default_params(), AttackLeft()
-    print(f"{'':4} {'complete':>8} {'f_BC':>6} {'f_BK':>6} {'travel m':>8} {'toward m':>8} {'angle °':>7} {'peak m/s':>8} {'goals':>5} {'head':>5} {'striker':>10} {'sim s':>6}")
+    print(f"{'':4} {'complete':>8} {'f_WG':>6} {'f_BC':>6} {'f_BK':>6} {'F':>6} {'travel m':>8} {'toward m':>8} {'angle °':>7} {'peak m/s':>8} {'goals':>5} {'head':>5} {'striker':>10} {'sim s':>6}")
     wall = time.perf_counter()
     for name, chain in STRATEGIES.items():
         r = measure(chain, params, seeds, scenario)
         print(
-            f"{name:4} {r['complete']:8.0%} {r['f_BC']:6.3f} {r['f_BK']:6.3f} {r['travel']:8.2f} {r['progress']:8.2f} "
+            f"{name:4} {r['complete']:8.0%} {r['f_WG']:6.3f} {r['f_BC']:6.3f} {r['f_BK']:6.3f} {r['F']:6.3f} {r['travel']:8.2f} {r['progress']:8.2f} "
             f"{r['angle']:7.1f} {r['peak']:8.2f} {r['goals']:>2}/{args.seeds:<2} {r['head']:5.0%} {r['striker']:>10} {r['sim']:6.2f}"
         )
         if args.outcomes:

@@ -23,8 +23,8 @@ class AlgorithmConfig:
     relevance_threshold: Optional[float] = None  # T_r on the unit gradient (paper 0.03); pgrc only
     forgetting: Optional[float] = None  # λ, relevance forgetting factor (paper 0.8); pgrc only
     relevance_warmup: Optional[int] = None  # iterations before relevance may freeze (None: 0 = paper; 3 for evidence)
-    relevance_rule: str = "paper"  # paper (T_r on the unit gradient) | evidence (pgrc's: is there any effect?)
-    evidence_threshold: float = 1.0  # evidence rule: freeze when R_j ≤ this (1 = the no-effect level)
+    relevance_rule: str = "evidence"  # evidence (pgrc's: is there any effect?) | paper (T_r on the unit gradient)
+    evidence_threshold: float = 0.5  # evidence rule: freeze when R_j ≤ this (1 = the no-effect level)
     contiguity_threshold: Optional[float] = None  # T_c on C = 1/(1+d), d normalized; None = off
 
 

@@ -7,6 +7,7 @@ synthetic scenario with small budgets.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -59,8 +60,17 @@ def test_config_groups_have_options():
 @pytest.mark.parametrize("group,option", config_options())
 def test_every_config_option_composes_and_validates(group, option):
     cfg = compose([f"{group}={option}"])
-    if group == "algorithm":
-        assert cfg.algorithm.name == option
+    if group == "algorithm":  # an option names its optimizer (pgrc_paper: PG-RC with the paper's rule)
+        assert cfg.algorithm.name == option.split("_")[0]
+
+
+def test_pgrc_paper_is_pgrc_with_the_papers_relevance_rule():
+    ours, paper = compose(["algorithm=pgrc"]).algorithm, compose(["algorithm=pgrc_paper"]).algorithm
+    assert (ours.relevance_rule, paper.relevance_rule, paper.relevance_warmup) == ("evidence", "paper", 0)
+    assert paper.relevance_threshold == 0.03 and paper.forgetting == 0.8
+    ours, paper = dataclasses.asdict(ours), dataclasses.asdict(paper)
+    same = {k: v for k, v in ours.items() if k not in ("relevance_rule", "relevance_warmup")}
+    assert same == {k: v for k, v in paper.items() if k in same}
 
 
 def test_primary_config_composes_to_the_demo():

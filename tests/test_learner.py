@@ -17,7 +17,8 @@ from pgrc.plugins import load_registry
 
 from conftest import PAPER, UNUSED
 
-PGRC = AlgorithmConfig(name="pgrc", relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75)
+PGRC = AlgorithmConfig(name="pgrc", relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75,
+                       relevance_rule="paper")  # the paper's rule: what these tests pin
 
 
 def config(**kw):
