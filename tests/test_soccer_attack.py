@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
-from pgrc.world import Phase, Trace
+from pgrc.world import Behavior, Phase, Trace
 from pgrc_plugins.behaviors.approach import FastApproach
 from pgrc_plugins.behaviors.control import HEAD_DOWN_TIME, GradualReach, RotationalCarry
 from pgrc_plugins.behaviors.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
@@ -18,7 +19,7 @@ from pgrc_plugins.fitness.kick import KickTerm
 from pgrc_plugins.soccer.ballcontrol import TRAP_X
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
-from pgrc_plugins.soccer.kick_motion import HEAD_GEOMS
+from pgrc_plugins.soccer.kick_motion import HEAD_GEOMS, BallWatch
 from pgrc_plugins.soccer.scenario import AttackLeft
 
 STRATEGIES = strategy_behaviors("soccer")  # conf/strategies/paper.yaml: S1..S5
@@ -163,3 +164,44 @@ def test_default_kicks_strike_the_ball_with_the_head(params, name):
     assert all(k.outcome == "done" for k in kicks)
     assert all(k.data["head_strike"] == (k.data["striker"] in HEAD_GEOMS) for k in kicks)
     assert sum(k.data["head_strike"] for k in kicks) >= 3, [k.data["striker"] for k in kicks]
+
+
+class _FrontRightSwing(Behavior):
+    """Test kick: the ball placed just ahead of the front-right paw, then FR_J1 swung forward."""
+
+    name, role, groups, world, timeout = "fr_swing", "kick", (), "soccer", 1.0
+
+    def start(self, world, params, rng):
+        super().start(world, params, rng)
+        x, y, heading = world.robot_pose()
+        fx, fy = 0.16, -0.085  # robot frame: ahead of the front-right paw
+        c, s = math.cos(heading), math.sin(heading)
+        world.data.qpos[world.ball_qpos: world.ball_qpos + 3] = (x + c * fx - s * fy, y + s * fx + c * fy, 0.042)
+        world.data.qvel[world.ball_qvel: world.ball_qvel + 6] = 0.0
+        mujoco.mj_forward(world.model, world.data)
+        world.refresh()
+        self.watch = BallWatch(start=world.ball_position(), t0=world.time)
+        world.probe_ball_contacts()
+        world.stand()
+
+    def act(self, world, rng):
+        if world.time - self.watch.t0 > 0.1:
+            world.set_joint_targets({"FR_J1": math.radians(90.0), "FR_J3": math.radians(10.0)})
+        self.watch.update(world)
+
+    def done(self, world):
+        return world.time - self.watch.t0 > 0.8
+
+    def measurements(self, world):
+        return self.watch.summary(world)
+
+
+def test_the_striker_is_the_geom_that_pushed_the_ball_even_between_ticks(params):
+    """A paw swung into the ball is the striker and the only geom credited, though the strike is
+    shorter than a control tick (measured: FR_paw, 1.94 m/s, the ball rolls 1.17 m)."""
+    trace = AttackLeft(ball_distance=0.6).run([_FrontRightSwing], params, np.random.default_rng(0))
+    kick = trace.phase("kick").data
+    assert kick["kick_travel"] > 0.05, kick
+    assert kick["striker"].startswith("FR_") and not kick["head_strike"], kick
+    assert kick["striker_dv"] > 0.1
+    assert set(kick["kick_impulse"]) <= {g for g in kick["kick_impulse"] if g.startswith("FR_")}

@@ -11,15 +11,17 @@ the kick's speed. The back legs (and the front J2) hold the gait's stance.
 goal, and which robot geom struck it (the *striker*, below), and tells when the kick is over — the keyframes played, then ``SETTLE`` seconds, then the
 ball slower than ``REST_SPEED`` or in the goal, or ``ROLL_LIMIT`` seconds after the start.
 
-*Striker*: every control tick, the change |Δv| of the ball's velocity (m/s, 3-D) is credited to the
-robot geoms touching the ball at the tick's end (split equally among them; ticks with no robot
-contact — the ball rolling, bouncing on the floor — credit nobody, nor do ticks with |Δv| <
-``JITTER_DV``, the jitter of a ball resting against the chin). The striker is the geom with
-the hardest hit: the tick of the kick with the largest |Δv| under robot contact (if several geoms
-touch the ball then, the one with the largest credited Σ|Δv| over the kick). A long series of
-small chin pushes thus does not outweigh one leg strike that launches the ball. ``HEAD_GEOMS`` (neck, skull, head_front,
-chin) count as a head strike. ``first_contact`` is the first robot geom whose tick gave the ball
-|Δv| > ``HIT_DV`` (the chin's resting contact at the start does not count).
+*Striker*: the kicks turn on the world's ball-contact probe (``SoccerWorld.probe_ball_contacts``):
+after every physics step it sums the impulse each robot geom gives the ball. Every control tick,
+the change Δv of the ball's horizontal velocity (m/s; ticks with |Δv| < ``JITTER_DV`` are skipped)
+is credited to the robot geoms whose impulse pushed the ball along it (impulse · Δv/|Δv| > 0), in
+proportion to that push, and at most the Δv those pushes account for (Σ push / ball mass): a
+bounce on the floor or a post credits nobody, a chin pressing a resting ball down credits nothing
+(no horizontal change), and a leg strike shorter than a tick is credited to the leg even when it
+has left the ball by the tick's end. The striker is the geom that pushed most in the tick of the
+kick's hardest hit (the largest Δv credited to the robot). ``HEAD_GEOMS`` (neck, skull,
+head_front, chin) count as a head strike. ``first_contact`` is the top pusher of the first tick
+whose credited Δv exceeds ``HIT_DV``.
 """
 
 from __future__ import annotations
@@ -105,9 +107,9 @@ class BallWatch:
     goal_time: float | None = None
     impulse: dict = None  # geom name -> Σ|Δv| credited (m/s)
     first_contact: str = ""
-    hardest: tuple = (0.0, ())  # (|Δv| m/s, geoms touching) of the hardest-hit tick
+    hardest: tuple = (0.0, "")  # (Δv the robot gave, m/s; the geom that pushed most) of the hardest-hit tick
     _v: np.ndarray = None
-    _names: dict = None
+    _mass: float = 0.0
 
     def update(self, world) -> None:
         s = ball_speed(world)
@@ -118,44 +120,37 @@ class BallWatch:
         self._credit(world)
 
     def _credit(self, world) -> None:
-        """Credit this tick's |Δv| of the ball to the robot geoms touching it (see the module doc)."""
+        """Credit this tick's change of the ball's horizontal velocity to the robot geoms that
+        pushed the ball along it (see the module doc)."""
         if self.impulse is None:
-            self.impulse, self._names = {}, {}
+            self.impulse, self._mass = {}, float(world.model.body_mass[world.ball_id])
         v = world.ball_velocity()
         prev, self._v = self._v, v
         if prev is None:
             return
-        d, ball, floor = world.data, world.ball_geom, world.floor_geom
-        touching = []
-        for i in range(int(d.ncon)):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if ball not in (g1, g2):
-                continue
-            other = g2 if g1 == ball else g1
-            if other == floor or int(world.model.body_rootid[world.model.geom_bodyid[other]]) != world.trunk_id:
-                continue  # the floor, a goal post: not the robot
-            name = self._names.get(other)
-            if name is None:
-                name = self._names[other] = world.model.geom(other).name or f"geom{other}"
-            if name not in touching:
-                touching.append(name)
-        dv = float(np.linalg.norm(v - prev))
-        if not touching or dv < JITTER_DV:
+        dv = (v - prev)[:2]
+        size = float(np.hypot(dv[0], dv[1]))
+        if size < JITTER_DV:
             return
-        for name in touching:
-            self.impulse[name] = self.impulse.get(name, 0.0) + dv / len(touching)
-        if dv > self.hardest[0]:
-            self.hardest = (dv, tuple(touching))
-        if not self.first_contact and dv > HIT_DV:
-            self.first_contact = touching[0]
+        unit = dv / size
+        push = {g: float(j[:2] @ unit) for g, j in world.ball_impulse.items()}
+        push = {g: p for g, p in push.items() if p > 0.0}
+        total = sum(push.values())
+        if total <= 0.0:
+            return  # the floor, a post, a bounce: nobody of the robot
+        given = min(size, total / self._mass)  # the part of Δv the robot's pushes account for
+        for g, p in push.items():
+            self.impulse[g] = self.impulse.get(g, 0.0) + given * p / total
+        top = max(push, key=push.get)
+        if given > self.hardest[0]:
+            self.hardest = (given, top)
+        if not self.first_contact and given > HIT_DV:
+            self.first_contact = top
 
     @property
     def striker(self) -> str:
         """The robot geom of the kick's hardest hit on the ball ("" if the robot never hit it)."""
-        if not self.hardest[1]:
-            return ""
-        return max(self.hardest[1], key=lambda g: self.impulse.get(g, 0.0))
+        return self.hardest[1]
 
     def over(self, world, motion_duration: float) -> bool:
         elapsed = world.time - self.t0

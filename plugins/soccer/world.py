@@ -129,6 +129,12 @@ class SoccerWorld:
         geom = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)  # noqa: E731
         self.paw_geoms = np.array([geom(f"{leg}_paw") for leg in LEGS])
         self.floor_geom, self.ball_geom = geom("floor"), geom("ball")
+        root = m.body_rootid[m.geom_bodyid]
+        self.robot_geom = root == self.trunk_id  # geoms of the robot (bool per geom id)
+        self.geom_names = [m.geom(i).name or f"geom{i}" for i in range(m.ngeom)]
+        self._probe_ball = False
+        self.ball_impulse: dict[str, np.ndarray] = {}
+        self._force6 = np.zeros(6)
         self.chin_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "chin_tip")
 
     def _servo_arrays(self) -> None:
@@ -192,6 +198,7 @@ class SoccerWorld:
         mujoco.mj_forward(m, d)
         self.refresh()
         self.fallen, self.fault, self._ticks = False, "", 0
+        self._probe_ball, self.ball_impulse = False, {}
         self.stats = TrunkStats()
         self._settle(settle, ball_xy)
 
@@ -275,8 +282,42 @@ class SoccerWorld:
         np.add(self._cmd, self._bias, out=ctrl)
         if self._noise_std > 0.0:
             ctrl += self._next_noise()
-        mujoco.mj_step(self.model, self.data, nstep=4)
+        if self._probe_ball:
+            self.ball_impulse = {}
+            for _ in range(4):
+                mujoco.mj_step(self.model, self.data)
+                self._collect_ball_impulse()
+        else:
+            mujoco.mj_step(self.model, self.data, nstep=4)
         self._observe()
+
+    def probe_ball_contacts(self, on: bool = True) -> None:
+        """From the next tick on (until ``reset``), sum after each physics step the impulse that every
+        robot geom in contact gives the ball (contact force on the ball · timestep, N·s, world
+        frame, 3-vector) into ``ball_impulse`` {geom name: impulse}, renewed each tick. A strike
+        shorter than a tick (8 ms) is then seen by the geom that gave it, not only by the geoms
+        touching at the tick's end."""
+        self._probe_ball, self.ball_impulse = on, {}
+
+    def _collect_ball_impulse(self) -> None:
+        m, d, ball = self.model, self.data, self.ball_geom
+        dt = m.opt.timestep
+        for i in range(int(d.ncon)):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if ball != g1 and ball != g2:
+                continue
+            other = g2 if g1 == ball else g1
+            if not self.robot_geom[other]:
+                continue
+            mujoco.mj_contactForce(m, d, i, self._force6)
+            frame = c.frame.reshape(3, 3)  # rows: normal (geom1 → geom2), tangents
+            force = self._force6[:3] @ frame  # on geom2, world frame
+            if g1 == ball:
+                force = -force
+            name = self.geom_names[other]
+            j = self.ball_impulse.get(name)
+            self.ball_impulse[name] = force * dt if j is None else j + force * dt
 
     def _next_noise(self) -> np.ndarray:
         if self._noise_row >= len(self._noise):
