@@ -37,14 +37,16 @@ from pgrc.world import Behavior
 from ..soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
 
 _D = math.radians
-#: B6's pan sweep, on top of B5's motion (the keyframes with pan 0 at k1): the head winds up to the
-#: left, to the k2 pan + SPAN, WINDUP_DELAY after k2 is commanded (mid-dive, when the neck is rising
-#: and the front legs scissor), then sweeps right, to the k3 pan − SWEEP, SWEEP_DELAY after k3 is
-#: commanded, through the strike (the front-right paw meets the ball ≈ 0.2–0.28 s after k3).
-SPAN = _D(30.0)  # rad: k2 pan 30° + 30° = 60° left with the defaults
-WINDUP_DELAY = 0.18  # s after k2 (hold_1)
-SWEEP = _D(118.0)  # rad: k3 pan 30° − 118° = −88° (the servo's limit) with the defaults
-SWEEP_DELAY = 0.10  # s after k3 (hold_1 + hold_2)
+#: B6's pan sweep, on top of B5's motion: the head pans to the k2 pan + SPAN WINDUP_DELAY after k2 is
+#: commanded, then sweeps to the k3 pan − SWEEP SWEEP_DELAY after k3 is commanded, through the strike.
+#: With the defaults (k2 pan −56°, k3 pan 36°) the wind-up keeps the pan near 0 (+1.6° at 0.48 s)
+#: and the sweep turns the head right to −57° from 0.62 s on, while the neck comes down on the ball:
+#: the side of the head adds its push to the dive's. Searched ((μ, λ) CMA-ES on the head-struck
+#: travel and peak speed of B6 from the S1/S4 control end states, seeds 0-15).
+SPAN = _D(57.65)  # rad
+WINDUP_DELAY = 0.25  # s after k2 (hold_1)
+SWEEP = _D(92.74)  # rad
+SWEEP_DELAY = 0.094  # s after k3 (hold_1 + hold_2)
 #: B7's own schedule, on K's k1 leg pose and hold_1: a preparation step (LATERAL_PREP: walk forward
 #: 0.28, right 0.79, clockwise 0.99 for 0.33 s with the head in the start pose: the head ends at the
 #: ball's right), then the head starts low, wound up to the right (pan −28°, nose down, LATERAL_HEAD_DEG

@@ -63,18 +63,19 @@ _KICK_BOUNDS_DEG = {
     "fr_j3": (-25.0, 122.0),
 }
 
-#: Start keyframes (deg): the earlier paw-kick defaults refined by a (1+1) elitist search on B5's
-#: head-only f_BK (f_BK if the striker — ``kick_motion.BallWatch`` — is a head geom, else 0) from the
-#: S1/S4 control end states (seeds 0-9): k1 (0.36 s) neck low, knees folded, legs forward; k2
-#: (0.57 s) neck up, front legs scissoring; k3 neck down onto the ball while FL swings fully back
-#: (J1 −115°: the trunk is pushed forward) — the head (mostly the chin / head_front) strikes. The pan column (0, 30°, 30°) only
-#: matters to B6, which sweeps around it. Leg bounds are the servo ranges (J1 front −115…130 cut at 100).
+#: Start keyframes (deg), hand-tuned as the paper's ⁰X was, with a (1+8) evolution strategy on the
+#: kicks from the control end states of S1/S4 (seeds 0-15; B5 and B6) and S3 (B7): the score is
+#: f_BK counted only when the head strikes the ball (``kick_motion.BallWatch``), minus 0.5 per fall.
+#: k1 (0.23 s) neck fully down, nose down, front-left knee folded; k2 (0.30 s) neck up, front legs
+#: scissoring (left forward, right back); k3 the neck dives back onto the ball while the legs swap:
+#: the head front or chin strikes (90-100 % of kicks), the ball rolls 0.2-0.4 m. The pan column only
+#: matters to B6, which sweeps around it. Leg bounds are the servo ranges (front J1 −115…130 cut at 100).
 KICK_DEFAULTS_DEG = {
-    1: {"tilt1": -61.92, "pan": 27.32, "tilt2": 1.77, "fl_j1": 41.05, "fl_j3": 120.0, "fr_j1": 16.32, "fr_j3": 66.32},
-    2: {"tilt1": -13.93, "pan": 28.94, "tilt2": 18.75, "fl_j1": 74.23, "fl_j3": 80.69, "fr_j1": -38.36, "fr_j3": -4.24},
-    3: {"tilt1": -55.45, "pan": 30.0, "tilt2": -10.92, "fl_j1": -115.0, "fl_j3": 79.97, "fr_j1": 58.25, "fr_j3": 37.97},
+    1: {"tilt1": -75.0, "pan": 44.58, "tilt2": -15.0, "fl_j1": 27.23, "fl_j3": 114.2, "fr_j1": -5.55, "fr_j3": 76.56},
+    2: {"tilt1": -10.64, "pan": -56.07, "tilt2": 15.2, "fl_j1": 88.57, "fl_j3": 101.03, "fr_j1": -100.9, "fr_j3": -14.6},
+    3: {"tilt1": -65.64, "pan": 36.02, "tilt2": -13.27, "fl_j1": -85.18, "fl_j3": 51.18, "fr_j1": 56.61, "fr_j3": 77.73},
 }
-KICK_TIMING_DEFAULTS = {"hold_1": 0.3595, "hold_2": 0.5659}  # s
+KICK_TIMING_DEFAULTS = {"hold_1": 0.2274, "hold_2": 0.3003}  # s
 _TIMING_BOUNDS = (0.05, 0.8)
 
 _JOINT_DOC = {

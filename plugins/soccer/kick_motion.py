@@ -190,5 +190,6 @@ class BallWatch:
                 "angle_error_deg": round(math.degrees(abs(err)), 2),
                 "peak_speed": round(self.peak_speed, 4),
                 "striker": self.striker,
+                "head_strike": self.striker in HEAD_GEOMS,
             },
         }
