@@ -6,17 +6,18 @@ its own way: with K the (3, 7) keyframe array of the group (rows k1..k3; columns
 tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
 
 - B5 ``head_straight_kick``: P zeroes the pan column (pan held at 0), O = 0. With the searched
-  defaults the neck comes down on the ball at k3 while the front-left leg swings back (trunk pushed
-  forward): the striker (``BallWatch``) is a head geom in most kicks (≈ 70 % on S1/S4 seeds 0–9);
+  defaults the neck rises at k2 and dives back at k3 while the front legs swap: the head front,
+  skull or chin strikes the ball in 90-100 % of kicks (``BallWatch``'s striker, S1/S4 seeds 0-9 and
+  100-109) and it rolls 0.2-0.4 m toward the goal;
 - B6 ``head_spanning_kick``: B5's motion plus its own pan timing (``KickPlayer.head_events``): pan
-  to k2 pan + SPAN (60° left) WINDUP_DELAY after k2 is commanded, then to k3 pan − SWEEP (−88°)
-  SWEEP_DELAY after k3 (timings re-gridded for head strikes). With the head-strike defaults it is
-  less precise than B5 but NOT stronger (see docs/soccer-world.md);
+  to k2 pan + SPAN WINDUP_DELAY after k2 is commanded, then to k3 pan − SWEEP SWEEP_DELAY after k3:
+  with the defaults a sweep right to −57° through the dive. The side of the head adds its push:
+  farther and faster than B5, and less precise (see docs/soccer-world.md);
 - B7 ``lateral_head_kick``: its own schedule on K's k1 legs and hold_1 (LATERAL_PREP,
   LATERAL_HEAD_DEG, LATERAL_SWIPE): a 0.33 s step right-forward turning clockwise (the head ends at
   the ball's right), the head low and wound up right (pan −28°), then a pan swipe to +88° (left)
-  with the neck raised to −35°: the side of the head pushes the ball to the robot's left, ≈ 0.6-0.8 m
-  toward +y on S3 (the goal to the left), the head striking in 80-90 % of kicks.
+  with the neck raised to −35°: the side of the head pushes the ball to the robot's left, ≈ 0.8 m
+  (≈ 0.56 m toward the goal) on S3, the head striking in 90-100 % of kicks.
 
 So the same Θ_BK serves three kicks, as in the paper; the pan parameters are irrelevant to B5 and
 B7, and B7 ignores all of K but k1's legs and hold_1 (PG-RC should find that). A kick is done when the keyframes have played and
