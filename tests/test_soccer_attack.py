@@ -55,8 +55,9 @@ def test_chin_trap_holds_the_ball_through_a_turn(params, ball_at_chin):
 
 @pytest.mark.parametrize("kick", [HeadStraightKick, HeadSpanningKick, LateralHeadKick])
 def test_each_kick_moves_the_ball(params, ball_at_chin, kick):
-    # seed 3: from the trap point (no approach before B4), B7's step-and-swipe moves the ball > 0.05 m
-    # in 6/10 seeds (0-9; 0.70 m on seed 2, 0.28 m on seed 3), B5/B6 in 10/10 (0.20-0.28 m).
+    # seed 3: from the trap point (no approach before B4) the kicks move the ball > 0.05 m in 6/10
+    # (B5), 7/10 (B6) and 9/10 (B7) of seeds 0-9 (seed 3: 1.06, 1.38 and 0.84 m); from the
+    # approach's end states (the strategies), in 10/10.
     trace = ball_at_chin.run([GradualReach, kick], params, np.random.default_rng(3))
     control, phase = trace.phases
     assert control.outcome == "done"
@@ -156,15 +157,15 @@ def test_a_skipped_kick_records_no_goal(params):
 
 def test_spanning_kick_is_stronger_and_less_precise_than_the_straight_kick(params):
     """B6 (S2) vs B5 (S1) from the same control end states (seeds 0-9): the ball goes farther and
-    faster, and its direction errs more (measured: travel 0.50 vs 0.39 m, peak 0.77 vs 0.61 m/s,
-    angle error 22.7° vs 17.1°)."""
+    faster, and its direction errs more (measured: travel 1.21 vs 0.89 m, peak 1.33 vs 1.01 m/s,
+    angle error 26.1° vs 8.4°)."""
     seeds = range(10)
     kick = {name: [AttackLeft().run(STRATEGIES[name], params, np.random.default_rng(s)).phase("kick").data for s in seeds]
             for name in ("S1", "S2")}
     mean = lambda name, key: np.mean([d[key] for d in kick[name]])  # noqa: E731
-    assert mean("S2", "kick_travel") > mean("S1", "kick_travel") + 0.05
+    assert mean("S2", "kick_travel") > mean("S1", "kick_travel") + 0.1
     assert mean("S2", "kick_peak_speed") > mean("S1", "kick_peak_speed")
-    assert mean("S2", "kick_angle_error") > mean("S1", "kick_angle_error")
+    assert mean("S2", "kick_angle_error") > mean("S1", "kick_angle_error") + math.radians(5)
 
 
 def _kick_trace(head_strike: bool) -> Trace:
@@ -184,10 +185,9 @@ def test_a_kick_not_struck_by_the_head_scores_half():
 @pytest.mark.parametrize("name", ["S1", "S2", "S3"])
 def test_default_kicks_strike_the_ball_with_the_head(params, name):
     """B5, B6, B7 are head kicks: with the defaults the striker (the geom that pushed the ball most
-    in the hardest-hit tick) is a head geom in 90-100 % of seeds 0-9 and 100-109; S1 falls in 1 of
-    10 (seed 4: the robot tips over onto the ball with a rear leg)."""
+    in the hardest-hit tick) is a head geom in every kick of seeds 0-9 and 100-109, and no chain falls."""
     kicks = [AttackLeft().run(STRATEGIES[name], params, np.random.default_rng(seed)).phase("kick") for seed in range(8)]
-    assert sum(k.outcome == "done" for k in kicks) >= 7
+    assert all(k.outcome == "done" for k in kicks)
     assert all(k.data["head_strike"] == (k.data["striker"] in HEAD_GEOMS) for k in kicks)
     assert sum(k.data["head_strike"] for k in kicks) >= 7, [k.data["striker"] for k in kicks]
 

@@ -40,25 +40,25 @@ from ..soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
 _D = math.radians
 #: B6's pan sweep, on top of B5's motion: the head pans to the k2 pan + SPAN WINDUP_DELAY after k2 is
 #: commanded, then sweeps to the k3 pan − SWEEP SWEEP_DELAY after k3 is commanded, through the strike.
-#: With the defaults (k2 pan −56°, k3 pan 36°) the wind-up keeps the pan near 0 (+1.6° at 0.48 s)
-#: and the sweep turns the head right to −57° from 0.62 s on, while the neck comes down on the ball:
-#: the side of the head adds its push to the dive's. Searched ((μ, λ) CMA-ES on the head-struck
-#: travel and peak speed of B6 from the S1/S4 control end states, seeds 0-15).
-SPAN = _D(57.65)  # rad
-WINDUP_DELAY = 0.25  # s after k2 (hold_1)
-SWEEP = _D(92.74)  # rad
-SWEEP_DELAY = 0.094  # s after k3 (hold_1 + hold_2)
+#: With the defaults (k2 pan 12°, k3 pan 5°; hold_1 0.46 s, hold_2 0.37 s) the head winds up left to
+#: +30° at 0.88 s, as the neck dives, and sweeps right to −88° (the servo's limit) from 0.97 s on:
+#: the side of the head adds its push to the dive's. Searched (CMA-ES on B6's head-struck travel and
+#: peak speed from the S1/S4 control end states, seeds 0-15).
+SPAN = _D(17.58)  # rad
+WINDUP_DELAY = 0.418  # s after k2 (hold_1)
+SWEEP = _D(105.48)  # rad
+SWEEP_DELAY = 0.136  # s after k3 (hold_1 + hold_2)
 #: B7's own schedule, on K's k1 leg pose and hold_1: a preparation step (LATERAL_PREP: walk forward
-#: 0.28, right 0.79, clockwise 0.99 for 0.33 s with the head in the start pose: the head ends at the
-#: ball's right), then the head starts low, wound up to the right (pan −28°, nose down, LATERAL_HEAD_DEG
-#: "start"), and LATERAL_SWIPE s after hold_1 it rises a little (tilt1 −35°: a head-side swipe; with
-#: the neck fully down the pan axis tilts and the head rolls) and swipes left (pan +88°, the servo's
-#: limit, at 10.1 rad/s): the side of head_front / the chin push the ball to the robot's left, where
-#: the goal is when the robot has not turned (S3 = B1 B4 B7). B7 reads only k1's legs and hold_1 of
-#: Θ_BK. Searched ((1+1) on S3 seeds 0-9, the B4 end states).
-LATERAL_HEAD_DEG = {"start": (-60.285, -28.037, -13.633), "swipe": (-34.849, 88.0, -3.605)}
-LATERAL_PREP = (0.277, -0.785, -0.988, 0.329)  # walk (vx, vy, w) and its duration (s)
-LATERAL_SWIPE = 0.013  # s after hold_1
+#: 0.26, right 0.84, clockwise 0.30 for 0.28 s with the head low and turned right, pan −23°: the head
+#: ends at the ball's right), then LATERAL_SWIPE s after hold_1 the pan swipes left to +88° (the
+#: servo's limit, 10.1 rad/s) with the neck fully down and the nose down (tilt1 −68°, tilt2 −15°):
+#: the side of the head pushes the ball to the robot's left, where the goal is when the robot has
+#: not turned (S3 = B1 B4 B7). B7 reads only k1's legs and hold_1 of Θ_BK. Searched (CMA-ES on B7's
+#: head-struck f_BK from the S3 control end states, seeds 0-15, with the kick defaults above).
+LATERAL_HEAD_DEG = {"start": (-66.48, -23.21, 27.94), "swipe": (-68.01, 88.0, -14.99)}
+LATERAL_PREP = (0.2557, -0.842, -0.3029, 0.2772)  # walk (vx, vy, w) and its duration (s)
+LATERAL_SWIPE = 0.0019  # s after hold_1
+
 
 class _HeadKick(Behavior):
     """Plays ``plan(K)`` with the group's hold times and watches the ball until the kick is over."""

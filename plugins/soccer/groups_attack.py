@@ -63,19 +63,23 @@ _KICK_BOUNDS_DEG = {
     "fr_j3": (-25.0, 122.0),
 }
 
-#: Start keyframes (deg), hand-tuned as the paper's ⁰X was, with a (1+8) evolution strategy on the
-#: kicks from the control end states of S1/S4 (seeds 0-15; B5 and B6) and S3 (B7): the score is
-#: f_BK counted only when the head strikes the ball (``kick_motion.BallWatch``), minus 0.5 per fall.
-#: k1 (0.23 s) neck fully down, nose down, front-left knee folded; k2 (0.30 s) neck up, front legs
-#: scissoring (left forward, right back); k3 the neck dives back onto the ball while the legs swap:
-#: the head front or chin strikes (90-100 % of kicks), the ball rolls 0.2-0.4 m. The pan column only
-#: matters to B6, which sweeps around it. Leg bounds are the servo ranges (front J1 −115…130 cut at 100).
+#: Start keyframes (deg), hand-tuned as the paper's ⁰X was, by search: a CMA-ES over a symmetric
+#: "dive" family (12 joint angles, the front legs alike, an asymmetry of k3's J1, two holds) on B5's
+#: f_BK counted only when the head strikes (``kick_motion.BallWatch``), minus 0.5 per fall, from the
+#: S1/S4 control end states (seeds 0-11); then a (1+8) evolution strategy on all 23 values for B5
+#: and B6 (seeds 0-15). The kick it found:
+#: k1 (0.46 s) the head keeps the trap, the front legs swing back with the knees folded: the chest
+#: crouches behind the ball; k2 (0.37 s) neck up, nose up, front legs reaching forward and
+#: straight: the chest rears up; k3 neck fully down, nose level, front legs folded forward: the
+#: chest drops and the head front comes down on the ball's back (head strikes in 100 % of kicks,
+#: ≈ 0.9 m of roll). The pan column only matters to B6, which sweeps around it. Leg bounds are
+#: the servo ranges (front J1 −115…130 cut at 100).
 KICK_DEFAULTS_DEG = {
-    1: {"tilt1": -75.0, "pan": 44.58, "tilt2": -15.0, "fl_j1": 27.23, "fl_j3": 114.2, "fr_j1": -5.55, "fr_j3": 76.56},
-    2: {"tilt1": -10.64, "pan": -56.07, "tilt2": 15.2, "fl_j1": 88.57, "fl_j3": 101.03, "fr_j1": -100.9, "fr_j3": -14.6},
-    3: {"tilt1": -65.64, "pan": 36.02, "tilt2": -13.27, "fl_j1": -85.18, "fl_j3": 51.18, "fr_j1": 56.61, "fr_j3": 77.73},
+    1: {"tilt1": -65.41, "pan": 0.0, "tilt2": 37.16, "fl_j1": -69.93, "fl_j3": 104.22, "fr_j1": -64.97, "fr_j3": 108.43},
+    2: {"tilt1": -18.66, "pan": 12.1, "tilt2": 41.43, "fl_j1": 90.76, "fl_j3": -13.48, "fr_j1": 94.26, "fr_j3": -20.34},
+    3: {"tilt1": -75.0, "pan": 4.92, "tilt2": -2.17, "fl_j1": 100.0, "fl_j3": 112.44, "fr_j1": 61.18, "fr_j3": 113.43},
 }
-KICK_TIMING_DEFAULTS = {"hold_1": 0.2274, "hold_2": 0.3003}  # s
+KICK_TIMING_DEFAULTS = {"hold_1": 0.4633, "hold_2": 0.3694}  # s
 _TIMING_BOUNDS = (0.05, 0.8)
 
 _JOINT_DOC = {
