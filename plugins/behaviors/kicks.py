@@ -6,18 +6,19 @@ its own way: with K the (3, 7) keyframe array of the group (rows k1..k3; columns
 tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
 
 - B5 ``head_straight_kick``: P zeroes the pan column (pan held at 0), O = 0. With the searched
-  defaults the neck rises at k2 and dives back at k3 while the front legs swap: the head front,
-  skull or chin strikes the ball in 90-100 % of kicks (``BallWatch``'s striker, S1/S4 seeds 0-9 and
-  100-109) and it rolls 0.2-0.4 m toward the goal;
+  defaults it is a dive: the chest crouches behind the ball (k1), rears up (k2) and drops while the
+  neck comes fully down (k3): the head front or skull strikes the ball's back in every kick
+  (``BallWatch``'s striker, S1/S4 seeds 0-9 and 100-109) and it rolls 0.7-0.9 m, 4-12° off the goal;
 - B6 ``head_spanning_kick``: B5's motion plus its own pan timing (``KickPlayer.head_events``): pan
   to k2 pan + SPAN WINDUP_DELAY after k2 is commanded, then to k3 pan − SWEEP SWEEP_DELAY after k3:
-  with the defaults a sweep right to −57° through the dive. The side of the head adds its push:
-  farther and faster than B5, and less precise (see docs/soccer-world.md);
+  with the defaults a wind-up left to +30° as the neck dives and a sweep right to −88° through the
+  strike. The side of the head adds its push: the ball goes 1.0-1.2 m and 1.24-1.41 m/s against
+  B5's 0.7-0.9 m and 1.01-1.21 m/s, 21-26° off the goal (less precise);
 - B7 ``lateral_head_kick``: its own schedule on K's k1 legs and hold_1 (LATERAL_PREP,
-  LATERAL_HEAD_DEG, LATERAL_SWIPE): a 0.33 s step right-forward turning clockwise (the head ends at
-  the ball's right), the head low and wound up right (pan −28°), then a pan swipe to +88° (left)
-  with the neck raised to −35°: the side of the head pushes the ball to the robot's left, ≈ 0.8 m
-  (≈ 0.56 m toward the goal) on S3, the head striking in 90-100 % of kicks.
+  LATERAL_HEAD_DEG, LATERAL_SWIPE): a 0.28 s step right-forward turning clockwise (the head ends at
+  the ball's right), the head low and turned right, then a pan swipe to +88° (left) with the neck
+  fully down: the side of the head pushes the ball to the robot's left, 0.7-0.9 m on S3, the head
+  striking in every kick.
 
 So the same Θ_BK serves three kicks, as in the paper; the pan parameters are irrelevant to B5 and
 B7, and B7 ignores all of K but k1's legs and hold_1 (PG-RC should find that). A kick is done when the keyframes have played and
