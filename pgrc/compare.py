@@ -224,13 +224,14 @@ def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None
     from rich.table import Table
 
     table = Table(title=f"pgrc-compare (target fitness {target:.4g})")
-    table.add_column("configuration", overflow="fold")
+    # in a narrow terminal the cells wrap; the configuration column keeps room for its name
+    table.add_column("configuration", overflow="fold", min_width=16, ratio=3)
     for header in ("seeds", "final fitness", "evaluations", "to target\n(reached)"):
-        table.add_column(header, justify="right", no_wrap=True)
-    table.add_column("best", no_wrap=True)
+        table.add_column(header, justify="right", overflow="fold", ratio=1)
+    table.add_column("best", overflow="fold", ratio=1)
     success = next((r["success"]["key"] for r in rows if r.get("success")), None)
     if success:
-        table.add_column(f"{success}s of the best\n(per seed)", no_wrap=True)
+        table.add_column(f"{success}s of the best\n(per seed)", overflow="fold", ratio=2)
     for r in rows:
         f, e, t = r["final_fitness"], r["evaluations"], r["to_target"]
         table.add_row(
