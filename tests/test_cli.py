@@ -288,7 +288,8 @@ def test_compare_counts_the_goals_of_the_best_strategy_on_the_soccer_world(tmp_p
     results = json.loads((run_dir / "results.json").read_text())
     best = results["strategies"][results["best"]["strategy"]]["reevaluation"]["experiments"]
     goals = sum(bool(e["summary"]["goal"]) for e in best)
-    compare = run([str(run_dir)], tmp_path, script="pgrc-compare")
+    wide = {**os.environ, "COLUMNS": "160"}  # one line per row
+    compare = run([str(run_dir)], tmp_path, env=wide, script="pgrc-compare")
     assert compare.returncode == 0, compare.stderr
     assert "goals of the best" in compare.stdout
     assert f"{goals}/2 ({goals / 2:.0%})" in compare.stdout
