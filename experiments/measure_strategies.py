@@ -86,9 +86,11 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--outcomes", action="store_true", help="print each seed's phase outcomes (d/t/f/s)")
+    ap.add_argument("--goal-line", type=float, default=None, help="attack_left's goal_line option (m; default 1.5)")
     args = ap.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    params, scenario = default_params(), AttackLeft()
+    options = {} if args.goal_line is None else {"goal_line": args.goal_line}
+    params, scenario = default_params(), AttackLeft(**options)
     print(f"{'':4} {'complete':>8} {'f_WG':>6} {'f_BC':>6} {'f_BK':>6} {'F':>6} {'travel m':>8} {'toward m':>8} {'angle °':>7} {'peak m/s':>8} {'goals':>5} {'head':>5} {'striker':>10} {'sim s':>6}")
     wall = time.perf_counter()
     for name, chain in STRATEGIES.items():

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from pgrc.errors import ConfigError
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
 from pgrc.world import Behavior, Phase, Trace
@@ -231,3 +232,14 @@ def test_the_striker_is_the_geom_that_pushed_the_ball_even_between_ticks(params)
     assert kick["striker"].startswith("FR_") and not kick["head_strike"], kick
     assert kick["striker_dv"] > 0.1
     assert set(kick["kick_impulse"]) <= {g for g in kick["kick_impulse"] if g.startswith("FR_")}
+
+
+def test_goal_line_option_moves_the_goal_and_refuses_one_behind_the_ball(params):
+    near = AttackLeft(goal_line=1.0)
+    world = near.world_instance()
+    assert world.goal_center == (0.5, 1.0)
+    assert 'name="goal_opp' in near.scene_xml() and near.scene_xml() != AttackLeft().scene_xml()
+    trace = near.run([_RollIntoGoal], params, np.random.default_rng(0))  # rolled from 0.4 m before y = 1.0
+    assert trace.data["summary"]["goal"] is True
+    with pytest.raises(ConfigError, match="scenario.options.goal_line"):
+        AttackLeft(goal_line=0.2)

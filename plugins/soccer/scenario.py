@@ -21,7 +21,7 @@ import numpy as np
 from pgrc.errors import ConfigError
 from pgrc.world import Behavior, Frames, GroupParams, Phase, Scenario, Trace
 
-from .field import SceneOptions, scene_xml
+from .field import FieldGeometry, SceneOptions, scene_xml
 from .gait import default_gait
 from .robot import JOINT_NAMES
 
@@ -38,6 +38,7 @@ DEFAULT_OPTIONS: dict[str, float] = {
     "servo_bias": 0.01,  # σ (rad) of each servo's calibration error, per experiment
     "servo_noise": 0.005,  # σ (rad) of each servo's target noise, per tick
     "settle": 0.2,  # s of standing before the first behavior starts
+    "goal_line": 1.5,  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0)
 }
 
 
@@ -58,8 +59,10 @@ class AttackLeft(Scenario):
         for key, value in merged.items():
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ConfigError(f"scenario.options.{key}={value!r}: must be a finite number ≥ 0")
+        if merged["goal_line"] < 0.5:
+            raise ConfigError(f"scenario.options.goal_line={merged['goal_line']!r}: must be ≥ 0.5 m (beyond the ball)")
         super().__init__(**merged)
-        self.scene = SceneOptions()
+        self.scene = SceneOptions(field=FieldGeometry(goal_center=(0.5, float(merged["goal_line"]))))
         self._world: "SoccerWorld | None" = None
 
     # -- pickling: the world (MjModel/MjData) is rebuilt in the receiving process --------------
