@@ -366,6 +366,14 @@ def _free_port() -> int:
 
 
 @pytest.mark.filterwarnings("ignore:RRD file has no footer")  # the server's file is a plain stream
+def _received(path: Path, entity: str) -> bool:
+    """Whether the server's --save file already holds a row of ``entity`` (False while unreadable)."""
+    try:
+        return path.exists() and bool(_rows(list(RrdReader(path).stream()), entity))
+    except Exception:  # noqa: BLE001 - a file still being written
+        return False
+
+
 def test_connect_mode_streams_to_a_running_viewer_server(tmp_path, monkeypatch):
     """A headless ``rerun --port P --save out.rrd`` stands in for the viewer."""
     import signal
@@ -387,6 +395,10 @@ def test_connect_mode_streams_to_a_running_viewer_server(tmp_path, monkeypatch):
             time.sleep(0.1)
         _drive(tmp_path / "run", mode="connect", url=f"rerun+http://127.0.0.1:{port}/proxy")
         assert not (tmp_path / "run" / "pgrc.rrd").exists()
+        # the SDK's flush returns once the data is sent; the server may still be writing it out
+        deadline = time.monotonic() + 20
+        while not _received(out, "learning/center/S1/layer1") and time.monotonic() < deadline:
+            time.sleep(0.2)
     finally:
         server.send_signal(signal.SIGINT)
         server.wait(timeout=15)
