@@ -128,7 +128,6 @@ class _RollIntoGoal(Behavior):
         mujoco.mj_forward(world.model, world.data)
         world.refresh()
         self.watch = BallWatch(start=world.ball_position(), t0=world.time)
-        world.probe_ball_contacts()
 
     def act(self, world, rng):
         self.watch.update(world)
@@ -207,8 +206,7 @@ class _FrontRightSwing(Behavior):
         world.data.qvel[world.ball_qvel: world.ball_qvel + 6] = 0.0
         mujoco.mj_forward(world.model, world.data)
         world.refresh()
-        self.watch = BallWatch(start=world.ball_position(), t0=world.time)
-        world.probe_ball_contacts()
+        self.watch = BallWatch(start=world.ball_position(), t0=world.time)  # it turns the contact probe on
         world.stand()
 
     def act(self, world, rng):

@@ -89,7 +89,6 @@ class _HeadKick(Behavior):
         self.prep_time = float(self.prep[3]) if self.prep else 0.0
         self.player = KickPlayer(self.plan(keyframes), h1, h2, head_events=self.head_events(keyframes, h1, h2))
         self.watch = BallWatch(start=world.ball_position(), t0=world.time)
-        world.probe_ball_contacts()  # who strikes the ball, step by step (BallWatch's striker)
         world.stand()
 
     def act(self, world, rng: np.random.Generator) -> None:

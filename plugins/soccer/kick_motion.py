@@ -11,7 +11,8 @@ the kick's speed. The back legs (and the front J2) hold the gait's stance.
 goal, and which robot geom struck it (the *striker*, below), and tells when the kick is over — the keyframes played, then ``SETTLE`` seconds, then the
 ball slower than ``REST_SPEED`` or in the goal, or ``ROLL_LIMIT`` seconds after the start.
 
-*Striker*: the kicks turn on the world's ball-contact probe (``SoccerWorld.probe_ball_contacts``):
+*Striker*: a watch turns on the world's ball-contact probe (``SoccerWorld.probe_ball_contacts``) at
+its first update:
 after every physics step it sums the impulse each robot geom gives the ball. Every control tick,
 the change Δv of the ball's horizontal velocity (m/s; ticks with |Δv| < ``JITTER_DV`` are skipped)
 is credited to the robot geoms whose impulse pushed the ball along it (impulse · Δv/|Δv| > 0), in
@@ -122,8 +123,10 @@ class BallWatch:
     def _credit(self, world) -> None:
         """Credit this tick's change of the ball's horizontal velocity to the robot geoms that
         pushed the ball along it (see the module doc)."""
-        if self.impulse is None:
+        if self.impulse is None:  # the first update, before the kick's first tick
             self.impulse, self._mass = {}, float(world.model.body_mass[world.ball_id])
+            if not world.probing_ball:
+                world.probe_ball_contacts()
         v = world.ball_velocity()
         prev, self._v = self._v, v
         if prev is None:

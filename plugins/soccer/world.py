@@ -291,6 +291,11 @@ class SoccerWorld:
             mujoco.mj_step(self.model, self.data, nstep=4)
         self._observe()
 
+    @property
+    def probing_ball(self) -> bool:
+        """Whether ``ball_impulse`` is being filled (``probe_ball_contacts``)."""
+        return self._probe_ball
+
     def probe_ball_contacts(self, on: bool = True) -> None:
         """From the next tick on (until ``reset``), sum after each physics step the impulse that every
         robot geom in contact gives the ball (contact force on the ball · timestep, N·s, world
