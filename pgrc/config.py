@@ -42,6 +42,7 @@ class EvaluatorConfig:
 @dataclass
 class FinalConfig:
     repeats: int = 10  # fresh-seed experiments re-evaluating each strategy's best (0 = off)
+    candidates: int = 1  # re-evaluate each strategy's best N distinct centers; the best mean is its result
 
 
 @dataclass
@@ -119,6 +120,7 @@ def validate(cfg: RunConfig) -> None:
           "must be > 0 (evaluations per learned parameter; paper 10)")
     _need(cfg.repeats >= 1, "repeats", cfg.repeats, "must be ≥ 1 (experiments per evaluation; paper 2)")
     _need(cfg.final.repeats >= 0, "final.repeats", cfg.final.repeats, "must be ≥ 0")
+    _need(cfg.final.candidates >= 1, "final.candidates", cfg.final.candidates, "must be ≥ 1")
     _need(cfg.evaluator.workers >= 1, "evaluator.workers", cfg.evaluator.workers, "must be ≥ 1")
     _need(cfg.rerun.mode in ("off", "save", "spawn", "connect"), "rerun.mode", cfg.rerun.mode,
           "valid: off, save, spawn, connect")

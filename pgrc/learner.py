@@ -54,9 +54,28 @@ class Session:
     def running(self) -> bool:
         return not self.stop_reason
 
+    top: list = field(default_factory=list)  # [(fitness, x)] of the best distinct points, best first
+    keep: int = 1
+
     def consider(self, x: np.ndarray, fitness: float) -> None:
         if fitness > self.best_fitness:
             self.best_fitness, self.best_x = fitness, np.array(x, float)
+        if self.keep > 1 and math.isfinite(fitness):
+            same = next((i for i, (_, y) in enumerate(self.top) if np.array_equal(y, x)), None)
+            if same is not None:
+                if fitness <= self.top[same][0]:
+                    return
+                del self.top[same]
+            self.top.append((fitness, np.array(x, float)))
+            self.top.sort(key=lambda t: -t[0])
+            del self.top[self.keep:]
+
+    def candidates(self) -> list[np.ndarray]:
+        """The points final re-evaluation tries, best learning fitness first (the best point alone
+        unless ``final.candidates`` > 1)."""
+        if self.best_x is None:
+            return []
+        return [x for _, x in self.top] if self.keep > 1 and self.top else [self.best_x]
 
 
 class Learner:
@@ -161,7 +180,8 @@ class Learner:
         parent = self.sessions.get(plan.parent) if plan.parent else None
         x0 = parent.best_x if parent is not None and parent.best_x is not None else self.space.init_unit()
         rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(plan.layer, plan.index, 1 << 20)))
-        return Session(plan, mask, self._budget(plan), self._optimizer(x0, mask, rng), self.layer_terms[plan.layer])
+        return Session(plan, mask, self._budget(plan), self._optimizer(x0, mask, rng), self.layer_terms[plan.layer],
+                       keep=self.cfg.final.candidates)
 
     # -- evaluation ------------------------------------------------------------------------
 
@@ -359,39 +379,59 @@ class Learner:
     def _reevaluate(self) -> dict[str, dict[str, Any]]:
         """Each strategy's best point on ``final.repeats`` fresh seeds, outside the budget.
 
-        Sinks that want ``final`` rollouts get the first repeat of each strategy recorded."""
+        With ``final.candidates`` = N > 1, the N best distinct centers of the strategy's last
+        session are each re-evaluated on the same fresh seeds and the one with the best mean is the
+        strategy's result (the best noisy center alone is an optimistic pick); every candidate's
+        experiments are kept in ``results.json``. Sinks that want ``final`` rollouts get the first
+        repeat of each strategy's first candidate recorded."""
         n = self.cfg.final.repeats
         if n == 0:
             return {}
         record = any(sk.record_rollouts("final") for sk in self.sinks)
-        jobs = []
+        jobs, slots = [], []
         for si, name in enumerate(self.strategies):
             s = self._final_session(name)
-            params = self.space.as_dict(s.best_x)
-            for r in range(n):
-                seed = experiment_seed(self.cfg.seed, 0, si, 0, "final", 0, r)
-                jobs.append(Job(tuple(self.strategies[name]), params, s.weights, seed, record and r == 0))
+            for ci, x in enumerate(s.candidates()):
+                params = self.space.as_dict(x)
+                slots.append((name, ci, x, len(jobs)))
+                for r in range(n):  # the same seeds for every candidate: a paired comparison
+                    seed = experiment_seed(self.cfg.seed, 0, si, 0, "final", 0, r)
+                    jobs.append(Job(tuple(self.strategies[name]), params, s.weights, seed, record and r == 0 and ci == 0))
         outs = self.evaluator.run(jobs)
+        tried: dict[str, list[dict[str, Any]]] = {}
+        for name, ci, x, start in slots:
+            o = outs[start : start + n]
+            fit = np.array([e.fitness for e in o])
+            tried.setdefault(name, []).append({
+                "x": x, "outs": o, "fitness": float(fit.mean()), "std": float(fit.std(ddof=1)) if n > 1 else 0.0,
+            })
         finals = {}
-        for si, name in enumerate(self.strategies):
-            o = outs[si * n : (si + 1) * n]
-            fit = np.array([x.fitness for x in o])
+        for name, cands in tried.items():
+            pick_i = max(range(len(cands)), key=lambda i: cands[i]["fitness"])
+            pick = cands[pick_i]
+            o, s = pick["outs"], self._final_session(name)
             finals[name] = {
-                "fitness": float(fit.mean()),
-                "std": float(fit.std(ddof=1)) if n > 1 else 0.0,
-                "experiments": [x.record() for x in o],
+                "fitness": pick["fitness"],
+                "std": pick["std"],
+                "experiments": [e.record() for e in o],
+                "params": self.space.as_dict(pick["x"]),
             }
-            s = self._final_session(name)
+            if len(cands) > 1:
+                finals[name]["candidates"] = [
+                    {"params": self.space.as_dict(c["x"]), "fitness": c["fitness"], "std": c["std"],
+                     "chosen": i == pick_i, "experiments": [e.record() for e in c["outs"]]} for i, c in enumerate(cands)
+                ]
             rec = {
                 "index": None, "layer": s.plan.layer, "session": "final", "strategies": [name], "iteration": 0,
-                "role": "final", "params": self.space.as_dict(s.best_x), "fitness": finals[name]["fitness"],
-                "terms": {t: float(np.mean([x.terms.get(t) or 0.0 for x in o])) for t in s.weights},
+                "role": "final", "params": finals[name]["params"], "fitness": finals[name]["fitness"],
+                "terms": {t: float(np.mean([e.terms.get(t) or 0.0 for e in o])) for t in s.weights},
                 "experiments": finals[name]["experiments"],
-                "status": "failed" if any(x.status != "ok" for x in o) else "ok",
-                "error": next((x.error for x in o if x.error), ""),
+                "status": "failed" if any(e.status != "ok" for e in o) else "ok",
+                "error": next((e.error for e in o if e.error), ""),
             }
-            self._emit("evaluation", rec, [x.trace for x in o if x.trace is not None and x.trace.frames is not None])
-            self._emit("message", f"final {name}: {fit.mean():.4f} ± {finals[name]['std']:.4f} over {n} fresh seeds")
+            self._emit("evaluation", rec, [e.trace for e in o if e.trace is not None and e.trace.frames is not None])
+            chosen = f" (candidate {pick_i + 1} of {len(cands)})" if len(cands) > 1 else ""
+            self._emit("message", f"final {name}: {pick['fitness']:.4f} ± {pick['std']:.4f} over {n} fresh seeds{chosen}")
         return finals
 
     def _results(self, finals: dict, status: str, error: str, wall: float) -> dict[str, Any]:
@@ -424,7 +464,8 @@ class Learner:
             }
             if name in finals:
                 entry["fitness"] = finals[name]["fitness"]
-                entry["reevaluation"] = {k: finals[name][k] for k in ("fitness", "std", "experiments")}
+                entry["params"] = finals[name]["params"]
+                entry["reevaluation"] = {k: v for k, v in finals[name].items() if k != "params"}
             else:
                 entry["fitness"] = entry["learning_fitness"]
             strategies[name] = entry

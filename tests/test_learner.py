@@ -8,7 +8,7 @@ import pytest
 
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, EvaluatorConfig, FinalConfig, RunConfig
-from pgrc.errors import PgrcError
+from pgrc.errors import ConfigError, PgrcError
 from pgrc.hookspecs import hookimpl
 from pgrc.journal import read_jsonl
 from pgrc.layers import plan_layers
@@ -116,6 +116,29 @@ def test_different_seeds_give_different_runs(tmp_path):
     a = run(config(seed=1, budget=BudgetConfig(factor=2)), tmp_path / "a")
     b = run(config(seed=2, budget=BudgetConfig(factor=2)), tmp_path / "b")
     assert a["best"]["fitness"] != b["best"]["fitness"]
+
+
+def test_final_candidates_re_evaluates_the_best_centers_and_keeps_the_best_mean(tmp_path):
+    one = run(config(seed=3, budget=BudgetConfig(factor=3), final=FinalConfig(repeats=3)), tmp_path / "one")
+    three = run(config(seed=3, budget=BudgetConfig(factor=3), final=FinalConfig(repeats=3, candidates=3)),
+                tmp_path / "three")
+    for name, entry in three["strategies"].items():
+        cands = entry["reevaluation"]["candidates"]
+        assert 1 <= len(cands) <= 3 and sum(c["chosen"] for c in cands) == 1
+        chosen = next(c for c in cands if c["chosen"])
+        assert chosen["fitness"] == max(c["fitness"] for c in cands) == entry["fitness"]
+        assert entry["params"] == chosen["params"]
+        assert len({tuple(sorted(c["params"].items())) for c in cands}) == len(cands)  # distinct points
+        # the first candidate is the single best center: re-evaluated on the same seeds as with 1
+        assert cands[0]["params"] == one["strategies"][name]["params"]
+        assert cands[0]["fitness"] == one["strategies"][name]["fitness"]
+        assert entry["fitness"] >= one["strategies"][name]["fitness"]
+    assert "candidates" not in one["strategies"]["S1"]["reevaluation"]
+
+
+def test_final_candidates_below_one_is_refused(tmp_path):
+    with pytest.raises(ConfigError, match="final.candidates"):
+        run(config(final=FinalConfig(candidates=0)), tmp_path)
 
 
 # -- contiguity ------------------------------------------------------------------------------
