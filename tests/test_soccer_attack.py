@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -123,10 +122,7 @@ class _RollIntoGoal(Behavior):
     def start(self, world, params, rng):
         super().start(world, params, rng)
         gx, gy = world.goal_center
-        world.data.qpos[world.ball_qpos: world.ball_qpos + 3] = (gx, gy - 0.4, 0.042)
-        world.data.qvel[world.ball_qvel: world.ball_qvel + 6] = (0.0, 1.5, 0.0, -1.5 / 0.042, 0.0, 0.0)
-        mujoco.mj_forward(world.model, world.data)
-        world.refresh()
+        world.place_ball(gx, gy - 0.4, vy=1.5)
         self.watch = BallWatch(start=world.ball_position(), t0=world.time)
 
     def act(self, world, rng):
@@ -202,10 +198,7 @@ class _FrontRightSwing(Behavior):
         x, y, heading = world.robot_pose()
         fx, fy = 0.16, -0.085  # robot frame: ahead of the front-right paw
         c, s = math.cos(heading), math.sin(heading)
-        world.data.qpos[world.ball_qpos: world.ball_qpos + 3] = (x + c * fx - s * fy, y + s * fx + c * fy, 0.042)
-        world.data.qvel[world.ball_qvel: world.ball_qvel + 6] = 0.0
-        mujoco.mj_forward(world.model, world.data)
-        world.refresh()
+        world.place_ball(x + c * fx - s * fy, y + s * fx + c * fy)
         self.watch = BallWatch(start=world.ball_position(), t0=world.time)  # it turns the contact probe on
         world.stand()
 

@@ -207,13 +207,17 @@ class SoccerWorld:
         d = self.data
         for _ in range(int(round(duration / CONTROL_DT))):
             self.tick()
-        r = self.options.field.ball_radius
-        d.qpos[self.ball_qpos : self.ball_qpos + 7] = (ball_xy[0], ball_xy[1], r, 1, 0, 0, 0)
-        d.qvel[self.ball_qvel : self.ball_qvel + 6] = 0.0
         d.time = 0.0
+        self.place_ball(*ball_xy)
+        self.stats = TrunkStats()
+
+    def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
+        """Put the ball on the floor at (x, y), rolling without slip at (vx, vy) m/s (at rest by default)."""
+        d, r = self.data, self.options.field.ball_radius
+        d.qpos[self.ball_qpos : self.ball_qpos + 7] = (x, y, r, 1, 0, 0, 0)
+        d.qvel[self.ball_qvel : self.ball_qvel + 6] = (vx, vy, 0.0, -vy / r, vx / r, 0.0)
         mujoco.mj_forward(self.model, d)
         self.refresh()
-        self.stats = TrunkStats()
 
     def reset_stats(self) -> None:
         """Restart the trunk statistics (the scenario does so at the start of every phase)."""
