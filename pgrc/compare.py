@@ -15,6 +15,16 @@ When the experiments' summaries carry a task-success flag (``--success KEY``, de
 the soccer world records), a column counts, per seed, the re-evaluation experiments of the best
 strategy that succeeded (``results.json`` ``strategies.<best>.reevaluation.experiments[].summary``).
 
+When the strategies in results.json carry ``optimism`` (learning fitness minus the fresh-seed
+fitness of the returned point) an ``optimism`` column gives the best strategy's, mean ± std over
+seeds; when they carry ``start_fitness`` (the start point's fresh-seed fitness), a column counts
+the strategies whose fresh-seed fitness ended below their start's ("worse than start").
+
+Run directories are data: a results.json that cannot be read, is not a JSON object, or lacks what
+a finished run writes (``best``, ``strategies``) is skipped with one line naming it and why; a run
+whose ``status`` is not ``ok`` (stopped by faults, interrupted) is left out of the statistics with
+one line each (``--include-stopped`` counts it, flagged in the seeds column).
+
 ``DIR/compare.png`` gets the learning curves: best-so-far center fitness against the evaluation
 index, the mean over seeds with a ±std band per configuration. A run that has stopped (budget
 spent or converged) keeps its last best-so-far value to the end of the axis. Center fitness is
@@ -42,6 +52,10 @@ class CompareError(Exception):
     """A user error: printed as one line."""
 
 
+class BrokenRun(Exception):
+    """A run directory that cannot be compared: the message says why, in one line."""
+
+
 @dataclass
 class Run:
     """One run directory, as far as a comparison needs it."""
@@ -51,6 +65,37 @@ class Run:
     results: dict[str, Any]
     centers: list[tuple[int, float]]  # (evaluation index, center fitness), in index order
     last_index: int  # the run's last evaluation index (-1: none)
+    bad_journal_lines: int = 0  # evaluations.jsonl lines that are not an evaluation record
+
+    @property
+    def status(self) -> str:
+        return str(self.results.get("status") or "ok")
+
+    @property
+    def error(self) -> str:
+        return str(self.results.get("error") or "")
+
+    @property
+    def optimism(self) -> float | None:
+        """The best strategy's ``optimism`` (learning fitness − fresh-seed fitness), if recorded."""
+        value = self._strategy(self.best_strategy).get("optimism")
+        return float(value) if _is_number(value) else None
+
+    def worse_than_start(self) -> tuple[list[str], int] | None:
+        """(strategies whose fresh-seed fitness is below their ``start_fitness``, strategies that
+        record both); None when none records ``start_fitness``."""
+        worse, known = [], 0
+        for name, entry in (self.results.get("strategies") or {}).items():
+            start, final = (entry or {}).get("start_fitness"), (entry or {}).get("fitness")
+            if _is_number(start) and _is_number(final):
+                known += 1
+                if final < start:
+                    worse.append(name)
+        return (worse, known) if known else None
+
+    def _strategy(self, name: str | None) -> dict[str, Any]:
+        entry = (self.results.get("strategies") or {}).get(name or "")
+        return entry if isinstance(entry, dict) else {}
 
     @property
     def final_fitness(self) -> float:
@@ -68,9 +113,10 @@ class Run:
     def successes(self, key: str) -> tuple[int, int] | None:
         """(successes, experiments) of the best strategy's re-evaluation by ``summary[key]``;
         None when no re-evaluation experiment records ``key``."""
-        entry = (self.results.get("strategies") or {}).get(self.best_strategy or "", {})
+        entry = self._strategy(self.best_strategy)
         experiments = (entry.get("reevaluation") or {}).get("experiments") or []
-        flags = [e["summary"][key] for e in experiments if key in (e.get("summary") or {})]
+        flags = [e["summary"][key] for e in experiments
+                 if isinstance(e, dict) and isinstance(e.get("summary"), dict) and key in e["summary"]]
         if not flags:
             return None
         return sum(bool(f) for f in flags), len(flags)
@@ -121,6 +167,9 @@ def find_run_dirs(dirs: Sequence[str | Path]) -> list[Path]:
     for d in map(Path, dirs):
         if not d.exists():
             raise CompareError(f"no such directory: {d}")
+        if d.is_file() and d.name == "results.json":
+            found.append(d.parent)
+            continue
         if not d.is_dir():
             raise CompareError(f"not a directory: {d} (give a run or multirun directory)")
         if (d / "results.json").is_file():
@@ -134,34 +183,81 @@ def find_run_dirs(dirs: Sequence[str | Path]) -> list[Path]:
     return list(dict.fromkeys(found))
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _kind(value: Any) -> str:
+    return {dict: "object", list: "list", str: "string", bool: "boolean", type(None): "null"}.get(
+        type(value), "number" if isinstance(value, (int, float)) else type(value).__name__)
+
+
+def check_results(results: Any) -> None:
+    """Raise ``BrokenRun`` unless ``results`` looks like a finished (or stopped) run's results.json."""
+    if not isinstance(results, dict):
+        raise BrokenRun(f"holds a JSON {_kind(results)}, not an object: not a pgrc results.json")
+    missing = [k for k in ("best", "strategies") if k not in results]
+    if missing:
+        raise BrokenRun(f"has no {' or '.join(repr(k) for k in missing)} (keys: {', '.join(map(str, results)) or 'none'}): "
+                        "a partial results.json, not a finished pgrc run")
+    for key in ("best", "strategies"):
+        if not isinstance(results[key], dict):
+            raise BrokenRun(f"'{key}' is a JSON {_kind(results[key])}, not an object")
+    fitness = results["best"].get("fitness")
+    if fitness is not None and (not isinstance(fitness, (int, float)) or isinstance(fitness, bool)):
+        raise BrokenRun(f"best.fitness={fitness!r} is not a number")
+    evaluations = results.get("evaluations")
+    if evaluations is not None and (not isinstance(evaluations, int) or isinstance(evaluations, bool) or evaluations < 0):
+        raise BrokenRun(f"evaluations={evaluations!r} is not a count")
+    for name, entry in results["strategies"].items():
+        if not isinstance(entry, dict):
+            raise BrokenRun(f"strategies.{name} is a JSON {_kind(entry)}, not an object")
+    if not isinstance(results.get("status", "ok"), str):
+        raise BrokenRun(f"status={results['status']!r} is not a string")
+
+
 def load_run(path: Path) -> Run:
+    """Read one run directory; ``BrokenRun`` (one line) when it cannot be compared."""
+    results_file = path / "results.json"
     try:
-        results = json.loads((path / "results.json").read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise CompareError(f"{path / 'results.json'}: cannot read it ({exc})") from None
+        results = json.loads(results_file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise BrokenRun(f"cannot read it ({exc}): truncated or unfinished?") from None
+    check_results(results)
     overrides: list[str] = []
     overrides_file = path / ".hydra" / "overrides.yaml"
     if overrides_file.is_file():
         import yaml
 
-        overrides = [str(o) for o in (yaml.safe_load(overrides_file.read_text()) or [])]
-    centers, last = [], -1
+        try:
+            loaded = yaml.safe_load(overrides_file.read_text(encoding="utf-8")) or []
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+            raise BrokenRun(f"cannot read .hydra/overrides.yaml ({' '.join(str(exc).split())})") from None
+        if not isinstance(loaded, list):
+            raise BrokenRun(f".hydra/overrides.yaml holds a {_kind(loaded)}, not a list of overrides")
+        overrides = [str(o) for o in loaded]
+    centers, last, bad = [], -1, 0
     journal = path / "evaluations.jsonl"
     if journal.is_file():
-        with journal.open() as f:
+        with journal.open(encoding="utf-8", errors="replace") as f:
             for line in f:
                 if not line.strip():
                     continue
                 try:
                     e = json.loads(line)
-                except json.JSONDecodeError:  # the last line of an interrupted run
+                except json.JSONDecodeError:  # e.g. the last line of an interrupted run
+                    bad += 1
                     continue
-                last = max(last, int(e["index"]))
+                index = e.get("index") if isinstance(e, dict) else None
+                if not isinstance(index, int) or isinstance(index, bool) or index < 0:
+                    bad += 1
+                    continue
+                last = max(last, index)
                 fit = e.get("fitness")
-                if e.get("role") == "center" and fit is not None and math.isfinite(fit):
-                    centers.append((int(e["index"]), float(fit)))
+                if e.get("role") == "center" and _is_number(fit):
+                    centers.append((index, float(fit)))
     centers.sort()
-    return Run(path, overrides, results, centers, last)
+    return Run(path, overrides, results, centers, last, bad)
 
 
 def is_seed_override(override: str) -> bool:
@@ -204,10 +300,17 @@ def summarize(group: Group, target: float, success: str = "goal") -> dict[str, A
     reached = [n for n in (r.evaluations_to(target) for r in group.runs) if n is not None]
     strategies = Counter(r.best_strategy for r in group.runs if r.best_strategy)
     hits = [r.successes(success) for r in group.runs]
+    optimism = [o for o in (r.optimism for r in group.runs) if o is not None]
+    starts = [w for w in (r.worse_than_start() for r in group.runs) if w is not None]
+    worse = Counter(name for names, _ in starts for name in names)
     return {
         "configuration": group.label,
         "overrides": list(group.key),
         "seeds": len(group.runs),
+        "not_ok": dict(Counter(r.status for r in group.runs if r.status != "ok")),
+        "optimism": dict(zip(("mean", "std"), mean_std(optimism)), seeds=len(optimism)) if optimism else None,
+        "worse_than_start": {"strategies": dict(sorted(worse.items())), "count": sum(worse.values()),
+                             "of": sum(n for _, n in starts)} if starts else None,
         "final_fitness": {"mean": final_mean, "std": final_std},
         "evaluations": {"mean": evals_mean, "std": evals_std},
         "to_target": {"median": statistics.median(reached) if reached else None, "reached": len(reached)},
@@ -232,21 +335,46 @@ def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None
     success = next((r["success"]["key"] for r in rows if r.get("success")), None)
     if success:
         table.add_column(f"{success}s of the best\n(per seed)", overflow="fold", ratio=2)
+    optimism = any(r.get("optimism") for r in rows)
+    if optimism:
+        table.add_column("optimism\n(best)", justify="right", overflow="fold", ratio=1)
+    worse = any(r.get("worse_than_start") for r in rows)
+    if worse:
+        table.add_column("worse than\nstart", overflow="fold", ratio=1)
     for r in rows:
         f, e, t = r["final_fitness"], r["evaluations"], r["to_target"]
+        flags = ", ".join(f"{n} {status}" for status, n in sorted(r.get("not_ok", {}).items()))
         table.add_row(
-            r["configuration"], str(r["seeds"]), f"{f['mean']:.3f} ± {f['std']:.3f}",
+            r["configuration"], str(r["seeds"]) + (f" ({flags})" if flags else ""),
+            f"{f['mean']:.3f} ± {f['std']:.3f}",
             f"{e['mean']:.0f} ± {e['std']:.0f}",
             f"{'—' if t['median'] is None else format(t['median'], 'g')} ({t['reached']}/{r['seeds']})",
             r["best_strategy"] or "—",
             *([_successes_cell(r.get("success"))] if success else []),
+            *([_optimism_cell(r.get("optimism"))] if optimism else []),
+            *([_worse_cell(r.get("worse_than_start"))] if worse else []),
         )
     console.print(table)
     console.print("final fitness: results.json best.fitness (re-evaluated on fresh seeds); evaluations: the "
                   "learning budget used; to target: median evaluations until the best-so-far center fitness "
                   "reached the target, over the seeds that reached it; best: the most frequent best strategy"
                   + (f"; {success}s: per seed, the best strategy's re-evaluation experiments with "
-                     f"summary.{success} true" if success else ""))
+                     f"summary.{success} true" if success else "")
+                  + ("; optimism: the best strategy's learning fitness minus its fresh-seed fitness"
+                     if optimism else "")
+                  + ("; worse than start: strategies (× seeds) whose fresh-seed fitness ended below their "
+                     "start point's, of all strategy runs" if worse else ""), markup=False)
+
+
+def _optimism_cell(optimism: dict[str, Any] | None) -> str:
+    return "—" if not optimism else f"{optimism['mean']:+.3f} ± {optimism['std']:.3f}"
+
+
+def _worse_cell(worse: dict[str, Any] | None) -> str:
+    if not worse:
+        return "—"
+    names = ", ".join(f"{n}×{k}" if k > 1 else n for n, k in worse["strategies"].items())
+    return f"{worse['count']}/{worse['of']}" + (f": {names}" if names else "")
 
 
 def _successes_cell(success: dict[str, Any] | None) -> str:
@@ -291,13 +419,36 @@ def plot(groups: list[Group], target: float, out: Path, title: str) -> Path:
 # -- command -------------------------------------------------------------------------------------
 
 
+def read_runs(dirs: Sequence[str | Path], include_stopped: bool = False
+              ) -> tuple[list[Run], list[tuple[Path, str]], list[Run]]:
+    """(runs to compare, skipped (path, reason), runs whose status is not ok). Raises
+    ``CompareError`` (one line) when nothing is left to compare."""
+    runs, skipped = [], []
+    for path in find_run_dirs(dirs):
+        try:
+            runs.append(load_run(path))
+        except BrokenRun as exc:
+            skipped.append((path, str(exc)))
+    not_ok = [r for r in runs if r.status != "ok"]
+    counted = runs if include_stopped else [r for r in runs if r.status == "ok"]
+    if not counted:
+        problems = [f"{p / 'results.json'} {why}" for p, why in skipped]
+        problems += [f"{r.path} ended with status '{r.status}'" for r in not_ok]
+        if len(problems) == 1:
+            raise CompareError(problems[0] + ("; --include-stopped compares it" if not_ok else ""))
+        raise CompareError(f"no run to compare in {', '.join(map(str, dirs))}: {len(skipped)} skipped as broken, "
+                           f"{len(not_ok)} not ok ({problems[0]}; ...)"
+                           + ("; --include-stopped compares the stopped ones" if not_ok else ""))
+    return counted, skipped, not_ok
+
+
 def compare(dirs: Sequence[str | Path], target: float | None = None, output: str | Path | None = None,
-            console: Any = None, success: str = "goal") -> dict[str, Any]:
+            console: Any = None, success: str = "goal", include_stopped: bool = False) -> dict[str, Any]:
     """Read the runs in ``dirs``, print the table, write the plot; return the summary."""
     from rich.console import Console
 
     console = console or Console()
-    runs = [load_run(p) for p in find_run_dirs(dirs)]
+    runs, skipped, not_ok = read_runs(dirs, include_stopped)
     groups = group_runs(runs)
     if target is None:
         target = default_target(groups)
@@ -305,11 +456,24 @@ def compare(dirs: Sequence[str | Path], target: float | None = None, output: str
     print_table(rows, target, console)
     out = Path(output) if output is not None else (Path(dirs[0]) if len(dirs) == 1 else Path.cwd()) / "compare.png"
     plot(groups, target, out, title=", ".join(str(d) for d in dirs)[-80:])
-    console.print(f"{len(runs)} runs, {len(groups)} configurations; learning curves: {out}")
+    note = dict(markup=False, highlight=False, soft_wrap=True)  # paths as they are, one line each
+    console.print(f"{len(runs)} runs, {len(groups)} configurations; learning curves: {out}", **note)
+    for path, why in skipped:
+        console.print(f"skipped {path}: results.json {why}", **note)
+    for r in not_ok:
+        verb = "counted, flagged" if include_stopped else "not counted (--include-stopped counts it)"
+        console.print(f"{verb}: {r.path}: status '{r.status}'" + (f" ({r.error})" if r.error else ""), **note)
+    for r in runs:
+        if r.bad_journal_lines:
+            console.print(f"note: {r.path / 'evaluations.jsonl'}: {r.bad_journal_lines} unreadable line(s) skipped "
+                          "(an interrupted write?)", **note)
     unfinished = unfinished_run_dirs(dirs)
     if unfinished:
-        console.print(f"not compared, no results.json (failed or unfinished): {', '.join(map(str, unfinished))}")
-    return {"target": target, "configurations": rows, "plot": str(out), "unfinished": [str(p) for p in unfinished]}
+        console.print(f"not compared, no results.json (failed or unfinished): {', '.join(map(str, unfinished))}",
+                      **note)
+    return {"target": target, "configurations": rows, "plot": str(out), "unfinished": [str(p) for p in unfinished],
+            "skipped": [{"path": str(p), "reason": why} for p, why in skipped],
+            "not_ok": [{"path": str(r.path), "status": r.status, "error": r.error} for r in not_ok]}
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -322,9 +486,11 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="where to write the learning-curve plot (default: DIR/compare.png)")
     parser.add_argument("--success", default="goal", metavar="KEY",
                         help="experiment summary flag counted in the best strategy's re-evaluation (default: goal)")
+    parser.add_argument("--include-stopped", action="store_true",
+                        help="also count runs whose status is not ok (stopped by faults, interrupted), flagged")
     args = parser.parse_args(argv)
     try:
-        compare(args.dirs, args.target, args.output, success=args.success)
+        compare(args.dirs, args.target, args.output, success=args.success, include_stopped=args.include_stopped)
     except CompareError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None

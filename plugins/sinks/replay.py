@@ -6,11 +6,20 @@ and ``params``) and its scenario (name from ``results["scenario"]``, options fro
 runs one experiment and writes ``replay-<strategy>-seed<seed>.rrd`` in the run directory (or
 shows it in a viewer). The pieces are plain functions: ``read_results``, ``run_experiment``
 and ``replay_trace(scenario, chain_names, trace, rec)``, which logs a trace into any recording.
+
+A run directory is data, not trusted code paths: before anything runs, the run's ``plugins`` (the
+run config's ``plugins`` list) are imported as the run imported them, and every parameter of the
+groups the strategy's behaviors read must be in ``results.json`` and inside its group's bounds
+(``extra_parameters`` of the run config included). The recording's file name is built from the
+strategy name with anything but letters, digits and ``_ . + -`` replaced, so it always lands in
+the run directory. Each problem is one ``PgrcError`` line.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -40,6 +49,8 @@ class RunResults:
     strategies: dict[str, dict[str, Any]]  # name -> {"behaviors": [...], "params": {...}}
     best: str | None = None
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
+    plugins: list[str] = field(default_factory=list)  # the run's extra plugin modules
+    extra_parameters: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
 
     def strategy(self, name: str | None) -> tuple[str, list[str], dict[str, float]]:
         """(name, behavior chain, parameters) of ``name``, or of the best strategy when None."""
@@ -47,9 +58,18 @@ class RunResults:
         if name not in self.strategies:
             raise PgrcError(f"replay: unknown strategy {name!r}; known: {', '.join(sorted(self.strategies))}")
         entry = self.strategies[name]
+        if not isinstance(entry, Mapping):
+            raise PgrcError(f"replay: results.json strategies.{name} is {type(entry).__name__}, not an object")
         if not entry.get("params"):
             raise PgrcError(f"replay: strategy {name!r} has no learned parameters in results.json")
-        return name, list(entry["behaviors"]), dict(entry["params"])
+        behaviors, params = entry.get("behaviors"), entry["params"]
+        if not (isinstance(behaviors, list) and behaviors and all(isinstance(b, str) for b in behaviors)):
+            raise PgrcError(f"replay: results.json strategies.{name}.behaviors={behaviors!r} is not a list of "
+                            "behavior names")
+        if not isinstance(params, Mapping):
+            raise PgrcError(f"replay: results.json strategies.{name}.params is {type(params).__name__}, "
+                            "not an object of {parameter: value}")
+        return name, list(behaviors), dict(params)
 
 
 def read_results(run_dir_or_results_json: str | Path) -> RunResults:
@@ -58,34 +78,121 @@ def read_results(run_dir_or_results_json: str | Path) -> RunResults:
     results_path = path / "results.json" if path.is_dir() else path
     if not results_path.is_file():
         raise PgrcError(f"replay: no results.json at {results_path}")
-    results = json.loads(results_path.read_text(encoding="utf-8"))
+    try:
+        results = json.loads(results_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise PgrcError(f"replay: cannot read {results_path} ({exc}); is the run unfinished?") from None
+    if not isinstance(results, dict):
+        raise PgrcError(f"replay: {results_path} holds a JSON {_json_kind(results)}, not an object: "
+                        "not a pgrc results.json")
     run_dir = results_path.parent
-    config = (results.get("config") or {}).get("scenario") or _hydra_scenario(run_dir) or {}
+    run_config = results.get("config")
+    if run_config is None:
+        run_config = _hydra_config(run_dir) or {}
+    if not isinstance(run_config, Mapping):
+        raise PgrcError(f"replay: {results_path} 'config' is a JSON {_json_kind(run_config)}, not an object")
+    config = _section(run_config, "scenario", results_path) or {}
     scenario = results.get("scenario")
     if isinstance(scenario, Mapping):
         config, scenario = scenario, scenario.get("name")
     scenario = scenario or config.get("name")
-    if not scenario:
+    if not scenario or not isinstance(scenario, str):
         raise PgrcError(f"replay: {results_path} names no scenario")
+    options = config.get("options") or {}
+    strategies = results.get("strategies") or {}
+    best = results.get("best") or {}
+    plugins = run_config.get("plugins") or []
+    extra = _section(run_config, "extra_parameters", results_path) or {}
+    for key, value, kind in (("options", options, Mapping), ("strategies", strategies, Mapping),
+                             ("best", best, Mapping), ("plugins", plugins, list)):
+        if not isinstance(value, kind):
+            raise PgrcError(f"replay: {results_path} '{key}' is a JSON {_json_kind(value)}, not "
+                            f"{'an object' if kind is Mapping else 'a list'}")
+    if not all(isinstance(m, str) for m in plugins):
+        raise PgrcError(f"replay: {results_path} config.plugins={plugins!r} is not a list of module names")
     return RunResults(
         run_dir=run_dir,
-        scenario=str(scenario),
-        scenario_options=dict(config.get("options") or {}),
-        strategies=dict(results.get("strategies") or {}),
-        best=(results.get("best") or {}).get("strategy"),
+        scenario=scenario,
+        scenario_options=dict(options),
+        strategies=dict(strategies),
+        best=best.get("strategy"),
         raw=results,
+        plugins=list(plugins),
+        extra_parameters=dict(extra),
     )
 
 
-def _hydra_scenario(run_dir: Path) -> dict[str, Any] | None:
-    """The ``scenario`` section of Hydra's saved config, if the run has one."""
+def _json_kind(value: Any) -> str:
+    return {list: "list", str: "string", int: "number", float: "number", bool: "boolean",
+            type(None): "null", dict: "object"}.get(type(value), type(value).__name__)
+
+
+def _section(config: Mapping[str, Any], key: str, where: Path) -> dict[str, Any] | None:
+    value = config.get(key)
+    if value is not None and not isinstance(value, Mapping):
+        raise PgrcError(f"replay: {where} config.{key} is a JSON {_json_kind(value)}, not an object")
+    return dict(value) if value is not None else None
+
+
+def _hydra_config(run_dir: Path) -> dict[str, Any] | None:
+    """Hydra's saved config beside the run (``.hydra/config.yaml``), if the run has one."""
     config = run_dir / ".hydra" / "config.yaml"
     if not config.is_file():
         return None
     from omegaconf import OmegaConf
 
-    section = OmegaConf.load(config).get("scenario")
-    return OmegaConf.to_container(section, resolve=True) if section is not None else None
+    try:
+        loaded = OmegaConf.to_container(OmegaConf.load(config), resolve=True)
+    except Exception as exc:  # noqa: BLE001 - a broken or hand-edited file: one line
+        raise PgrcError(f"replay: cannot read {config} ({type(exc).__name__}: {exc})") from None
+    return loaded if isinstance(loaded, dict) else None
+
+
+def safe_name(name: str) -> str:
+    """``name`` as one file-name component: anything but letters, digits, ``_ . + -`` becomes ``_``
+    (so ``x/../../y`` cannot leave the directory), and no leading dot."""
+    cleaned = re.sub(r"[^A-Za-z0-9_.+-]", "_", name).lstrip(".")
+    return cleaned or "_"
+
+
+def check_params(name: str, chain_names: Sequence[str], params: Mapping[str, Any], world: str,
+                 registry: Any, extra_parameters: Mapping[str, Sequence[Mapping[str, Any]]] | None = None) -> None:
+    """Every parameter of the groups ``chain_names`` read is in ``params``, a finite number, and
+    inside its bounds (the registered group's, plus the run's ``extra_parameters``); parameters
+    of those groups that the group does not define are refused too. One ``PgrcError`` line each."""
+    bounds: dict[str, tuple[float, float]] = {}
+    groups: list[str] = []
+    for behavior in chain_names:
+        for g in registry.behavior(behavior, world).groups:
+            if g not in groups:
+                groups.append(g)
+    for g in groups:
+        for p in registry.group(g, world).parameters:
+            bounds[f"{g}.{p.name}"] = (float(p.low), float(p.high))
+        for i, spec in enumerate((extra_parameters or {}).get(g) or []):
+            try:
+                bounds[f"{g}.{spec['name']}"] = (float(spec["low"]), float(spec["high"]))
+            except (TypeError, KeyError, ValueError):
+                raise PgrcError(f"replay: the run's extra_parameters.{g}[{i}]={spec!r} has no name, low and high") from None
+    missing = [q for q in bounds if q not in params]
+    if missing:
+        raise PgrcError(f"replay: strategy {name!r}: results.json has no value for {', '.join(missing)} "
+                        f"(read by its behaviors through groups {', '.join(groups)})")
+    for q, value in params.items():
+        group = q.partition(".")[0]
+        if group not in groups:
+            continue  # another strategy's group: no behavior of this chain reads it
+        if q not in bounds:
+            raise PgrcError(f"replay: strategy {name!r}: parameter {q} is not in group '{group}' "
+                            f"(its parameters: {', '.join(k for k in bounds if k.startswith(group + '.'))})")
+        low, high = bounds[q]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise PgrcError(f"replay: strategy {name!r}: parameter {q}={value!r} is not a finite number "
+                            f"(its bounds: [{low:g}, {high:g}])")
+        slack = 1e-9 * (high - low)
+        if not low - slack <= value <= high + slack:
+            raise PgrcError(f"replay: strategy {name!r}: parameter {q}={value!r} is outside its bounds "
+                            f"[{low:g}, {high:g}]")
 
 
 def run_experiment(
@@ -131,19 +238,36 @@ def replay(
     write the recording (``mode="save"``: to ``out``, default ``<run_dir>/replay-<strategy>-seed<seed>.rrd``,
     returned) or stream it (``spawn``/``connect``). ``scenario`` and ``params`` override what
     the run directory says; ``registry`` defaults to the installed plugins."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise PgrcError(f"replay: seed={seed!r} is invalid; give an integer >= 0")
     results = read_results(run_dir_or_results_json)
     name, chain_names, learned = results.strategy(strategy)
     if registry is None:
+        from pgrc.experiment import import_plugins
         from pgrc.plugins import load_registry
 
-        registry = load_registry()
+        try:
+            registry = load_registry(import_plugins(results.plugins))
+        except PgrcError:
+            raise
+        except Exception as exc:  # a plugin module that raises or does not parse
+            raise PgrcError(f"replay: the run's plugins {results.plugins} failed to load: "
+                            f"{type(exc).__name__}: {exc}") from None
+    world = scenario.world if scenario is not None else registry.scenario(results.scenario).world
+    values = params if params is not None else learned
+    check_params(name, chain_names, values, world, registry, results.extra_parameters)
     if scenario is None:
         scenario = registry.scenario(results.scenario)(**results.scenario_options)
-    trace = run_experiment(scenario, chain_names, params if params is not None else learned, seed, registry)
+    trace = run_experiment(scenario, chain_names, values, seed, registry)
     if trace.frames is None:
         raise PgrcError(f"replay: scenario '{results.scenario}' recorded no frames; nothing to show in Rerun")
-    path = Path(out) if out is not None else results.run_dir / f"replay-{name}-seed{seed}.rrd"
-    rec = open_recording(f"pgrc-replay-{results.scenario}-{name}-seed{seed}", mode, path=path, url=url,
+    if out is not None:
+        path = Path(out)
+    else:
+        path = results.run_dir / f"replay-{safe_name(name)}-seed{seed}.rrd"
+        if path.resolve().parent != results.run_dir.resolve():  # safe_name makes this unreachable
+            raise PgrcError(f"replay: strategy name {name!r} would write outside {results.run_dir}")
+    rec = open_recording(f"pgrc-replay-{results.scenario}-{safe_name(name)}-seed{seed}", mode, path=path, url=url,
                          blueprint=default_blueprint(), name=f"pgrc replay {name} seed {seed}")
     try:
         replay_trace(scenario, chain_names, trace, rec)
@@ -168,6 +292,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--out", default=None, help="save: the .rrd path (default RUN/replay-<strategy>-seed<seed>.rrd)")
     ap.add_argument("--url", default=None, help="connect: the viewer's gRPC url")
     args = ap.parse_args(argv)
+    if args.seed < 0:
+        print(f"pgrc-replay: error: --seed {args.seed} is invalid; give an integer >= 0", file=sys.stderr)
+        raise SystemExit(2)
     try:
         path = replay(args.run, args.strategy, args.seed, args.mode, args.out, args.url)
     except PgrcError as exc:
