@@ -171,7 +171,7 @@ def find_run_dirs(dirs: Sequence[str | Path]) -> list[Path]:
             found.append(d.parent)
             continue
         if not d.is_dir():
-            raise CompareError(f"not a directory: {d} (give a run or multirun directory)")
+            raise CompareError(f"not a run directory: {d} (give a run directory, its results.json, or a multirun directory)")
         if (d / "results.json").is_file():
             found.append(d)
             continue
@@ -324,9 +324,10 @@ def summarize(group: Group, target: float, success: str = "goal") -> dict[str, A
 
 
 def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None:
+    from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=f"pgrc-compare (target fitness {target:.4g})")
+    table = Table(title=f"pgrc-compare (target fitness {target:.4g})")  # cells escaped: overrides hold [...]
     # in a narrow terminal the cells wrap; the configuration column keeps room for its name
     table.add_column("configuration", overflow="fold", min_width=16, ratio=3)
     for header in ("seeds", "final fitness", "evaluations", "to target\n(reached)"):
@@ -345,14 +346,14 @@ def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None
         f, e, t = r["final_fitness"], r["evaluations"], r["to_target"]
         flags = ", ".join(f"{n} {status}" for status, n in sorted(r.get("not_ok", {}).items()))
         table.add_row(
-            r["configuration"], str(r["seeds"]) + (f" ({flags})" if flags else ""),
+            escape(r["configuration"]), str(r["seeds"]) + (f" ({flags})" if flags else ""),
             f"{f['mean']:.3f} ± {f['std']:.3f}",
             f"{e['mean']:.0f} ± {e['std']:.0f}",
             f"{'—' if t['median'] is None else format(t['median'], 'g')} ({t['reached']}/{r['seeds']})",
-            r["best_strategy"] or "—",
+            escape(r["best_strategy"] or "—"),
             *([_successes_cell(r.get("success"))] if success else []),
             *([_optimism_cell(r.get("optimism"))] if optimism else []),
-            *([_worse_cell(r.get("worse_than_start"))] if worse else []),
+            *([escape(_worse_cell(r.get("worse_than_start")))] if worse else []),
         )
     console.print(table)
     console.print("final fitness: results.json best.fitness (re-evaluated on fresh seeds); evaluations: the "

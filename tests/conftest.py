@@ -1,3 +1,18 @@
+"""Shared fixtures, and the two test tiers.
+
+* fast: ``python -m pytest -m "not slow and not benchmark"`` — synthetic and unit tests, in
+  process; the target is under 30 s on 2 cores.
+* slow: ``python -m pytest -m slow`` — the MuJoCo soccer world, and tests that start
+  subprocesses (console scripts, process-pool evaluators, a Rerun server, experiments/ scripts).
+* ``python -m pytest`` runs both; ``-m benchmark`` runs the long studies, which every other
+  selection leaves out (see ``pytest_collection_modifyitems``).
+
+A test is slow when its module is in ``SLOW_MODULES``, when it is named in ``SLOW_TESTS``, or when
+it carries ``@pytest.mark.slow`` itself (or its module sets ``pytestmark = pytest.mark.slow``). A
+new test that needs the soccer world or a subprocess belongs to one of these. At the end of a run
+that excludes slow tests, any test over ``FAST_TEST_LIMIT_S`` is named, so the fast tier stays fast.
+"""
+
 import os
 import shutil
 import sys
@@ -9,6 +24,66 @@ from pgrc.presets import strategies
 
 PAPER = strategies("paper")  # conf/strategies/paper.yaml: S1..S5
 UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
+
+# -- the tiers -------------------------------------------------------------------------------------
+
+#: Whole modules in the slow tier: the MuJoCo soccer world, or subprocesses in nearly every test.
+SLOW_MODULES = {
+    "test_soccer_world.py",  # MuJoCo soccer physics
+    "test_soccer_attack.py",  # MuJoCo soccer physics
+    "test_example_plugin.py",  # pgrc and pgrc-plugins subprocesses with the example package
+    "test_experiments_smoke.py",  # every experiments/ script as a subprocess
+    "test_documented_commands.py",  # every command of README.md and docs/*.md
+}
+#: Single slow tests of otherwise fast modules (module file name -> test function names; a
+#: parametrized test is named without its parameters). "*" with exceptions: every test but those.
+SLOW_TESTS = {
+    "test_cli.py": {"*", "-test_config_groups_have_options", "-test_every_config_option_composes_and_validates",
+                    "-test_pgrc_paper_is_pgrc_with_the_papers_relevance_rule",
+                    "-test_primary_config_composes_to_the_demo"},  # the rest run console scripts
+    "test_learner.py": {"test_a_dead_worker_is_recorded_and_the_run_goes_on",  # process pool
+                        "test_same_seed_gives_identical_journals_with_one_and_two_workers"},  # process pool
+    "test_rerun_sink.py": {"test_connect_mode_streams_to_a_running_viewer_server"},  # a rerun server
+}
+FAST_TEST_LIMIT_S = 3.0
+
+
+def _is_slow(item: pytest.Item) -> bool:
+    module = item.path.name
+    if module in SLOW_MODULES:
+        return True
+    names = SLOW_TESTS.get(module, set())
+    name = getattr(item, "originalname", None) or item.name.split("[")[0]
+    if "*" in names:
+        return f"-{name}" not in names
+    return name in names
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if _is_slow(item):
+            item.add_marker(pytest.mark.slow)
+    # Benchmarks only when asked for by name: `-m slow` or `-m "not slow"` (which replace the
+    # `-m 'not benchmark'` of pyproject's addopts) must not pull them in.
+    if "benchmark" not in (config.getoption("markexpr") or ""):
+        kept = [i for i in items if i.get_closest_marker("benchmark") is None]
+        dropped = [i for i in items if i.get_closest_marker("benchmark") is not None]
+        if dropped:
+            config.hook.pytest_deselected(items=dropped)
+            items[:] = kept
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
+    if "not slow" not in (config.getoption("markexpr") or ""):
+        return
+    long = sorted(((r.duration, r.nodeid) for r in terminalreporter.stats.get("passed", []) + terminalreporter.stats.get("failed", [])
+                   if r.when == "call" and r.duration > FAST_TEST_LIMIT_S), reverse=True)
+    for duration, nodeid in long:
+        terminalreporter.write_line(f"fast tier: {nodeid} took {duration:.1f} s (> {FAST_TEST_LIMIT_S:g} s): "
+                                    "mark it slow (tests/conftest.py SLOW_TESTS) or make it smaller")
+
+
+# -- fixtures and helpers --------------------------------------------------------------------------
 
 
 @pytest.fixture(autouse=True)
@@ -34,3 +109,29 @@ def command(name: str) -> list[str]:
     if found is None:
         pytest.fail(f"console script '{name}' not found: pip install -e .")
     return [found]
+
+
+def hydra_run(run_dir: Path, overrides: list[str]) -> dict:
+    """A run as ``pgrc OVERRIDES`` makes it, in this process: the config composed by Hydra from
+    conf/ with ``overrides``, run into ``run_dir``, and the overrides saved where a Hydra job saves
+    them (``.hydra/overrides.yaml``, which pgrc-compare groups by). Returns results.json's content,
+    also for a run that stopped (its PgrcError is swallowed: results.json says why)."""
+    import json
+
+    import yaml
+    from hydra import compose, initialize_config_module
+
+    import pgrc.cli
+    from pgrc.api import run_from_config
+    from pgrc.errors import PgrcError
+
+    pgrc.cli.register_configs()
+    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+        cfg = compose("config", overrides=overrides)
+    (run_dir / ".hydra").mkdir(parents=True, exist_ok=True)
+    (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(list(overrides)))
+    try:
+        run_from_config(cfg, run_dir)
+    except PgrcError:
+        pass
+    return json.loads((run_dir / "results.json").read_text())

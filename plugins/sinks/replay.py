@@ -98,10 +98,8 @@ def read_results(run_dir_or_results_json: str | Path) -> RunResults:
     scenario = scenario or config.get("name")
     if not scenario or not isinstance(scenario, str):
         raise PgrcError(f"replay: {results_path} names no scenario")
-    options = config.get("options") or {}
-    strategies = results.get("strategies") or {}
-    best = results.get("best") or {}
-    plugins = run_config.get("plugins") or []
+    options, strategies, best, plugins = (_or(config, "options", {}), _or(results, "strategies", {}),
+                                          _or(results, "best", {}), _or(run_config, "plugins", []))
     extra = _section(run_config, "extra_parameters", results_path) or {}
     for key, value, kind in (("options", options, Mapping), ("strategies", strategies, Mapping),
                              ("best", best, Mapping), ("plugins", plugins, list)):
@@ -120,6 +118,12 @@ def read_results(run_dir_or_results_json: str | Path) -> RunResults:
         plugins=list(plugins),
         extra_parameters=dict(extra),
     )
+
+
+def _or(mapping: Mapping[str, Any], key: str, default: Any) -> Any:
+    """``mapping[key]``, or ``default`` when absent or null (an empty list stays a list: refused)."""
+    value = mapping.get(key)
+    return default if value is None else value
 
 
 def _json_kind(value: Any) -> str:
