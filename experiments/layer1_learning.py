@@ -1,11 +1,13 @@
 """Layer 1 on the soccer world: PG and PG-RC learn the gait at the paper's budget.
 
     python experiments/layer1_learning.py [--seed 0] [--workers 2]
+    python experiments/layer1_learning.py --budget-factor 0.3 --fresh 1 --repeats 1 --workers 1  # a smoke run
 
 Runs the paper's two layer-1 sessions (fast_approach for S1–S3, aligning_approach for S4–S5;
 11 gait parameters, 110 evaluations each, 2 experiments per evaluation) with PG and with PG-RC,
 then prints, per algorithm and session: f_WG of the default gait and of the learned gait, both
 re-evaluated on 10 fresh seeds, and the forward walking speed of each gait on 10 fresh seeds.
+``--budget-factor``, ``--repeats`` and ``--fresh`` shrink it for a smoke run.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from pgrc.api import run
-from pgrc.config import AlgorithmConfig, EvaluatorConfig, FinalConfig, RunConfig, ScenarioConfig
+from pgrc.config import AlgorithmConfig, BudgetConfig, EvaluatorConfig, FinalConfig, RunConfig, ScenarioConfig
 from pgrc.params import split_groups
 from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
@@ -52,29 +54,35 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--budget-factor", type=float, default=10.0, help="evaluations per parameter (paper 10)")
+    ap.add_argument("--repeats", type=int, default=2, help="experiments per evaluation (paper 2)")
+    ap.add_argument("--fresh", type=int, default=len(FRESH), help="fresh seeds for re-evaluation and speeds")
     args = ap.parse_args()
+    fresh = FRESH[: args.fresh]
+    budget, repeats = BudgetConfig(factor=args.budget_factor), args.repeats
     scenario = AttackLeft()
     default = default_gait()
-    v0 = [forward_speed(scenario, default, s) for s in FRESH]
-    print(f"default gait: forward {np.nanmean(v0):.3f} m/s on 10 fresh seeds (falls {int(np.isnan(v0).sum())})")
+    v0 = [forward_speed(scenario, default, s) for s in fresh]
+    print(f"default gait: forward {np.nanmean(v0):.3f} m/s on {len(fresh)} fresh seeds (falls {int(np.isnan(v0).sum())})")
     evaluator = EvaluatorConfig(name="process", workers=args.workers) if args.workers > 1 else EvaluatorConfig()
     with tempfile.TemporaryDirectory() as root:
         for name, alg in ALGORITHMS.items():
             cfg = RunConfig(algorithm=alg, scenario=ScenarioConfig(name="attack_left"), strategies=LAYER1,
-                            seed=args.seed, evaluator=evaluator, final=FinalConfig(repeats=10), progress=False)
+                            seed=args.seed, evaluator=evaluator, final=FinalConfig(repeats=len(fresh)), progress=False,
+                            budget=budget, repeats=repeats)
             t = time.perf_counter()
             res = run(cfg, Path(root) / name)
             wall = time.perf_counter() - t
             # the default gait, re-evaluated through the same scenario and seeds as the final one
             cfg0 = RunConfig(algorithm=alg, scenario=ScenarioConfig(name="attack_left"), strategies=LAYER1,
-                             seed=args.seed, evaluator=evaluator, final=FinalConfig(repeats=10),
-                             progress=False, layers=[])  # learn nothing: only the start point
+                             seed=args.seed, evaluator=evaluator, final=FinalConfig(repeats=len(fresh)),
+                             progress=False, layers=[], budget=budget, repeats=repeats)  # learn nothing: only the start point
             res0 = run(cfg0, Path(root) / f"{name}_default")
             print(f"\n{name}: {res['evaluations']} evaluations, {res['experiments']} experiments, {wall:.0f} s "
                   f"({args.workers} worker(s))")
             for sname, s in res["strategies"].items():
                 gait = split_groups(s["params"])["gait"]
-                v = [forward_speed(scenario, gait, seed) for seed in FRESH]
+                v = [forward_speed(scenario, gait, seed) for seed in fresh]
                 layer = s["layers"]["1"]
                 print(f"  {sname:6s} f_WG default {res0['strategies'][sname]['fitness']:.3f} → learned "
                       f"{s['fitness']:.3f} ± {s['reevaluation']['std']:.3f}   forward {np.nanmean(v0):.3f} → "

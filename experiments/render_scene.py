@@ -1,6 +1,10 @@
-"""Offscreen render of the robot on the field → docs/scene.png (and a close-up strip of a walk).
+"""Offscreen render of the robot on the field, and a close-up of it in front of the ball.
 
-    MUJOCO_GL=egl python experiments/render_scene.py [--out docs/scene.png]
+    MUJOCO_GL=egl python experiments/render_scene.py                      # -> outputs/scene.png
+    MUJOCO_GL=egl python experiments/render_scene.py --out docs/scene.png # refresh the README's picture
+
+By default the picture goes to ``outputs/scene.png`` under the current directory (where ``pgrc``
+writes its runs too), so running the script never changes a tracked file; ``--out`` names any path.
 
 Left: the whole field from behind the robot's start (opponent goal, yellow, to its left); right:
 a close-up of the robot standing in front of the ball at the start of ``attack_left``.
@@ -45,7 +49,8 @@ def save_png(image: np.ndarray, path: Path) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="docs/scene.png")
+    ap.add_argument("--out", default=str(Path("outputs") / "scene.png"),
+                    help="PNG to write (default: outputs/scene.png; docs/scene.png is the README's picture)")
     args = ap.parse_args()
     world = SoccerWorld()
     world.reset()

@@ -45,7 +45,7 @@ SLOW_TESTS = {
                         "test_same_seed_gives_identical_journals_with_one_and_two_workers"},  # process pool
     "test_rerun_sink.py": {"test_connect_mode_streams_to_a_running_viewer_server"},  # a rerun server
 }
-FAST_TEST_LIMIT_S = 3.0
+FAST_TEST_LIMIT_S = 5.0  # wall seconds: on a loaded machine this names tests that are merely waiting
 
 
 def _is_slow(item: pytest.Item) -> bool:
