@@ -35,7 +35,8 @@ TINY = "budget.factor=0.2 final.repeats=1"  # the soccer demo in a few seconds: 
 #: documented command (as written, without its comment) -> (what CI runs instead, why).
 CHEAP: dict[str, tuple[str, str]] = {
     # README.md
-    "pip install -e . && pgrc": (f"pgrc {TINY}", "the test runs inside that install (.ci/run makes it); the demo takes ~30 s"),
+    "pip install -e . && pgrc": ("pgrc --cfg job", "the test runs inside that install (.ci/run makes it); "
+                                                   "the demo runs below (`pgrc`)"),
     'pip install -e ".[test]" && python -m pytest': (
         "python -m pytest -q --collect-only -p no:cacheprovider {ROOT}", "the test is part of that suite: collect it only"),
     "pgrc": (f"pgrc {TINY}", "the demo takes ~30 s on 2 cores"),
@@ -74,6 +75,10 @@ CHEAP: dict[str, tuple[str, str]] = {
 }
 #: documented command -> why it fails today (a strict xfail: remove the entry once it works).
 KNOWN_BROKEN: dict[str, str] = {
+    "pgrc -m hydra/launcher=joblib algorithm=pg,pgrc seed=0,1,2":
+        "inside a joblib (loky) worker the demo's process evaluator spawns workers that die with "
+        "\"ValueError: cannot find context for 'loky'\": every experiment fails, the runs stop",
+    "pgrc-compare multirun/DATE/TIME@README.md": "compares the joblib multirun above, whose runs all stopped",
     "pgrc rerun=off '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]'":
         "careful_approach is the example plugin's synthetic-world behavior; the default scenario is attack_left",
     "pgrc strategies=mine 'hydra.searchpath=[file://myconf]'":
