@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from .config import RunConfig, validate
+from .errors import ConfigError
 from .experiment import import_plugins
 from .learner import Learner
 from .plugins import Registry, load_registry
@@ -20,13 +21,34 @@ from .sinks import Sink
 
 
 def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path) -> list[Sink]:
-    """The journal and the learning-curve plot always; the progress display if ``cfg.progress``;
-    Rerun unless ``rerun.mode=off``."""
-    sinks: list[Sink] = [registry.sinks.get("journal")(run_dir), registry.sinks.get("plots")(run_dir)]
-    sinks.append(registry.sinks.get("progress")(run_dir, enabled=cfg.progress))
-    if cfg.rerun.mode != "off":
-        factory = registry.sinks.get("rerun", hint=" (install the rerun sink plugin)")
-        sinks.append(factory(run_dir, mode=cfg.rerun.mode, rollouts=cfg.rerun.rollouts, url=cfg.rerun.url))
+    """The sinks named in ``cfg.sinks``, in order, each built as ``factory(run_dir, **options)``.
+
+    Options: ``rerun`` for the rerun sink (``rerun.mode=off`` builds none), ``progress`` for the
+    progress display's ``enabled``, ``sink_options.<name>`` for any sink (checked against the
+    factory's ``Options`` dataclass when it has one)."""
+    from .config import section
+    from .options import build, options_of
+
+    sinks: list[Sink] = []
+    for name in cfg.sinks:
+        factory = registry.sinks.get(name, hint=" (is its plugin installed?)")
+        values = dict(cfg.sink_options.get(name) or {})
+        if name == "rerun":
+            values = {**section(cfg.rerun, "rerun"), **values}
+        if name == "progress":
+            values.setdefault("enabled", cfg.progress)
+        opts = options_of(factory)
+        key = "rerun" if name == "rerun" else f"sink_options.{name}"
+        if opts is not None:
+            import dataclasses
+
+            values = dataclasses.asdict(build(key, opts, values))
+        try:
+            sink = factory(run_dir, **values)
+        except TypeError as exc:
+            raise ConfigError(f"{key}: sink '{name}' does not take these options ({exc})") from None
+        if sink is not None:
+            sinks.append(sink)
     return sinks
 
 
@@ -45,7 +67,14 @@ def run_from_config(cfg: Any, run_dir: str | Path) -> dict[str, Any]:
     """Run from a composed Hydra/OmegaConf config (``conf/``)."""
     from omegaconf import OmegaConf
 
+    return run(to_run_config(cfg), run_dir)
+
+
+def to_run_config(cfg: Any) -> RunConfig:
+    """A composed Hydra/OmegaConf config (``conf/``) as a ``RunConfig``."""
+    from omegaconf import OmegaConf
+
     obj = OmegaConf.to_object(cfg)
     if not isinstance(obj, RunConfig):
         obj = RunConfig(**obj)
-    return run(obj, run_dir)
+    return obj

@@ -10,10 +10,13 @@ from .hookspecs import hookimpl
 
 @hookimpl
 def pgrc_register_optimizers(register):
+    from .cmaes import CMAES, RandomSearch
     from .optimizers import PG, PGRC
 
     register("pg", PG)
     register("pgrc", PGRC)
+    register("cmaes", CMAES)
+    register("random", RandomSearch)
 
 
 @hookimpl

@@ -8,22 +8,33 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
+from typing import Any
 
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from .errors import PgrcError
+from .errors import ConfigError, PgrcError
 
 CONFIG_MODULE = "pgrc_conf"
 
 
 def register_configs() -> None:
-    """Put the schemas in Hydra's ConfigStore (called by the app, never at import)."""
+    """Put the schemas in Hydra's ConfigStore (called by the app, never at import): the run's
+    ``RunConfig`` and every installed plugin's ``Options`` as its config-group option."""
     from hydra.core.config_store import ConfigStore
 
     from .config import RunConfig
+    from .options import register_schemas
+    from .plugins import load_registry
 
     ConfigStore.instance().store(name="pgrc_schema", node=RunConfig)
+    try:
+        register_schemas(load_registry())
+    except PgrcError as exc:
+        if _full_error():
+            raise
+        fail(str(exc))
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -45,14 +56,22 @@ def precheck(argv: list[str]) -> None:
 
     from .config import RunConfig, validate
 
-    # Hydra's own keys are Hydra's business, except the search path: it adds config options
-    overrides = [a for a in argv if not a.startswith("hydra.") or a.startswith("hydra.searchpath=")]
+    # Hydra's own keys are Hydra's business, except the search path (it adds config options) and
+    # the run directory (checked here, before Hydra creates it)
+    keep = ("hydra.searchpath=", "hydra.run.dir=")
+    overrides = [a for a in argv if not a.startswith("hydra.") or a.startswith(keep)]
     try:
         with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
+            cfg = compose("config", overrides=overrides, return_hydra_config=True)
+            _check_overrides(argv, overrides, compose)
+            run_dir = str(cfg.hydra.run.dir)
             cfg = compose("config", overrides=overrides)
+            check_added_keys(cfg)
             run_cfg = OmegaConf.to_object(cfg)
             assert isinstance(run_cfg, RunConfig)
             validate(run_cfg)
+            check_plan(run_cfg)
+        check_run_dir(run_dir)
     except PgrcError as exc:
         if _full_error():
             raise
@@ -63,6 +82,68 @@ def precheck(argv: list[str]) -> None:
         fail(describe_composition_error(exc))
     finally:
         GlobalHydra.instance().clear()
+
+
+def check_added_keys(cfg: Any, path: str = "") -> None:
+    """A key added with ``+`` to a typed section (``+algorithm.bogus=1``) is refused like a typo."""
+    import dataclasses
+
+    from omegaconf import DictConfig
+
+    if not isinstance(cfg, DictConfig):
+        return
+    typ = OmegaConf.get_type(cfg)
+    if typ is not None and dataclasses.is_dataclass(typ):
+        valid = [f.name for f in dataclasses.fields(typ)]
+        for k in cfg.keys():
+            if k not in valid:
+                key = f"{path}.{k}" if path else str(k)
+                raise ConfigError(f"unknown key '{key}'; valid keys of {path or 'the config'}: {', '.join(valid)}")
+    for k in cfg.keys():
+        if path == "" and k == "hydra":
+            continue
+        check_added_keys(cfg._get_node(k), f"{path}.{k}" if path else str(k))
+
+
+def check_plan(run_cfg: Any) -> None:
+    """Resolve every plugin the run names and plan it (``pgrc.planning``): unknown behaviors,
+    terms, bad plugin options and budgets fail here, before any directory is created."""
+    from .experiment import import_plugins
+    from .planning import make_plan
+    from .plugins import load_registry
+
+    make_plan(run_cfg, load_registry(import_plugins(run_cfg.plugins)))
+
+
+def check_run_dir(path: str) -> None:
+    """The run directory must be creatable and writable (nothing is written here)."""
+    p = Path(path).absolute()
+    probe = p
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ConfigError(f"hydra.run.dir={path}: {probe} is a file, not a directory; give a directory path")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ConfigError(f"hydra.run.dir={path}: {probe} is not writable; give a directory you can write to")
+
+
+def _check_overrides(argv: list[str], overrides: list[str], compose: Any) -> None:
+    """Overrides Hydra accepts but that do not do what they say."""
+    base = None
+    for a in overrides:
+        key, _, value = a.partition("=")
+        if not key.startswith("+") and value.strip() in ("{}", "[]") and "/" not in key and not key.startswith("~"):
+            node_key = key.lstrip("+")
+            raise ConfigError(f"{node_key}={value.strip()} merges nothing into {node_key}; to empty it and give "
+                              f"your own: '~{node_key}' '+{node_key}={{NAME: [...]}}'")
+        if key.startswith("+") and not key.startswith("++") and "/" not in key:
+            name = key[1:]
+            if base is None:
+                others = [o for o in overrides if not o.startswith("+")]
+                base = compose("config", overrides=others)
+            if OmegaConf.select(base, name, default=None) is not None:
+                raise ConfigError(f"{name} already exists (from the defaults); '+{name}=...' would replace it "
+                                  f"silently: write '{name}=...' to change it, or choose another name to add one")
 
 
 def describe_composition_error(exc: BaseException) -> str:
@@ -89,7 +170,13 @@ def describe_composition_error(exc: BaseException) -> str:
     if key_err is not None and getattr(key_err, "full_key", None):
         key = key_err.full_key
         parent = key.rsplit(".", 1)[0] if "." in key else ""
-        valid = _valid_keys(parent)
+        obj = getattr(key_err, "object_type", None)
+        import dataclasses as _dc
+
+        if obj is not None and _dc.is_dataclass(obj):
+            valid = ", ".join(f.name for f in _dc.fields(obj))
+        else:
+            valid = _valid_keys(parent)
         if parent in ("strategies", "extra_parameters"):
             return (f"unknown key '{key}'; add one with '+{key}=[...]', or replace the whole set with "
                     f"'~{parent}' '+{parent}={{...}}'")

@@ -1,12 +1,21 @@
-"""The configuration schemas: one dataclass per component, inline defaults, a comment per field.
+"""The run configuration: the engine's own keys as dataclasses, the plugins' keys as their ``Options``.
 
-The same dataclasses serve the Python API (build a ``RunConfig`` by hand) and Hydra (they are
-registered in Hydra's ConfigStore as the schemas of the ``conf/`` groups, so a misspelled key or a
-wrong type fails at composition with its key path). ``validate`` checks what types cannot.
+``RunConfig`` holds what the engine owns (budgets, repeats, seeds, fitness weights, final
+re-evaluation, faults). The sections that belong to a plugin — ``algorithm`` (an optimizer),
+``evaluator``, ``scenario`` and the sinks' options (``rerun``, ``sink_options``) — are plain
+mappings with a ``name``; their keys are the fields of the plugin's ``Options`` dataclass
+(``pgrc.options``), which Hydra also uses as the schema of the config-group option, so a
+misspelled key fails at composition with its key path. ``validate`` checks what types cannot.
+
+From Python::
+
+    RunConfig(algorithm=AlgorithmConfig("pg", eta=2.0), scenario=ScenarioConfig("synthetic"),
+              strategies={"S1": ["fast_approach", "rotational_carry", "head_straight_kick"]})
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Optional
@@ -14,18 +23,24 @@ from typing import Any, Optional
 from .errors import ConfigError
 
 
-@dataclass
-class AlgorithmConfig:
-    name: str = "pgrc"  # registered optimizer: pg | pgrc
-    eta: float = 3.0  # η: step size in units of ε (paper 3)
-    eps: float = 0.1  # ε as a fraction of each parameter's range Δ (paper 0.1)
-    policies_factor: float = 0.7  # Λ: p = max(2, round(Λ·k)) policies per iteration (paper 0.7)
-    relevance_threshold: Optional[float] = None  # T_r on the unit gradient (paper 0.03); pgrc only
-    forgetting: Optional[float] = None  # λ, relevance forgetting factor (paper 0.8); pgrc only
-    relevance_warmup: Optional[int] = None  # iterations before relevance may freeze (None: 0 = paper; 3 for evidence)
-    relevance_rule: str = "evidence"  # evidence (pgrc's: is there any effect?) | paper (T_r on the unit gradient)
-    evidence_threshold: float = 0.5  # evidence rule: freeze when R_j ≤ this (1 = the no-effect level)
-    contiguity_threshold: Optional[float] = None  # T_c on C = 1/(1+d), d normalized; None = off
+def AlgorithmConfig(name: str = "pgrc", **options: Any) -> dict[str, Any]:
+    """The ``algorithm`` section: an optimizer's name and its options (``Cls.Options`` fields)."""
+    return {"name": name, **options}
+
+
+def EvaluatorConfig(name: str = "serial", **options: Any) -> dict[str, Any]:
+    """The ``evaluator`` section: an evaluator's name and its options (e.g. ``workers``)."""
+    return {"name": name, **options}
+
+
+def ScenarioConfig(name: str = "synthetic", options: Optional[dict[str, Any]] = None) -> dict[str, Any]:
+    """The ``scenario`` section: a scenario's name and its ``options`` (``Cls.Options`` fields)."""
+    return {"name": name, "options": dict(options or {})}
+
+
+def RerunConfig(mode: str = "off", **options: Any) -> dict[str, Any]:
+    """The ``rerun`` sink's options: mode off | save | spawn | connect, rollouts, url, ..."""
+    return {"mode": mode, **options}
 
 
 @dataclass
@@ -34,15 +49,22 @@ class BudgetConfig:
 
 
 @dataclass
-class EvaluatorConfig:
-    name: str = "serial"  # registered evaluator: serial | process
-    workers: int = 1  # worker processes (process evaluator)
+class FinalConfig:
+    repeats: int = 10  # fresh-seed experiments re-evaluating each strategy's result (0 = off)
+    candidates: int = 1  # re-evaluate each strategy's best N distinct candidates; the best mean is its result
+    start: bool = True  # also re-evaluate each strategy's start on the same fresh seeds (gain, "worse than start")
 
 
 @dataclass
-class FinalConfig:
-    repeats: int = 10  # fresh-seed experiments re-evaluating each strategy's best (0 = off)
-    candidates: int = 1  # re-evaluate each strategy's best N distinct centers; the best mean is its result
+class SelectionConfig:
+    # How a session picks the point it returns (and the next layer starts from):
+    #   race: re-evaluate its start, its optimizer's recommendation and its best centers on fresh
+    #         seeds inside its budget, and keep the best mean (pgrc's default: not the luckiest point)
+    #   best: the best noisy center seen (the paper's "best iterate", Fig. 1 line 38)
+    rule: str = "race"
+    candidates: int = 3  # race: the best centers raced, besides the start and the recommendation
+    evaluations: int = 2  # race: fresh evaluations per candidate (each of `repeats` experiments)
+    max_share: float = 0.25  # race: at most this share of a session's budget is reserved for it
 
 
 @dataclass
@@ -50,19 +72,6 @@ class FaultConfig:
     failure_penalty: float = 0.0  # fitness given to a failed experiment (a fault, NaN, a raise)
     max_failure_rate: float = 0.5  # stop the run when more than this share of experiments failed
     min_experiments: int = 20  # ... counted once at least this many experiments ran
-
-
-@dataclass
-class RerunConfig:
-    mode: str = "off"  # off | save | spawn | connect
-    rollouts: str = "centers"  # which rollouts to log: none | centers | all
-    url: Optional[str] = None  # connect: the viewer's gRPC url (None = rerun's default)
-
-
-@dataclass
-class ScenarioConfig:
-    name: str = "synthetic"  # registered scenario: attack_left | synthetic
-    options: dict[str, Any] = field(default_factory=dict)  # the scenario's own keys
 
 
 @dataclass
@@ -75,17 +84,23 @@ class FitnessConfig:
 
 @dataclass
 class RunConfig:
-    algorithm: AlgorithmConfig = field(default_factory=AlgorithmConfig)
-    scenario: ScenarioConfig = field(default_factory=ScenarioConfig)
+    algorithm: Any = field(default_factory=AlgorithmConfig)  # optimizer: {name, <its Options>}
+    scenario: Any = field(default_factory=ScenarioConfig)  # {name, options: <its Options>}
     strategies: dict[str, list[str]] = field(default_factory=dict)  # name -> chain of behaviors
     fitness: FitnessConfig = field(default_factory=FitnessConfig)
     budget: BudgetConfig = field(default_factory=BudgetConfig)
-    evaluator: EvaluatorConfig = field(default_factory=EvaluatorConfig)
-    rerun: RerunConfig = field(default_factory=RerunConfig)
+    evaluator: Any = field(default_factory=EvaluatorConfig)  # {name, <its Options>}
+    sinks: list[str] = field(default_factory=lambda: ["journal", "plots", "progress", "rerun"])  # built in order
+    rerun: Any = field(default_factory=RerunConfig)  # the rerun sink's options
+    sink_options: dict[str, dict[str, Any]] = field(default_factory=dict)  # other sinks' options, by sink name
+    selection: SelectionConfig = field(default_factory=SelectionConfig)
     final: FinalConfig = field(default_factory=FinalConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
     seed: int = 0  # run seed: every experiment's seed derives from it
     repeats: int = 2  # experiments per evaluation (paper 2)
+    # common random numbers: the policies of an iteration share their experiments' seeds, so their
+    # differences are not drowned by initial-condition noise (simulated worlds only)
+    common_random_numbers: bool = False
     layers: Optional[list[int]] = None  # which layers learn (1-based); None = all, [] = none (start points only)
     # parameters appended to a group that no behavior reads (paper: the 24th kick parameter)
     extra_parameters: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
@@ -93,46 +108,87 @@ class RunConfig:
     progress: bool = True  # show the progress display
 
 
+def section(value: Any, key: str) -> dict[str, Any]:
+    """A plugin section (dict, dataclass instance or OmegaConf node) as a plain dict."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return dict(value)
+    try:
+        from omegaconf import DictConfig, OmegaConf
+
+        if isinstance(value, DictConfig):
+            return section(OmegaConf.to_object(value), key)
+    except ImportError:  # pragma: no cover
+        pass
+    raise ConfigError(f"{key}={value!r} is invalid; give a mapping with a 'name' and the plugin's options")
+
+
+def as_plain(cfg: RunConfig) -> dict[str, Any]:
+    """The config as JSON-ready data (results.json's ``config``)."""
+    out = {}
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        if f.name in ("algorithm", "scenario", "evaluator", "rerun"):
+            v = section(v, f.name)
+            if f.name == "scenario":
+                v["options"] = section(v.get("options") or {}, "scenario.options")
+        elif dataclasses.is_dataclass(v):
+            v = dataclasses.asdict(v)
+        out[f.name] = v
+    return out
+
+
 def _need(cond: bool, key: str, value: Any, valid: str) -> None:
     if not cond:
         raise ConfigError(f"{key}={value!r} is invalid; {valid}")
 
 
+def _int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def validate(cfg: RunConfig) -> None:
-    """Check ranges that types cannot express; raise ConfigError naming the key."""
-    a = cfg.algorithm
-    _need(isinstance(a.eta, (int, float)) and a.eta > 0, "algorithm.eta", a.eta, "must be > 0 (paper 3)")
-    _need(0 < a.eps <= 1, "algorithm.eps", a.eps, "must be in (0, 1] (fraction of Δ; paper 0.1)")
-    _need(a.policies_factor > 0, "algorithm.policies_factor", a.policies_factor, "must be > 0 (Λ; paper 0.7)")
-    if a.relevance_threshold is not None:
-        _need(0 <= a.relevance_threshold < 1, "algorithm.relevance_threshold", a.relevance_threshold,
-              "must be in [0, 1) (T_r; paper 0.03)")
-    if a.forgetting is not None:
-        _need(0 < a.forgetting < 1, "algorithm.forgetting", a.forgetting, "must be in (0, 1) (λ; paper 0.8)")
-    if a.relevance_warmup is not None:
-        _need(a.relevance_warmup >= 0, "algorithm.relevance_warmup", a.relevance_warmup, "must be ≥ 0")
-    _need(a.relevance_rule in ("paper", "evidence"), "algorithm.relevance_rule", a.relevance_rule,
-          "valid: paper, evidence")
-    if a.contiguity_threshold is not None:
-        _need(0 < a.contiguity_threshold <= 1, "algorithm.contiguity_threshold", a.contiguity_threshold,
-              "must be in (0, 1] (T_c on C = 1/(1+d)) or null to switch contiguity off")
-    _need(math.isfinite(cfg.budget.factor) and cfg.budget.factor > 0, "budget.factor", cfg.budget.factor,
-          "must be > 0 (evaluations per learned parameter; paper 10)")
-    _need(cfg.repeats >= 1, "repeats", cfg.repeats, "must be ≥ 1 (experiments per evaluation; paper 2)")
-    _need(cfg.final.repeats >= 0, "final.repeats", cfg.final.repeats, "must be ≥ 0")
-    _need(cfg.final.candidates >= 1, "final.candidates", cfg.final.candidates, "must be ≥ 1")
-    _need(cfg.evaluator.workers >= 1, "evaluator.workers", cfg.evaluator.workers, "must be ≥ 1")
-    _need(cfg.rerun.mode in ("off", "save", "spawn", "connect"), "rerun.mode", cfg.rerun.mode,
-          "valid: off, save, spawn, connect")
-    _need(cfg.rerun.rollouts in ("none", "centers", "all"), "rerun.rollouts", cfg.rerun.rollouts,
-          "valid: none, centers, all")
-    _need(0 <= cfg.faults.max_failure_rate <= 1, "faults.max_failure_rate", cfg.faults.max_failure_rate,
-          "must be in [0, 1]")
-    _need(math.isfinite(cfg.faults.failure_penalty), "faults.failure_penalty", cfg.faults.failure_penalty,
-          "must be a finite number")
-    _need(bool(cfg.strategies), "strategies", cfg.strategies, "give at least one strategy (name: [behaviors])")
+    """Check the engine's keys: ranges that types cannot express; raise ConfigError naming the key.
+    (Plugin sections are checked by their ``Options``, in ``pgrc.options``.)"""
+    for key in ("algorithm", "evaluator", "scenario"):
+        s = section(getattr(cfg, key), key)
+        _need(isinstance(s.get("name"), str) and s["name"], f"{key}.name", s.get("name"), "name a registered plugin")
+    _need(_num(cfg.budget.factor) and 0 < cfg.budget.factor <= 10000, "budget.factor", cfg.budget.factor,
+          "must be in (0, 10000] (evaluations per learned parameter; paper 10)")
+    _need(_int(cfg.repeats) and 1 <= cfg.repeats <= 1000, "repeats", cfg.repeats,
+          "must be an integer in [1, 1000] (experiments per evaluation; paper 2)")
+    _need(_int(cfg.seed) and 0 <= cfg.seed < 2**63, "seed", cfg.seed, "must be an integer in [0, 2^63)")
+    _need(_int(cfg.final.repeats) and 0 <= cfg.final.repeats <= 10000, "final.repeats", cfg.final.repeats,
+          "must be an integer in [0, 10000]")
+    _need(_int(cfg.final.candidates) and 1 <= cfg.final.candidates <= 100, "final.candidates", cfg.final.candidates,
+          "must be an integer in [1, 100]")
+    sel = cfg.selection
+    _need(sel.rule in ("race", "best"), "selection.rule", sel.rule, "valid: race, best")
+    _need(_int(sel.candidates) and 0 <= sel.candidates <= 100, "selection.candidates", sel.candidates,
+          "must be an integer in [0, 100]")
+    _need(_int(sel.evaluations) and 1 <= sel.evaluations <= 100, "selection.evaluations", sel.evaluations,
+          "must be an integer in [1, 100]")
+    _need(_num(sel.max_share) and 0 <= sel.max_share < 1, "selection.max_share", sel.max_share, "must be in [0, 1)")
+    f = cfg.faults
+    _need(_num(f.max_failure_rate) and 0 <= f.max_failure_rate <= 1, "faults.max_failure_rate",
+          f.max_failure_rate, "must be in [0, 1]")
+    _need(_num(f.failure_penalty) and -1e6 <= f.failure_penalty <= 1e6, "faults.failure_penalty", f.failure_penalty,
+          "must be a finite number (the fitness of a failed experiment; default 0)")
+    _need(_int(f.min_experiments) and f.min_experiments >= 0, "faults.min_experiments", f.min_experiments,
+          "must be an integer ≥ 0")
+    _need(isinstance(cfg.strategies, dict) and bool(cfg.strategies), "strategies", cfg.strategies,
+          "give at least one strategy (name: [behaviors]); to replace the set: '~strategies' '+strategies={S6: [...]}'")
     for name, chain in cfg.strategies.items():
-        _need(isinstance(chain, (list, tuple)) and len(chain) > 0, f"strategies.{name}", chain,
-              "a strategy is a non-empty list of behavior names")
+        _need(isinstance(chain, (list, tuple)) and len(chain) > 0 and all(isinstance(b, str) for b in chain),
+              f"strategies.{name}", chain, "a strategy is a non-empty list of behavior names")
     for term, w in cfg.fitness.weights.items():
-        _need(math.isfinite(w) and w >= 0, f"fitness.weights.{term}", w, "weights must be finite and ≥ 0")
+        _need(_num(w) and 0 <= w <= 1e6, f"fitness.weights.{term}", w, "weights must be finite and in [0, 1e6]")
+    if cfg.layers is not None:
+        _need(all(_int(x) for x in cfg.layers), "layers", cfg.layers, "a list of layer numbers (1-based)")
+    _need(isinstance(cfg.sinks, (list, tuple)) and all(isinstance(s, str) for s in cfg.sinks), "sinks", cfg.sinks,
+          "a list of sink names, e.g. [journal, plots, progress, rerun]")

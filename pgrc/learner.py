@@ -1,231 +1,127 @@
-"""The layered PG / PG-RC learner: sessions, budgets, center evaluations, contiguity, results.
+"""The layered learner: Fig. 1 of Cherubini et al. (2010) run layer by layer (§5).
 
-This is Fig. 1 of Cherubini et al. (2010) run layer by layer (§5): every session of a layer makes
-one iteration (policies → gradient → step → center evaluation), then contiguity lets each session
-try the near sessions' points (Fig. 1, lines 24–34). The best center of a session seeds the
-sessions of the next layer that extend its prefix. Budgets are counted in evaluations per
-session per layer, and every evaluation counts: policies, centers and contiguity trials.
+Every session of a layer makes one iteration at a time (ask → evaluate → tell → center), then
+contiguity lets each session try the near sessions' points; when a session's budget is spent it
+races its candidates (``pgrc.session``) and the point it returns seeds the sessions of the next
+layer that extend its prefix. Budgets are counted in evaluations per session per layer, and every
+evaluation counts: policies, centers, contiguity trials and the race.
+
+The pieces: ``pgrc.planning`` (what to run, checked up front), ``pgrc.session`` (one optimizer
+run and its result), ``pgrc.contiguity``, ``pgrc.results`` (final re-evaluation, results.json),
+``pgrc.records`` (the records and the experiment seeds).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .config import RunConfig, validate
-from .errors import ConfigError, TooManyFailures
+from . import contiguity, results
+from .config import RunConfig
+from .errors import ConfigError, PluginError, TooManyFailures
 from .experiment import Job, Outcome, RunnerSpec
-from .layers import SessionPlan, plan_layers, space_groups
-from .params import Parameter, ParameterGroup, ParameterSpace
+from .layers import SessionPlan
+from .planning import make_plan
 from .plugins import Registry
+from .records import ROLE_CODES, EvaluationRecord, IterationRecord, experiment_seed  # noqa: F401 (re-exported)
+from .session import Session
 from .sinks import RunInfo, Sink
-
-ROLE_CODES = {"policy": 0, "center": 1, "contiguity": 2, "final": 3}
-
-
-def experiment_seed(run_seed: int, layer: int, session: int, iteration: int, role: str, index: int, repeat: int) -> int:
-    """The seed of one experiment, from its coordinates only (DESIGN §2, seeds)."""
-    ss = np.random.SeedSequence(run_seed, spawn_key=(layer, session, iteration, ROLE_CODES[role], index, repeat))
-    return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
 @dataclass
-class Session:
-    plan: SessionPlan
-    mask: np.ndarray  # parameters it learns
-    budget: int
-    optimizer: Any
-    weights: dict[str, float]
-    used: int = 0
-    iteration: int = 0
-    center_fitness: float = float("nan")
-    best_x: np.ndarray | None = None
-    best_fitness: float = -math.inf
-    stop_reason: str = ""
-    frozen: list[str] = field(default_factory=list)
+class Request:
+    """One evaluation to make: ``repeats`` experiments of ``x`` for ``session``."""
 
-    @property
-    def running(self) -> bool:
-        return not self.stop_reason
-
-    top: list = field(default_factory=list)  # [(fitness, x)] of the best distinct points, best first
-    keep: int = 1
-
-    def consider(self, x: np.ndarray, fitness: float) -> None:
-        if fitness > self.best_fitness:
-            self.best_fitness, self.best_x = fitness, np.array(x, float)
-        if self.keep > 1 and math.isfinite(fitness):
-            same = next((i for i, (_, y) in enumerate(self.top) if np.array_equal(y, x)), None)
-            if same is not None:
-                if fitness <= self.top[same][0]:
-                    return
-                del self.top[same]
-            self.top.append((fitness, np.array(x, float)))
-            self.top.sort(key=lambda t: -t[0])
-            del self.top[self.keep:]
-
-    def candidates(self) -> list[np.ndarray]:
-        """The points final re-evaluation tries, best learning fitness first (the best point alone
-        unless ``final.candidates`` > 1)."""
-        if self.best_x is None:
-            return []
-        return [x for _, x in self.top] if self.keep > 1 and self.top else [self.best_x]
+    session: Session
+    x: np.ndarray
+    role: str
+    index: int  # the evaluation's index within its role (seeds)
+    seed_iteration: int | None = None  # default: the session's iteration
 
 
 class Learner:
     """Build from a ``RunConfig`` and a plugin ``Registry``; ``run()`` returns results.json's content."""
 
     def __init__(self, cfg: RunConfig, registry: Registry, run_dir: str | Path, sinks: list[Sink] = ()) -> None:
-        validate(cfg)
+        self.plan = make_plan(cfg, registry)
         self.cfg, self.registry, self.run_dir = cfg, registry, Path(run_dir)
-        self.sinks = list(sinks)
-        scenario_cls = registry.scenario(cfg.scenario.name)
-        self.world = scenario_cls.world
+        self.sinks = [s for s in sinks if s is not None]
+        self.space, self.strategies, self.scenario = self.plan.space, self.plan.strategies, self.plan.scenario
+        self.layers, self.layer_terms = self.plan.layers, self.plan.layer_terms
+        self.contiguity = self.plan.contiguity  # T_c, None = off (or the optimizer cannot move its center)
+        spec = RunnerSpec(self.plan.scenario_name, dict(self.plan.scenario_options), tuple(cfg.plugins),
+                          cfg.faults.failure_penalty)
         try:
-            self.scenario = scenario_cls(**dict(cfg.scenario.options))
+            self.evaluator = self.plan.evaluator_factory(spec, registry, **self.plan.evaluator_options)
+        except (ConfigError, PluginError):
+            raise
         except TypeError as exc:
-            raise ConfigError(f"scenario '{cfg.scenario.name}': bad option ({exc})") from None
-        self.strategies = {n: list(c) for n, c in cfg.strategies.items()}
-        self.behavior_cls = {}
-        for name, chain in self.strategies.items():
-            for b in chain:
-                try:
-                    self.behavior_cls[b] = registry.behavior(b, self.world)
-                except Exception as exc:
-                    raise ConfigError(f"strategies.{name}: {exc}") from None
-        groups_of = {b: tuple(c.groups) for b, c in self.behavior_cls.items()}
-        self.layers = plan_layers(self.strategies, groups_of)
-        for layer in cfg.layers or []:
-            if not 1 <= layer <= len(self.layers):
-                raise ConfigError(f"layers: {layer} is not a layer of these strategies; valid: 1..{len(self.layers)}")
-        groups = self._groups(space_groups(self.strategies, groups_of))
-        self.space = ParameterSpace.from_groups(groups, cfg.algorithm.eps)
-        self.layer_terms = {lp.layer: self._terms_for(lp.layer) for lp in self.layers}
-        self.optimizer_cls = registry.optimizers.get(cfg.algorithm.name)
-        self.contiguity = cfg.algorithm.contiguity_threshold  # T_c, None = off
-        spec = RunnerSpec(cfg.scenario.name, dict(cfg.scenario.options), tuple(cfg.plugins), cfg.faults.failure_penalty)
-        factory = registry.evaluators.get(cfg.evaluator.name)
-        self.evaluator = factory(spec, registry if cfg.evaluator.name == "serial" else None, workers=cfg.evaluator.workers)
+            raise ConfigError(f"evaluator '{self.plan.evaluator_name}': bad option ({exc})") from None
         self.index = 0  # evaluations so far
         self.experiments = 0
         self.failed_experiments = 0
         self.sessions: dict[str, Session] = {}
 
-    # -- set-up helpers --------------------------------------------------------------------
+    # -- sessions ----------------------------------------------------------------------------
 
-    def _groups(self, names: list[str]) -> list[ParameterGroup]:
-        """The groups the strategies read, with ``extra_parameters`` appended (paper: θ_BK,24)."""
-        extra = self.cfg.extra_parameters
-        for g in extra:
-            if g not in names:
-                raise ConfigError(f"extra_parameters.{g}: no behavior of the strategies reads group '{g}'; "
-                                  f"groups read: {', '.join(names)}")
-        out = []
-        for name in names:
-            group = self.registry.group(name, self.world)
-            if name in extra:
-                added = []
-                for i, spec in enumerate(extra[name]):
-                    spec = dict(spec)
-                    try:
-                        added.append(Parameter(**spec))
-                    except TypeError as exc:
-                        raise ConfigError(f"extra_parameters.{name}[{i}]: {exc}; keys: name, low, high, init, eps") from None
-                group = ParameterGroup(group.name, group.world, group.parameters + tuple(added), group.doc)
-            out.append(group)
-        return out
-
-    def _terms_for(self, layer: int) -> dict[str, float]:
-        names = self.cfg.fitness.layers.get(str(layer))
-        if not names:
-            roles = {self.behavior_cls[b].role for chain in self.strategies.values() for b in chain[:layer]}
-            names = [n for n in self.registry.terms.names(self.world) if self.registry.term(n, self.world).role in roles]
-        for n in names:
-            self.registry.term(n, self.world)  # unknown term → PluginError with the known ones
-        return {n: float(self.cfg.fitness.weights.get(n, 1.0)) for n in names}
-
-    def _optimizer(self, x0: np.ndarray, mask: np.ndarray, rng: np.random.Generator) -> Any:
-        a = self.cfg.algorithm
-        opts: dict[str, Any] = {"eta": a.eta, "policies_factor": a.policies_factor}
-        for key in ("relevance_threshold", "forgetting"):
-            if getattr(a, key) is not None:
-                opts[key] = getattr(a, key)
-        if a.name != "pg":
-            opts["relevance_warmup"] = a.relevance_warmup
-            opts["relevance_rule"] = a.relevance_rule
-            opts["evidence_threshold"] = a.evidence_threshold
-        try:
-            return self.optimizer_cls(x0, self.space.eps, mask, rng, **opts)
-        except TypeError as exc:
-            raise ConfigError(f"algorithm '{a.name}' does not take these options: {exc}") from None
-
-    def _mask(self, plan: SessionPlan) -> np.ndarray:
-        """The parameters a session learns: its groups, if its layer is learned at all."""
-        if self.cfg.layers is not None and plan.layer not in self.cfg.layers:
-            return np.zeros(len(self.space), bool)
-        return np.array([n.split(".", 1)[0] in plan.learn_groups for n in self.space.names])
-
-    def _budget(self, plan: SessionPlan) -> int:
-        """budget.factor · k_layer evaluations (paper 10·k), at least the start point's one."""
-        return max(1, int(round(self.cfg.budget.factor * int(self._mask(plan).sum()))))
-
-    def _session(self, plan: SessionPlan) -> Session:
-        mask = self._mask(plan)
-        parent = self.sessions.get(plan.parent) if plan.parent else None
-        x0 = parent.best_x if parent is not None and parent.best_x is not None else self.space.init_unit()
-        rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(plan.layer, plan.index, 1 << 20)))
-        return Session(plan, mask, self._budget(plan), self._optimizer(x0, mask, rng), self.layer_terms[plan.layer],
-                       keep=self.cfg.final.candidates)
+    def _session(self, sp: SessionPlan) -> Session:
+        mask = self.plan.mask(sp)
+        parent = self.sessions.get(sp.parent) if sp.parent else None
+        if parent is not None and parent.result_x is not None:
+            x0 = parent.result_x
+        else:
+            x0 = self.space.init_unit()
+        rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(sp.layer, sp.index, 1 << 20)))
+        s = Session(sp, mask, self.plan.budgets[sp.id], self.plan.reserves[sp.id],
+                    self.plan.make_optimizer(x0, mask, rng), self.layer_terms[sp.layer], np.array(x0, float))
+        self.sessions[sp.id] = s
+        return s
 
     # -- evaluation ------------------------------------------------------------------------
 
-    def _evaluate(self, requests: list[tuple[Session, np.ndarray, str, int]]) -> list[dict[str, Any]]:
-        """Evaluate (session, point, role, index-in-role) requests in one evaluator batch."""
+    def _seed(self, req: Request, r: int) -> int:
+        s = req.session
+        it = s.iteration if req.seed_iteration is None else req.seed_iteration
+        index = 0 if (req.role == "policy" and self.cfg.common_random_numbers) else req.index
+        return experiment_seed(self.cfg.seed, s.plan.layer, s.plan.index, it, req.role, index, r)
+
+    def _evaluate(self, requests: list[Request]) -> list[dict[str, Any]]:
+        """Evaluate requests in one evaluator batch; each is journaled and counted."""
         jobs = []
-        for s, x, role, k in requests:
-            params = self.space.as_dict(x)
-            record = any(sk.record_rollouts(role) for sk in self.sinks)
+        for req in requests:
+            params = self.space.as_dict(req.x)
+            record = any(sk.record_rollouts(req.role) for sk in self.sinks)
             for r in range(self.cfg.repeats):
-                seed = experiment_seed(self.cfg.seed, s.plan.layer, s.plan.index, s.iteration, role, k, r)
-                jobs.append(Job(s.plan.prefix, params, s.weights, seed, record))
+                jobs.append(Job(req.session.plan.prefix, params, req.session.weights, self._seed(req, r), record))
         outcomes = self.evaluator.run(jobs)
         records = []
-        for n, (s, x, role, k) in enumerate(requests):
-            outs = outcomes[n * self.cfg.repeats : (n + 1) * self.cfg.repeats]
-            rec = self._record(s, x, role, outs)
-            s.used += 1
+        n = self.cfg.repeats
+        for i, req in enumerate(requests):
+            outs = outcomes[i * n : (i + 1) * n]
+            rec = self._record(req.session, req.x, req.role, outs)
+            req.session.used += 1
             records.append(rec)
             self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
             self._count_failures(outs)
         return records
 
     def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome]) -> dict[str, Any]:
-        fitness = float(np.mean([o.fitness for o in outs]))
-        term_names = s.weights.keys()
-        terms = {t: float(np.mean([o.terms.get(t) or 0.0 for o in outs])) for t in term_names}
         failed = [o for o in outs if o.status != "ok"]
-        rec = {
-            "index": self.index,
-            "layer": s.plan.layer,
-            "session": s.plan.id,
-            "strategies": list(s.plan.strategies),
-            "iteration": s.iteration,
-            "role": role,
-            "params": self.space.as_dict(x),
-            "fitness": fitness,
-            "terms": terms,
-            "experiments": [o.record() for o in outs],
-            "status": "failed" if failed else "ok",
-            "error": failed[0].error if failed else "",
-        }
+        rec = EvaluationRecord(
+            index=self.index, layer=s.plan.layer, session=s.plan.id, strategies=list(s.plan.strategies),
+            iteration=s.iteration, role=role, params=self.space.as_dict(x),
+            fitness=float(np.mean([o.fitness for o in outs])),
+            terms={t: float(np.mean([o.terms.get(t) or 0.0 for o in outs])) for t in s.weights},
+            experiments=[o.record() for o in outs], status="failed" if failed else "ok",
+            error=failed[0].error if failed else "",
+        )
         self.index += 1
-        return rec
+        return rec.to_dict()
 
     def _count_failures(self, outs: list[Outcome]) -> None:
         self.experiments += len(outs)
@@ -254,34 +150,35 @@ class Learner:
     def run(self) -> dict[str, Any]:
         t0 = time.perf_counter()
         self._emit("open", self._run_info())
-        status, error = "ok", ""
+        for m in self.plan.messages:
+            self._emit("message", m)
+        status, error, finals = "ok", "", {}
         try:
             for lp in self.layers:
-                self._run_layer([self._register(self._session(p)) for p in lp.sessions])
-            finals = self._reevaluate()
+                self._run_layer([self._session(p) for p in lp.sessions])
+            finals = results.reevaluate(self)
+            if self.experiments and self.failed_experiments == self.experiments:
+                raise TooManyFailures(f"all {self.experiments} experiments failed; first error in evaluations.jsonl, "
+                                      "last: see results.json")
         except TooManyFailures as exc:
-            status, error, finals = "stopped", str(exc), {}
+            status, error = "stopped", str(exc)
         except KeyboardInterrupt:
-            status, error, finals = "interrupted", "interrupted by the user", {}
+            status, error = "interrupted", "interrupted by the user"
         finally:
             self.evaluator.close()
-        results = self._results(finals, status, error, time.perf_counter() - t0)
-        self._emit("close", results)  # results.json is written whatever happened
+        res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
+        self._emit("close", res)  # results.json is written whatever happened
         if status == "interrupted":
             raise KeyboardInterrupt
         if status != "ok":
             raise TooManyFailures(error)
-        return results
-
-    def _register(self, s: Session) -> Session:
-        self.sessions[s.plan.id] = s
-        return s
+        return res
 
     def _run_layer(self, sessions: list[Session]) -> None:
         # Iteration 0: the start point's center evaluation (the "before" of the learning curve).
-        for s, rec in zip(sessions, self._evaluate([(s, s.optimizer.x, "center", 0) for s in sessions])):
-            s.center_fitness = rec["fitness"]
-            s.consider(s.optimizer.x, rec["fitness"])
+        for s, rec in zip(sessions, self._evaluate([Request(s, s.optimizer.center, "center", 0) for s in sessions])):
+            s.center_fitness = s.start_fitness = rec["fitness"]
+            s.consider(s.optimizer.center, rec["fitness"])
             if not s.mask.any():
                 s.stop_reason = "nothing to learn at this layer"
         while True:
@@ -292,12 +189,15 @@ class Learner:
             clusters = self._contiguity(stepping) if self.contiguity is not None else {}
             for s in stepping:
                 self._emit("iteration", self._iteration_record(s, steps[s.plan.id], clusters.get(s.plan.id, [])))
+        self._race([s for s in sessions if s.mask.any()])
 
     def _can_iterate(self, s: Session) -> bool:
-        if s.optimizer.converged:
-            s.stop_reason = "converged: every parameter frozen"
+        reason = s.optimizer.stop_reason
+        if reason:
+            s.stop_reason = reason
             return False
-        if s.used + s.optimizer.num_policies() + 1 > s.budget:
+        need = s.optimizer.batch_size() + int(bool(s.optimizer.evaluates_center))
+        if need == 0 or s.used + need > s.budget - s.reserve:
             s.stop_reason = "budget spent"
             return False
         return True
@@ -306,194 +206,85 @@ class Learner:
         asked = {s.plan.id: s.optimizer.ask() for s in sessions}
         for s in sessions:
             s.iteration += 1
-        reqs = [(s, x, "policy", k) for s in sessions for k, x in enumerate(asked[s.plan.id])]
-        records = self._evaluate(reqs)
+        records = self._evaluate([Request(s, x, "policy", k) for s in sessions for k, x in enumerate(asked[s.plan.id])])
         steps, pos = {}, 0
         for s in sessions:
             n = len(asked[s.plan.id])
-            steps[s.plan.id] = s.optimizer.tell([r["fitness"] for r in records[pos : pos + n]])
+            batch = records[pos : pos + n]
+            steps[s.plan.id] = s.optimizer.tell([r["fitness"] for r in batch])
             pos += n
             for j in steps[s.plan.id].newly_frozen:
                 s.frozen.append(self.space.names[j])
-        for s, rec in zip(sessions, self._evaluate([(s, s.optimizer.x, "center", 0) for s in sessions])):
+            if not s.optimizer.evaluates_center:
+                for x, r in zip(asked[s.plan.id], batch):  # its evaluated points are its candidates
+                    s.consider(x, r["fitness"])
+        centered = [s for s in sessions if s.optimizer.evaluates_center]
+        for s, rec in zip(centered, self._evaluate([Request(s, s.optimizer.center, "center", 0) for s in centered])):
             s.center_fitness = rec["fitness"]
-            s.consider(s.optimizer.x, rec["fitness"])
+            s.consider(s.optimizer.center, rec["fitness"])
         return steps
 
     def _contiguity(self, sessions: list[Session]) -> dict[str, list[str]]:
-        """C(v, w) = 1/(1 + d), d over the layer's learned parameters; try P_v, keep the best."""
-        layer_mask = np.any([s.mask for s in sessions], axis=0)
-        clusters: dict[str, list[str]] = {}
-        reqs = []
-        centers = {s.plan.id: s.optimizer.x.copy() for s in sessions}
-        for v in sessions:
-            cluster = []
-            for w in sessions:
-                if w is v:
-                    continue
-                d = float(np.linalg.norm(centers[v.plan.id][layer_mask] - centers[w.plan.id][layer_mask]))
-                if 1.0 / (1.0 + d) > self.contiguity:
-                    cluster.append((d, w))
-            cluster.sort(key=lambda t: t[0])
-            room = v.budget - v.used
-            cluster = cluster[: max(room, 0)]
-            clusters[v.plan.id] = [w.plan.id for _, w in cluster]
-            for k, (_, w) in enumerate(cluster):
-                x = centers[v.plan.id].copy()
-                x[layer_mask] = centers[w.plan.id][layer_mask]  # w's learned values, v's inherited ones
-                reqs.append((v, x, "contiguity", k))
-        if reqs:
-            for (v, x, _, _), rec in zip(reqs, self._evaluate(reqs)):
-                v.consider(x, rec["fitness"])
-                if rec["fitness"] > v.center_fitness:
-                    v.center_fitness = rec["fitness"]
-                    v.optimizer.set_center(x)
+        clusters, points = contiguity.trials(sessions, self.contiguity)
+        if points:
+            recs = self._evaluate([Request(v, x, "contiguity", k) for v, x, k in points])
+            for (v, x, _), rec in zip(points, recs):
+                contiguity.adopt(v, x, rec["fitness"])
         return clusters
+
+    def _race(self, sessions: list[Session]) -> None:
+        """Each session's result: the best fresh mean among its candidates (``selection.rule=race``),
+        on the same seeds for every candidate of the session; or its best noisy center (``best``)."""
+        sel = self.cfg.selection
+        if sel.rule != "race":
+            return
+        reqs, slots = [], []
+        for s in sessions:
+            room = s.budget - s.used
+            cands = s.race_candidates(sel.candidates)
+            if room < len(cands):
+                cands = cands[:room]
+            if len(cands) < 2:
+                continue
+            evals = min(sel.evaluations, room // len(cands))
+            for ci, (label, x) in enumerate(cands):
+                slots.append((s, ci, label, x, len(reqs), evals))
+                reqs += [Request(s, x, "race", 0, seed_iteration=e) for e in range(evals)]
+        if not reqs:
+            return
+        recs = self._evaluate(reqs)
+        by_session: dict[str, list[dict[str, Any]]] = {}
+        for s, ci, label, x, start, evals in slots:
+            fit = [r["fitness"] for r in recs[start : start + evals]]
+            by_session.setdefault(s.plan.id, []).append(
+                {"label": label, "x": x, "fitness": float(np.mean(fit)), "evaluations": evals, "session": s})
+        for sid, cands in by_session.items():
+            s = cands[0]["session"]
+            best = max(cands, key=lambda c: c["fitness"])
+            s.result_x, s.result_fitness = np.array(best["x"], float), best["fitness"]
+            s.race = [{"candidate": c["label"], "fitness": c["fitness"], "evaluations": c["evaluations"],
+                       "chosen": c is best, "params": self.space.as_dict(c["x"])} for c in cands]
+            self._emit("message", f"{sid}: returns its {best['label']} (race mean {best['fitness']:.4f}; "
+                                  f"start {cands[0]['fitness']:.4f})")
 
     def _iteration_record(self, s: Session, step: Any, cluster: list[str]) -> dict[str, Any]:
         names = [n for n, m in zip(self.space.names, s.mask) if m]
         idx = [self.space.index(n) for n in names]
-        raw = self.space.to_raw(s.optimizer.x)
-        return {
-            "layer": s.plan.layer,
-            "session": s.plan.id,
-            "strategies": list(s.plan.strategies),
-            "iteration": s.iteration,
-            "center": {n: float(raw[i]) for n, i in zip(names, idx)},
-            "center_fitness": s.center_fitness,
-            "gradient": {n: float(step.gradient[i]) for n, i in zip(names, idx)},
-            "relevance": {n: (None if math.isnan(step.relevance[i]) else float(step.relevance[i])) for n, i in zip(names, idx)},
-            "active": [n for n, i in zip(names, idx) if step.active[i]],
-            "frozen": list(s.frozen),
-            "cluster": cluster,
-            "evaluations_used": s.used,
-            "budget": s.budget,
-        }
+        raw = self.space.to_raw(s.optimizer.center)
+        active = step.active if step.active is not None else s.optimizer.active
 
-    # -- results -----------------------------------------------------------------------------
+        def column(values: Any) -> Any:
+            if values is None:
+                return None
+            return {n: (None if math.isnan(values[i]) else float(values[i])) for n, i in zip(names, idx)}
 
-    def _final_session(self, strategy: str) -> Session:
-        last = len(self.strategies[strategy])
-        return next(s for s in self.sessions.values() if s.plan.layer == last and strategy in s.plan.strategies)
-
-    def _reevaluate(self) -> dict[str, dict[str, Any]]:
-        """Each strategy's best point on ``final.repeats`` fresh seeds, outside the budget.
-
-        With ``final.candidates`` = N > 1, the N best distinct centers of the strategy's last
-        session are each re-evaluated on the same fresh seeds and the one with the best mean is the
-        strategy's result (the best noisy center alone is an optimistic pick); every candidate's
-        experiments are kept in ``results.json``. Sinks that want ``final`` rollouts get the first
-        repeat of each strategy's first candidate recorded."""
-        n = self.cfg.final.repeats
-        if n == 0:
-            return {}
-        record = any(sk.record_rollouts("final") for sk in self.sinks)
-        jobs, slots = [], []
-        for si, name in enumerate(self.strategies):
-            s = self._final_session(name)
-            for ci, x in enumerate(s.candidates()):
-                params = self.space.as_dict(x)
-                slots.append((name, ci, x, len(jobs)))
-                for r in range(n):  # the same seeds for every candidate: a paired comparison
-                    seed = experiment_seed(self.cfg.seed, 0, si, 0, "final", 0, r)
-                    jobs.append(Job(tuple(self.strategies[name]), params, s.weights, seed, record and r == 0 and ci == 0))
-        outs = self.evaluator.run(jobs)
-        tried: dict[str, list[dict[str, Any]]] = {}
-        for name, ci, x, start in slots:
-            o = outs[start : start + n]
-            fit = np.array([e.fitness for e in o])
-            tried.setdefault(name, []).append({
-                "x": x, "outs": o, "fitness": float(fit.mean()), "std": float(fit.std(ddof=1)) if n > 1 else 0.0,
-            })
-        finals = {}
-        for name, cands in tried.items():
-            pick_i = max(range(len(cands)), key=lambda i: cands[i]["fitness"])
-            pick = cands[pick_i]
-            o, s = pick["outs"], self._final_session(name)
-            finals[name] = {
-                "fitness": pick["fitness"],
-                "std": pick["std"],
-                "experiments": [e.record() for e in o],
-                "params": self.space.as_dict(pick["x"]),
-            }
-            if len(cands) > 1:
-                finals[name]["candidates"] = [
-                    {"params": self.space.as_dict(c["x"]), "fitness": c["fitness"], "std": c["std"],
-                     "chosen": i == pick_i, "experiments": [e.record() for e in c["outs"]]} for i, c in enumerate(cands)
-                ]
-            rec = {
-                "index": None, "layer": s.plan.layer, "session": "final", "strategies": [name], "iteration": 0,
-                "role": "final", "params": finals[name]["params"], "fitness": finals[name]["fitness"],
-                "terms": {t: float(np.mean([e.terms.get(t) or 0.0 for e in o])) for t in s.weights},
-                "experiments": finals[name]["experiments"],
-                "status": "failed" if any(e.status != "ok" for e in o) else "ok",
-                "error": next((e.error for e in o if e.error), ""),
-            }
-            self._emit("evaluation", rec, [e.trace for e in o if e.trace is not None and e.trace.frames is not None])
-            chosen = f" (candidate {pick_i + 1} of {len(cands)})" if len(cands) > 1 else ""
-            self._emit("message", f"final {name}: {pick['fitness']:.4f} ± {pick['std']:.4f} over {n} fresh seeds{chosen}")
-        return finals
-
-    def _results(self, finals: dict, status: str, error: str, wall: float) -> dict[str, Any]:
-        strategies = {}
-        for name, chain in self.strategies.items():
-            layers = {}
-            total = 0
-            for s in self.sessions.values():
-                if name in s.plan.strategies:
-                    total += s.used
-                    layers[str(s.plan.layer)] = {
-                        "session": s.plan.id,
-                        "fitness": s.best_fitness,
-                        "evaluations": s.used,
-                        "budget": s.budget,
-                        "unspent": s.budget - s.used,
-                        "stop": s.stop_reason,
-                        "active": [n for n, m, a in zip(self.space.names, s.mask, s.optimizer.active) if m and a],
-                        "frozen": list(s.frozen),
-                    }
-            done = [s for s in self.sessions.values() if name in s.plan.strategies and s.plan.layer == len(chain)]
-            best = done[0] if done else None
-            entry = {
-                "behaviors": chain,
-                "fitness": None,
-                "learning_fitness": best.best_fitness if best else None,
-                "params": self.space.as_dict(best.best_x) if best and best.best_x is not None else None,
-                "evaluations": total,
-                "layers": layers,
-            }
-            if name in finals:
-                entry["fitness"] = finals[name]["fitness"]
-                entry["params"] = finals[name]["params"]
-                entry["reevaluation"] = {k: v for k, v in finals[name].items() if k != "params"}
-            else:
-                entry["fitness"] = entry["learning_fitness"]
-            strategies[name] = entry
-        scored = {n: e for n, e in strategies.items() if e["fitness"] is not None}
-        best_name = max(scored, key=lambda n: scored[n]["fitness"]) if scored else None
-        res: dict[str, Any] = {
-            "algorithm": self.cfg.algorithm.name,
-            "seed": self.cfg.seed,
-            "scenario": self.cfg.scenario.name,
-            "status": status,
-            "error": error,
-            "evaluations": self.index,
-            "experiments": self.experiments,
-            "failed_experiments": self.failed_experiments,
-            "wall_time": wall,
-            "best": {
-                "strategy": best_name,
-                "fitness": strategies[best_name]["fitness"] if best_name else None,
-                "params": strategies[best_name]["params"] if best_name else None,
-            },
-            "strategies": strategies,
-            "config": dataclasses.asdict(self.cfg),
-        }
-        truth = getattr(self.scenario, "ground_truth", None)
-        if callable(truth):
-            last = max(self.layer_terms)
-            res["ground_truth"] = truth(self.strategies, self.space.names, self.layer_terms[last])
-        return res
+        return IterationRecord(
+            layer=s.plan.layer, session=s.plan.id, strategies=list(s.plan.strategies), iteration=s.iteration,
+            center={n: float(raw[i]) for n, i in zip(names, idx)}, center_fitness=s.center_fitness,
+            gradient=column(step.gradient), relevance=column(step.relevance),
+            active=[n for n, i in zip(names, idx) if active[i]], frozen=list(s.frozen), cluster=cluster,
+            evaluations_used=s.used, budget=s.budget, info=dict(step.info),
+        ).to_dict()
 
     def _run_info(self) -> RunInfo:
         layers = []
@@ -502,9 +293,9 @@ class Learner:
                 "layer": lp.layer,
                 "terms": self.layer_terms[lp.layer],
                 "sessions": [{"id": p.id, "strategies": p.strategies, "prefix": list(p.prefix), "groups": p.learn_groups,
-                              "budget": self._budget(p)} for p in lp.sessions],
+                              "budget": self.plan.budgets[p.id]} for p in lp.sessions],
             })
         params = {n: {"low": float(lo), "high": float(hi), "init": float(i)}
                   for n, lo, hi, i in zip(self.space.names, self.space.low, self.space.high, self.space.init)}
-        return RunInfo(self.run_dir, self.cfg.algorithm.name, self.cfg.seed, self.scenario, self.strategies,
-                       layers, params, self.cfg.algorithm.relevance_threshold)
+        return RunInfo(self.run_dir, self.plan.optimizer_name, self.cfg.seed, self.scenario, self.strategies,
+                       layers, params, getattr(self.plan.optimizer_options, "relevance_threshold", None))

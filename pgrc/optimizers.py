@@ -1,9 +1,10 @@
-"""Policy-gradient optimizers with an ask/tell interface: PG (Kohl & Stone 2004) and PG-RC.
+"""The optimizer protocol (ask/tell) and the policy-gradient optimizers: PG (Kohl & Stone 2004), PG-RC.
 
-The optimizers work in normalized coordinates u ∈ [0, 1]^n (``pgrc.params.ParameterSpace``) and
-know nothing of strategies, budgets or layers: the learner (``pgrc.learner``) asks for a batch of
-policies, has them evaluated, and tells the scores. Public ``ask``/``tell`` check inputs and keep
-the books; the private methods do the math of the paper's Fig. 1.
+Every optimizer works in normalized coordinates u ∈ [0, 1]^n (``pgrc.params.ParameterSpace``) and
+knows nothing of strategies, budgets or layers. The learner talks to it only through
+:class:`Optimizer`: it asks for a batch of points, has them evaluated, tells the scores, and reads
+the optimizer's ``center`` (where it stands), ``recommendation()`` (what it would return now) and
+``stop_reason``. How an optimizer plugs in is in docs/writing-optimizers.md.
 
 Symbols (Cherubini et al. 2010, §4):
     ε_j   perturbation of parameter j (``eps``, normalized: paper ε_j = 0.1·Δ_j → 0.1)
@@ -15,7 +16,10 @@ Symbols (Cherubini et al. 2010, §4):
 
 from __future__ import annotations
 
+import abc
+import math
 from dataclasses import dataclass, field
+from typing import Any, ClassVar, Optional
 
 import numpy as np
 
@@ -24,59 +28,184 @@ from .errors import ConfigError
 
 @dataclass
 class Step:
-    """What one ``tell`` did: the gradient estimate, the step, the relevance bookkeeping."""
+    """What one ``tell`` did, for the journal's ``iterations.jsonl``. Every field is optional:
+    an optimizer fills what it has (``None`` = not applicable)."""
 
-    gradient: np.ndarray  # A_j (raw finite differences, 0 for inactive j)
-    direction: np.ndarray  # g = A/|A| (unit vector, or zeros)
-    relevance: np.ndarray  # R_j (nan where never active)
-    active: np.ndarray  # bool mask after this step
-    newly_frozen: list[int] = field(default_factory=list)
+    gradient: Optional[np.ndarray] = None  # PG: A_j (raw finite differences, 0 for inactive j)
+    direction: Optional[np.ndarray] = None  # PG: g = A/|A| (unit vector, or zeros)
+    relevance: Optional[np.ndarray] = None  # PG-RC: R_j (nan where never active)
+    active: Optional[np.ndarray] = None  # bool mask of the parameters still learned after this step
+    newly_frozen: list[int] = field(default_factory=list)  # indices that left the active set now
+    info: dict[str, float] = field(default_factory=dict)  # anything else worth a column (e.g. CMA-ES σ)
 
 
-class PG:
-    """Kohl & Stone's finite-difference policy gradient over a box in normalized coordinates.
+def check(cond: bool, key: str, value: Any, valid: str) -> None:
+    """Raise the one-line ``ConfigError`` of an optimizer option: ``algorithm.<key>=<value> is invalid``."""
+    if not cond:
+        raise ConfigError(f"algorithm.{key}={value!r} is invalid; {valid}")
 
-    :param x0: start point, normalized (clipped to [0, 1]).
-    :param eps: ε_j per parameter, normalized.
-    :param learn: mask of the parameters this optimizer may move (the others stay fixed).
-    :param rng: the generator that draws the perturbations.
+
+def finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+class Optimizer(abc.ABC):
+    """The ask/tell protocol between the learner and an optimizer.
+
+    The learner builds one optimizer per session: ``Cls(x0, eps, learn, rng, options)`` with
+
+    :param x0: start point, normalized, shape (n,).
+    :param eps: per-parameter perturbation ε_j, normalized (the parameters' own ε or
+        ``algorithm.eps``·Δ); optimizers may use it as a scale.
+    :param learn: bool mask of the parameters this session learns; the others must stay at x0.
+    :param rng: the only source of randomness (seeded per run, layer and session).
+    :param options: an instance of ``Cls.Options`` (a dataclass: the ``algorithm.*`` keys).
+
+    Each iteration the learner calls ``ask()`` once, evaluates every point (each counts one
+    evaluation against the session's budget), calls ``tell(fitness)`` once with the scores in the
+    same order (higher is better), then, if ``evaluates_center``, evaluates ``center`` once more
+    (counted too) for the learning curve. Before asking it checks ``stop_reason`` and that
+    ``batch_size() + evaluates_center`` evaluations fit in the budget left.
     """
 
-    name = "pg"
+    #: the ``algorithm.name`` it is registered under (set by the class)
+    name: ClassVar[str] = ""
 
-    def __init__(
-        self,
-        x0: np.ndarray,
-        eps: np.ndarray,
-        learn: np.ndarray,
-        rng: np.random.Generator,
-        eta: float = 3.0,
-        policies_factor: float = 0.7,
-    ) -> None:
-        if not eta > 0:
-            raise ConfigError(f"algorithm.eta={eta} must be > 0 (step size in units of ε; paper 3)")
-        if not policies_factor > 0:
-            raise ConfigError(f"algorithm.policies_factor={policies_factor} must be > 0 (Λ; paper 0.7)")
-        self.x = np.clip(np.asarray(x0, float).copy(), 0.0, 1.0)
+    @dataclass
+    class Options:
+        """The optimizer's ``algorithm.*`` keys, with their defaults (none here)."""
+
+    #: True: the learner evaluates (and counts) ``center`` after every ``tell`` (PG, Fig. 1 line 23).
+    evaluates_center: ClassVar[bool] = False
+    #: True: ``set_center`` works, so the learner may run contiguity trials (PG-RC, Fig. 1 lines 24–34).
+    accepts_center: ClassVar[bool] = False
+    #: the T_c of contiguity for this optimizer (None: no contiguity); PG-RC reads it from its options
+    contiguity_threshold: Optional[float] = None
+
+    def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
+                 options: Any = None, **kwargs: Any) -> None:
+        if options is None:
+            options = type(self).Options(**kwargs)  # keywords: the Python API's shorthand for the options
+        elif kwargs:
+            raise TypeError("give the options either as an Options instance or as keywords, not both")
+        self.options = options
+        self.x0 = np.clip(np.asarray(x0, float).copy(), 0.0, 1.0)
         self.eps = np.asarray(eps, float)
-        self.active = np.asarray(learn, bool).copy()
+        self.learn = np.asarray(learn, bool).copy()
         self.rng = rng
-        self.eta = float(eta)  # η
-        self.policies_factor = float(policies_factor)  # Λ
         self.iteration = 0
+
+    # -- what every optimizer implements -----------------------------------------------------
+
+    @abc.abstractmethod
+    def batch_size(self) -> int:
+        """How many points the next ``ask()`` returns (0 when there is nothing left to ask)."""
+
+    @abc.abstractmethod
+    def ask(self) -> list[np.ndarray]:
+        """The next batch of points to evaluate, normalized, each of shape (n,), inside [0, 1]."""
+
+    @abc.abstractmethod
+    def tell(self, fitness: list[float] | np.ndarray) -> Step:
+        """The scores of the asked points, in order (finite; failures arrive as the penalty)."""
+
+    @property
+    @abc.abstractmethod
+    def center(self) -> np.ndarray:
+        """Where the optimizer stands now (PG: its current point; CMA-ES: its mean)."""
+
+    # -- what has a sensible default ---------------------------------------------------------
+
+    def recommendation(self) -> np.ndarray:
+        """The point the optimizer would return now (default: ``center``)."""
+        return self.center
+
+    @property
+    def active(self) -> np.ndarray:
+        """Bool mask of the parameters still being learned (default: the session's mask)."""
+        return self.learn
+
+    @property
+    def stop_reason(self) -> str:
+        """Why the optimizer has nothing more to do ("" while it runs)."""
+        return ""
+
+    def set_center(self, x: np.ndarray) -> None:
+        """Continue from ``x`` (contiguity); only called when ``accepts_center`` is True."""
+        raise NotImplementedError(f"optimizer '{self.name}' cannot move its center")
+
+    def state(self) -> dict[str, Any]:
+        """Everything needed to continue later, picklable (default: the instance's ``__dict__``)."""
+        return {"__dict__": dict(self.__dict__), "rng": self.rng.bit_generator.state}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Undo to a ``state()``: the optimizer then asks exactly what it would have asked."""
+        self.__dict__.update(state["__dict__"])
+        self.rng.bit_generator.state = state["rng"]
+
+
+class PG(Optimizer):
+    """Kohl & Stone's finite-difference policy gradient over a box in normalized coordinates."""
+
+    name = "pg"
+    evaluates_center = True
+    accepts_center = True
+
+    @dataclass
+    class Options:
+        eta: float = 3.0  # η: step size in units of ε (paper 3)
+        eps: float = 0.1  # ε as a fraction of each parameter's range Δ (paper 0.1)
+        policies_factor: float = 0.7  # Λ: p = max(2, round(Λ·k)) policies per iteration (paper 0.7)
+
+        def __post_init__(self) -> None:
+            check(finite(self.eta) and 0 < self.eta <= 100, "eta", self.eta,
+                  "must be in (0, 100] (step size in units of ε; paper 3)")
+            check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps,
+                  "must be in (0, 1] (a fraction of each parameter's range Δ; paper 0.1)")
+            check(finite(self.policies_factor) and 0 < self.policies_factor <= 100, "policies_factor",
+                  self.policies_factor, "must be in (0, 100] (Λ: policies per active parameter; paper 0.7)")
+
+    def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
+                 options: Any = None, **kwargs: Any) -> None:
+        super().__init__(x0, eps, learn, rng, options, **kwargs)
+        self.x = self.x0.copy()
+        self._active = self.learn.copy()
+        self.eta = float(self.options.eta)  # η
+        self.policies_factor = float(self.options.policies_factor)  # Λ
         self._pending: np.ndarray | None = None  # signs of the asked policies, (p, n) in {-1, 0, 1}
 
-    # -- public ask/tell -----------------------------------------------------------------
+    # -- the protocol ----------------------------------------------------------------------
+
+    @property
+    def center(self) -> np.ndarray:
+        return self.x
+
+    @property
+    def active(self) -> np.ndarray:
+        return self._active
+
+    @active.setter
+    def active(self, mask: np.ndarray) -> None:
+        self._active = np.asarray(mask, bool)
 
     @property
     def converged(self) -> bool:
         """True when no parameter is active any more (PG-RC froze them all)."""
-        return not self.active.any()
+        return not self._active.any()
+
+    @property
+    def stop_reason(self) -> str:
+        if not self.learn.any():
+            return "nothing to learn"
+        return "converged: every parameter frozen" if self.converged else ""
 
     def num_policies(self) -> int:
         """p = max(2, round(Λ·k)), k = number of active parameters (0 when converged)."""
-        k = int(self.active.sum())
+        k = int(self._active.sum())
         return 0 if k == 0 else max(2, int(round(self.policies_factor * k)))
+
+    def batch_size(self) -> int:
+        return self.num_policies()
 
     def ask(self) -> list[np.ndarray]:
         """The p policies of the next iteration: x + ρ, ρ_j ∈ {−ε_j, 0, +ε_j} on active j."""
@@ -84,7 +213,7 @@ class PG:
             raise RuntimeError("ask() called twice without tell()")
         p = self.num_policies()
         signs = np.zeros((p, self.x.size), dtype=np.int8)
-        idx = np.flatnonzero(self.active)
+        idx = np.flatnonzero(self._active)
         signs[:, idx] = self.rng.integers(-1, 2, size=(p, idx.size))
         self._pending = signs
         return [np.clip(self.x + s * self.eps, 0.0, 1.0) for s in signs]
@@ -103,7 +232,7 @@ class PG:
         gradient = self._gradient(signs, f)
         direction = self._step(gradient)
         relevance, frozen = self._update_relevance(direction, signs, f)
-        return Step(gradient, direction, relevance, self.active.copy(), frozen)
+        return Step(gradient, direction, relevance, self._active.copy(), frozen)
 
     def set_center(self, x: np.ndarray) -> None:
         """Continue from another point (contiguity, Fig. 1 line 33); inactive parameters included."""
@@ -114,7 +243,7 @@ class PG:
     def _gradient(self, signs: np.ndarray, f: np.ndarray) -> np.ndarray:
         """A_j = F̄+ − F̄−, or 0 if the 0-group beats both or a ±ε group is empty (lines 10–15)."""
         A = np.zeros(self.x.size)
-        for j in np.flatnonzero(self.active):
+        for j in np.flatnonzero(self._active):
             col = signs[:, j]
             plus, zero, minus = f[col == 1], f[col == 0], f[col == -1]
             if plus.size == 0 or minus.size == 0:
@@ -165,41 +294,47 @@ class PGRC(PG):
 
     name = "pgrc"
 
-    def __init__(
-        self,
-        x0: np.ndarray,
-        eps: np.ndarray,
-        learn: np.ndarray,
-        rng: np.random.Generator,
-        eta: float = 3.0,
-        policies_factor: float = 0.7,
-        relevance_threshold: float = 0.03,
-        forgetting: float = 0.8,
-        relevance_warmup: int | None = None,
-        relevance_rule: str = "paper",
-        evidence_threshold: float = 1.0,
-    ) -> None:
-        super().__init__(x0, eps, learn, rng, eta, policies_factor)
-        if relevance_rule not in ("paper", "evidence"):
-            raise ConfigError(f"algorithm.relevance_rule={relevance_rule!r} is invalid; valid: paper, evidence")
-        if not evidence_threshold > 0:
-            raise ConfigError(f"algorithm.evidence_threshold={evidence_threshold} must be > 0 (1 = no-effect level)")
-        if relevance_warmup is None:
-            relevance_warmup = 0 if relevance_rule == "paper" else 3
-        if not 0 <= relevance_threshold < 1:
-            raise ConfigError(
-                f"algorithm.relevance_threshold={relevance_threshold} must be in [0, 1) "
-                "(T_r on the unit gradient; paper 0.03)"
-            )
-        if not 0 < forgetting < 1:
-            raise ConfigError(f"algorithm.forgetting={forgetting} must be in (0, 1) (λ; paper 0.8)")
-        if int(relevance_warmup) != relevance_warmup or relevance_warmup < 0:
-            raise ConfigError(f"algorithm.relevance_warmup={relevance_warmup} must be an integer ≥ 0")
-        self.relevance_threshold = float(relevance_threshold)  # T_r
-        self.forgetting = float(forgetting)  # λ
-        self.relevance_warmup = int(relevance_warmup)
-        self.relevance_rule = relevance_rule
-        self.evidence_threshold = float(evidence_threshold)
+    @dataclass
+    class Options(PG.Options):
+        relevance_threshold: float = 0.03  # T_r on the unit gradient (paper 0.03): the paper rule's threshold
+        forgetting: float = 0.8  # λ, relevance forgetting factor (paper 0.8)
+        relevance_warmup: Optional[int] = None  # iterations before relevance may freeze (None: 0 paper, 3 evidence)
+        relevance_rule: str = "evidence"  # evidence (pgrc's: is there any effect?) | paper (T_r on the unit gradient)
+        evidence_threshold: float = 0.5  # evidence rule: freeze when R_j ≤ this (1 = the no-effect level)
+        # T_c on C = 1/(1 + d), d in normalized units; null = contiguity off. The paper's 0.002 was in raw
+        # units; C > 0.75 ⇔ d < 1/3 ≈ one step (η·ε = 0.3): sessions within one step are contiguous.
+        contiguity_threshold: Optional[float] = 0.75
+
+        def __post_init__(self) -> None:
+            super().__post_init__()
+            check(self.relevance_rule in ("paper", "evidence"), "relevance_rule", self.relevance_rule,
+                  "valid: paper, evidence")
+            check(finite(self.relevance_threshold) and 0 <= self.relevance_threshold < 1, "relevance_threshold",
+                  self.relevance_threshold, "must be in [0, 1) (T_r on the unit gradient; paper 0.03)")
+            check(finite(self.forgetting) and 0 < self.forgetting < 1, "forgetting", self.forgetting,
+                  "must be in (0, 1) (λ; paper 0.8)")
+            w = self.relevance_warmup
+            check(w is None or (finite(w) and int(w) == w and 0 <= w <= 1000), "relevance_warmup", w,
+                  "must be an integer in [0, 1000], or null (0 for the paper's rule, 3 for evidence)")
+            check(finite(self.evidence_threshold) and 0 < self.evidence_threshold <= 10, "evidence_threshold",
+                  self.evidence_threshold, "must be in (0, 10] (1 = the no-effect level; default 0.5)")
+            c = self.contiguity_threshold
+            check(c is None or (finite(c) and 0 < c <= 1), "contiguity_threshold", c,
+                  "must be in (0, 1] (T_c on C = 1/(1+d)) or null to switch contiguity off")
+
+    def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
+                 options: Any = None, **kwargs: Any) -> None:
+        super().__init__(x0, eps, learn, rng, options, **kwargs)
+        o = self.options
+        warmup = o.relevance_warmup
+        if warmup is None:
+            warmup = 0 if o.relevance_rule == "paper" else 3
+        self.relevance_threshold = float(o.relevance_threshold)  # T_r
+        self.forgetting = float(o.forgetting)  # λ
+        self.relevance_warmup = int(warmup)
+        self.relevance_rule = o.relevance_rule
+        self.evidence_threshold = float(o.evidence_threshold)
+        self.contiguity_threshold = o.contiguity_threshold
         self._num = np.zeros(self.x.size)  # Σ λ^(i−t) g_j^t  (or e_j^t for the evidence rule)
         self._den = np.zeros(self.x.size)  # Σ λ^(i−t)
 
@@ -238,6 +373,3 @@ class PGRC(PG):
                 df = 2
             e[j] = z2 / df
         return e
-
-
-OPTIMIZERS = {"pg": PG, "pgrc": PGRC}

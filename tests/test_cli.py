@@ -119,8 +119,8 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
     "unknown scenario": (["scenario=foo"], None, ["scenario", "foo", "synthetic"]),
     "wrong type": (["algorithm.eta=abc"], None, ["algorithm.eta", "abc", "Float"]),
     "misspelled key": (["algorithm.etta=3"], None, ["algorithm.etta", "eta"]),
-    "negative budget": (["budget.factor=-1"], None, ["budget.factor", "-1", "> 0"]),
-    "reversed bounds": (["+extra_parameters.kick=[{name:x,low:1,high:0,init:0.5}]"], None,
+    "negative budget": (["budget.factor=-1"], None, ["budget.factor", "-1", "(0, 10000]"]),
+    "reversed bounds": (["extra_parameters.kick=[{name:x,low:1,high:0,init:0.5}]"], None,
                         ["'x'", "low=1", "high=0", "low < high"]),
     "hook with a wrong argument": (["plugins=[mymod]"], BAD_HOOK,
                                    ["mymod", "pgrc_register_behaviors", "regster", "register"]),
@@ -156,7 +156,7 @@ def test_bad_input_fails_with_one_line(case, tmp_path):
 def test_help_lists_the_config_groups(tmp_path):
     proc = run(["--help"], tmp_path)
     assert proc.returncode == 0, proc.stderr
-    for group in ("algorithm: pg, pgrc", "scenario:", "strategies:", "experiment:", "rerun:"):
+    for group in ("algorithm: cmaes, pg, pgrc, pgrc_paper, random", "scenario:", "strategies:", "experiment:", "rerun:"):
         assert group in proc.stdout
 
 
@@ -282,7 +282,7 @@ def test_compare_counts_the_goals_of_the_best_strategy_on_the_soccer_world(tmp_p
     """A real soccer run (layer 1 only, tiny budget): its re-evaluation runs the whole chain, and
     pgrc-compare counts the experiments whose summary says goal, per seed."""
     run_dir = tmp_path / "soccer"
-    proc = run(["layers=[1]", "budget.factor=0.5", "final.repeats=2", "repeats=1", "rerun=off",
+    proc = run(["layers=[1]", "budget.factor=1", "final.repeats=2", "repeats=1", "rerun=off",
                 "evaluator=serial", "progress=False", f"hydra.run.dir={run_dir}"], tmp_path)
     assert proc.returncode == 0, proc.stderr
     results = json.loads((run_dir / "results.json").read_text())

@@ -12,7 +12,7 @@ from pgrc.errors import ConfigError, PgrcError
 from pgrc.hookspecs import hookimpl
 from pgrc.journal import read_jsonl
 from pgrc.layers import plan_layers
-from pgrc.learner import Learner
+from pgrc.learner import Learner, Request
 from pgrc.plugins import load_registry
 
 from conftest import PAPER, UNUSED
@@ -72,7 +72,7 @@ def test_journal_records_follow_the_contract(tmp_path):
     assert (tmp_path / "learning_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert set(saved["strategies"]["S1"]["layers"]) == {"1", "2", "3"}
     assert "kick.unused" in saved["ground_truth"]["no_effect"]
-    assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity"}
+    assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity", "race"}
 
 
 def test_learning_improves_on_the_start_point(tmp_path):
@@ -87,10 +87,12 @@ def test_learning_improves_on_the_start_point(tmp_path):
 
 
 def test_best_point_of_a_session_seeds_the_next_layer(tmp_path):
-    run(config(), tmp_path)
+    res = run(config(), tmp_path)
     evals = read_jsonl(tmp_path / "evaluations.jsonl")
-    l1_best = max((e for e in evals if e["session"] == "L1.S0" and e["role"] in ("center", "contiguity")),
-                  key=lambda e: e["fitness"])
+    race = res["strategies"]["S1"]["layers"]["1"]["race"]  # L1.S0 raced its candidates on fresh seeds
+    chosen = next(c for c in race if c["chosen"])
+    assert chosen["fitness"] == max(c["fitness"] for c in race)
+    l1_best = {"params": chosen["params"]}
     l2_start = next(e for e in evals if e["session"] == "L2.S0" and e["role"] == "center")
     gait = {k: v for k, v in l1_best["params"].items() if k.startswith("gait.")}
     assert {k: l2_start["params"][k] for k in gait} == gait
@@ -147,7 +149,7 @@ def test_final_candidates_below_one_is_refused(tmp_path):
 def two_sessions(tmp_path, registry):
     cfg = config(strategies={"A": ["fast_approach"], "B": ["aligning_approach"]}, extra_parameters={})
     learner = Learner(cfg, registry, tmp_path)
-    a, b = (learner._register(learner._session(p)) for p in learner.layers[0].sessions)
+    a, b = (learner._session(p) for p in learner.layers[0].sessions)
     truth = learner.scenario.ground_truth(learner.strategies, learner.space.names, {"approach": 1.0})
     opt_b = learner.space.to_unit([truth["strategies"]["B"]["optimum"][n] for n in learner.space.names])
     return learner, a, b, opt_b
@@ -159,7 +161,7 @@ def test_contiguity_adopts_the_better_point_of_a_near_session(tmp_path, registry
     off = opt_b.copy()
     off[0] = np.clip(off[0] + 0.2, 0, 1)  # ... and B 0.2 away from it: C = 1/1.2 > T_c = 0.75
     b.optimizer.set_center(off)
-    b.center_fitness = learner._evaluate([(b, off, "center", 0)])[0]["fitness"]
+    b.center_fitness = learner._evaluate([Request(b, off, "center", 0)])[0]["fitness"]
     clusters = learner._contiguity([a, b])
     assert clusters[b.plan.id] == [a.plan.id]
     assert np.allclose(b.optimizer.x, opt_b)  # B continues from A's point

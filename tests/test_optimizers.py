@@ -67,7 +67,7 @@ def test_relevance_freezes_a_no_effect_parameter_and_keeps_a_strong_one():
         rng = np.random.default_rng(seed)
         noise = np.random.default_rng(100 + seed)
         opt = PGRC(np.full(2, 0.3), np.full(2, 0.05), np.ones(2, bool), rng, eta=1.0,
-                   policies_factor=15, relevance_threshold=0.03)
+                   policies_factor=15, relevance_threshold=0.03, relevance_rule="paper")
         for _ in range(30):
             if opt.active[1]:
                 run_iteration(opt, lambda x: x[0] + noise.normal(0, 1e-3))  # x1 has no effect
@@ -79,7 +79,7 @@ def test_relevance_freezes_a_no_effect_parameter_and_keeps_a_strong_one():
 
 def test_relevance_is_the_forgetting_weighted_mean_of_the_unit_gradient():
     opt = PGRC(np.full(1, 0.2), np.full(1, 0.1), np.ones(1, bool), np.random.default_rng(6),
-               policies_factor=10, relevance_threshold=0.0, forgetting=0.5)
+               policies_factor=10, relevance_threshold=0.0, forgetting=0.5, relevance_rule="paper")
     steps = [run_iteration(opt, f) for f in (lambda x: x[0], lambda x: -x[0], lambda x: x[0])]
     g = [s.direction[0] for s in steps]
     expected = abs((0.25 * g[0] + 0.5 * g[1] + g[2]) / (0.25 + 0.5 + 1))

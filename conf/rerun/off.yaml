@@ -1,4 +1,5 @@
-# Rerun: off
+# Rerun: off (the rerun sink's keys and their defaults: plugins/sinks/plugin.py, RerunOptions)
+defaults:
+  - /rerun_schema@_here_
+  - _self_
 mode: "off"
-rollouts: centers   # none | centers (each iteration's center and the final bests) | all
-url: null           # connect: the viewer's gRPC url (null: rerun's default)

@@ -1,0 +1,183 @@
+"""CMA-ES (pycma) as a pgrc optimizer: the same ask/tell road as PG and PG-RC.
+
+CMA-ES (Hansen's covariance matrix adaptation evolution strategy) samples ``popsize`` points from
+a Gaussian around its mean, ranks them, and adapts the mean, the step size σ and the covariance.
+It runs in the normalized box [0, 1]^k of the session's learned parameters (pycma's bound
+handling); the other parameters stay at the session's start. Its samples are drawn from the
+session's own generator, so a run is deterministic for its seed and can be saved and restored.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar, Optional
+
+import numpy as np
+
+from .optimizers import Optimizer, Step, check, finite
+
+
+class _Randn:
+    """pycma's ``randn`` option, drawing from the session's generator (picklable, unlike a lambda)."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.rng.standard_normal(shape)
+
+
+class CMAES(Optimizer):
+    """CMA-ES over the session's learned parameters (``algorithm=cmaes``)."""
+
+    name = "cmaes"
+    accepts_center = False
+
+    @dataclass
+    class Options:
+        sigma0: float = 0.1  # initial step size σ0, as a fraction of each parameter's range Δ
+        popsize: Optional[int] = None  # λ, points per generation (None: pycma's 4 + ⌊3 ln k⌋)
+        evaluate_mean: bool = True  # evaluate (and count) the mean after each generation: the learning curve
+        eps: float = 0.1  # ε as a fraction of Δ (unused by CMA-ES; kept for the parameter space's ε column)
+        tolfun: float = 1e-11  # pycma's stop when the fitness range of recent generations falls below this
+
+        def __post_init__(self) -> None:
+            check(finite(self.sigma0) and 0 < self.sigma0 <= 1, "sigma0", self.sigma0,
+                  "must be in (0, 1] (a fraction of each parameter's range Δ; e.g. 0.1)")
+            p = self.popsize
+            check(p is None or (finite(p) and int(p) == p and 2 <= p <= 10000), "popsize", p,
+                  "must be an integer in [2, 10000], or null for pycma's default")
+            check(isinstance(self.evaluate_mean, bool), "evaluate_mean", self.evaluate_mean, "must be true or false")
+            check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps, "must be in (0, 1]")
+            check(finite(self.tolfun) and self.tolfun >= 0, "tolfun", self.tolfun, "must be ≥ 0")
+
+    def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
+                 options: Any = None, **kwargs: Any) -> None:
+        super().__init__(x0, eps, learn, rng, options, **kwargs)
+        import cma
+
+        self.evaluates_center = bool(self.options.evaluate_mean)
+        self._idx = np.flatnonzero(self.learn)
+        self._pending: list[np.ndarray] | None = None
+        self.es = None
+        if self._idx.size:
+            opts = {
+                "bounds": [0.0, 1.0],
+                "randn": _Randn(rng),
+                "verbose": -9,
+                "verb_log": 0,
+                "verb_disp": 0,
+                "tolfun": float(self.options.tolfun),
+                "seed": 1,  # unused: samples come from ``randn``; set so pycma does not seed numpy itself
+            }
+            if self.options.popsize is not None:
+                opts["popsize"] = int(self.options.popsize)
+            if self._idx.size == 1:  # pycma needs ≥ 2 dimensions: learn a second, dummy coordinate
+                self._dummy = True
+                start = [float(self.x0[self._idx[0]]), 0.5]
+            else:
+                self._dummy = False
+                start = [float(v) for v in self.x0[self._idx]]
+            self.es = cma.CMAEvolutionStrategy(start, float(self.options.sigma0), opts)
+
+    def _embed(self, z: np.ndarray) -> np.ndarray:
+        x = self.x0.copy()
+        x[self._idx] = np.clip(np.asarray(z, float)[: self._idx.size], 0.0, 1.0)
+        return x
+
+    def batch_size(self) -> int:
+        return 0 if self.es is None or self.stop_reason else int(self.es.popsize)
+
+    def ask(self) -> list[np.ndarray]:
+        if self._pending is not None:
+            raise RuntimeError("ask() called twice without tell()")
+        self._pending = [np.asarray(z, float) for z in self.es.ask()]
+        return [self._embed(z) for z in self._pending]
+
+    def tell(self, fitness: list[float] | np.ndarray) -> Step:
+        if self._pending is None:
+            raise RuntimeError("tell() without ask()")
+        z, self._pending = self._pending, None
+        f = np.asarray(fitness, float)
+        if f.shape != (len(z),) or not np.all(np.isfinite(f)):
+            raise ValueError(f"tell() needs {len(z)} finite fitness values, got {f!r}")
+        self.es.tell(z, list(-f))  # pycma minimizes
+        self.iteration += 1
+        return Step(active=self.learn.copy(), info={"sigma": float(self.es.sigma), "best_in_batch": float(f.max())})
+
+    @property
+    def center(self) -> np.ndarray:
+        return self.x0 if self.es is None else self._embed(self.es.mean)
+
+    @property
+    def stop_reason(self) -> str:
+        if self.es is None:
+            return "nothing to learn"
+        stop = {k: v for k, v in self.es.stop().items() if k not in ("maxiter", "maxfevals")}
+        return ("cma: " + ", ".join(f"{k}" for k in stop)) if stop else ""
+
+    def state(self) -> dict[str, Any]:
+        import pickle
+
+        return {"pickle": pickle.dumps(self.__dict__)}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        import pickle
+
+        self.__dict__.update(pickle.loads(state["pickle"]))
+
+
+class RandomSearch(Optimizer):
+    """Uniform random search in a box around the start (``algorithm=random``): the baseline
+    every learner must beat. Its center is the best point seen (by its noisy fitness)."""
+
+    name = "random"
+
+    @dataclass
+    class Options:
+        batch: int = 10  # points per iteration
+        radius: float = 1.0  # half-width of the sampling box around the start, as a fraction of Δ (1: the whole box)
+        eps: float = 0.1  # ε as a fraction of Δ (unused; kept for the parameter space)
+
+        def __post_init__(self) -> None:
+            check(finite(self.batch) and int(self.batch) == self.batch and 1 <= self.batch <= 10000, "batch",
+                  self.batch, "must be an integer in [1, 10000]")
+            check(finite(self.radius) and 0 < self.radius <= 1, "radius", self.radius,
+                  "must be in (0, 1] (a fraction of each parameter's range Δ)")
+            check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps, "must be in (0, 1]")
+
+    def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
+                 options: Any = None, **kwargs: Any) -> None:
+        super().__init__(x0, eps, learn, rng, options, **kwargs)
+        self._best, self._best_f = self.x0.copy(), -math.inf
+        self._pending: np.ndarray | None = None
+
+    def batch_size(self) -> int:
+        return int(self.options.batch) if self.learn.any() else 0
+
+    @property
+    def stop_reason(self) -> str:
+        return "" if self.learn.any() else "nothing to learn"
+
+    def ask(self) -> list[np.ndarray]:
+        r = float(self.options.radius)
+        lo, hi = np.clip(self.x0 - r, 0, 1), np.clip(self.x0 + r, 0, 1)
+        pts = np.repeat(self.x0[None, :], int(self.options.batch), axis=0)
+        idx = np.flatnonzero(self.learn)
+        pts[:, idx] = self.rng.uniform(lo[idx], hi[idx], size=(pts.shape[0], idx.size))
+        self._pending = pts
+        return list(pts)
+
+    def tell(self, fitness: list[float] | np.ndarray) -> Step:
+        pts, self._pending = self._pending, None
+        f = np.asarray(fitness, float)
+        i = int(np.argmax(f))
+        if f[i] > self._best_f:
+            self._best, self._best_f = pts[i].copy(), float(f[i])
+        self.iteration += 1
+        return Step(active=self.learn.copy(), info={"best_so_far": self._best_f})
+
+    @property
+    def center(self) -> np.ndarray:
+        return self._best
