@@ -79,6 +79,11 @@ def import_plugins(modules: tuple[str, ...] | list[str]) -> list[object]:
         except ImportError as exc:
             raise PluginError(f"plugins: cannot import plugin module '{m}' ({exc}); "
                               "give an importable module name (is it on PYTHONPATH or installed?)") from None
+        except SyntaxError as exc:
+            raise PluginError(f"plugins: plugin module '{m}' has a syntax error: {exc.msg} "
+                              f"({exc.filename}:{exc.lineno})") from None
+        except Exception as exc:  # a plugin that raises at import
+            raise PluginError(f"plugins: plugin module '{m}' raised {type(exc).__name__} at import: {exc}") from None
     return imported
 
 
@@ -101,12 +106,19 @@ class ExperimentRunner:
             trace = self.scenario.run(chain, split_groups(job.params), np.random.default_rng(job.seed), job.record)
         except Exception as exc:  # a behavior or the scenario raised: record it, go on
             return self._failed(job, start, f"{type(exc).__name__}: {exc}", _where(exc))
+        if not isinstance(trace, Trace):
+            return self._failed(job, start, f"scenario '{self.spec.scenario}' returned {type(trace).__name__}, "
+                                            "not a pgrc.world.Trace")
         if trace.status != "ok":
             return self._failed(job, start, trace.error or "scenario reported a failure", trace=trace)
         terms: dict[str, float] = {}
         try:
             for name in job.weights:
-                terms[name] = float(self.registry.term(name, self.world)().score(trace))
+                value = self.registry.term(name, self.world)().score(trace)
+                bad = _bad_score(value)
+                if bad:
+                    return self._failed(job, start, f"fitness term '{name}' returned {value!r}: {bad}", trace=trace)
+                terms[name] = float(value)
         except Exception as exc:
             return self._failed(job, start, f"fitness term '{name}' raised {type(exc).__name__}: {exc}", trace=trace)
         fitness = sum(job.weights[n] * v for n, v in terms.items())
@@ -124,6 +136,17 @@ class ExperimentRunner:
             job.seed, self.spec.failure_penalty, clean, trace.sim_time if trace else 0.0,
             time.perf_counter() - start, "failed", error + (f" ({where})" if where else ""), trace,
         )
+
+
+def _bad_score(value: Any) -> str:
+    """Why a fitness term's value is not a score ("" if it is one): a finite real number in [0, 1]."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        return f"a term must return a number in [0, 1], not {type(value).__name__}"
+    if not math.isfinite(float(value)):
+        return "a term must return a finite number in [0, 1]"
+    if not 0.0 <= float(value) <= 1.0:
+        return "a term must return a number in [0, 1]"
+    return ""
 
 
 def _where(exc: BaseException) -> str:

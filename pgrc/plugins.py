@@ -30,7 +30,24 @@ def make_plugin_manager(extra_plugins: Iterable[object] = (), entry_points: bool
         pm.check_pending()
     except pluggy.PluginValidationError as exc:
         raise PluginError(f"plugin {_plugin_name(pm, exc.plugin)}: {_invalid_hook(pm, exc)}") from None
+    except PluginError:
+        raise
+    except Exception as exc:  # an entry-point module that fails to import (raises, syntax error)
+        raise PluginError(f"a plugin of the '{hookspecs.PROJECT}' entry-point group failed to load: "
+                          f"{type(exc).__name__}: {exc}{_failing_entry_point()}") from None
     return pm
+
+
+def _failing_entry_point() -> str:
+    """Which ``pgrc`` entry point cannot be imported (for the one-line error)."""
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=hookspecs.PROJECT):
+        try:
+            ep.load()
+        except Exception:
+            return f" (entry point '{ep.name} = {ep.value}' of package '{ep.dist.name if ep.dist else '?'}')"
+    return ""
 
 
 def _hook_names() -> list[str]:
