@@ -1,7 +1,7 @@
 """The journal sink: ``evaluations.jsonl``, ``iterations.jsonl``, ``results.json``, ``scene.xml``.
 
 Lines are appended and flushed as evaluations finish, so nothing already evaluated is lost when a
-run stops. The record fields are the contract of DESIGN §4.
+run stops. The record fields are ``pgrc.records``; the README lists them.
 """
 
 from __future__ import annotations
