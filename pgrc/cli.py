@@ -19,7 +19,17 @@ from .errors import ConfigError, PgrcError
 CONFIG_MODULE = "pgrc_conf"
 
 
-def register_configs() -> None:
+def argv_plugins(argv: list[str]) -> list[str]:
+    """The ``plugins=[...]`` modules named on the command line (their options need schemas too)."""
+    mods: list[str] = []
+    for a in argv:
+        key, _, value = a.partition("=")
+        if key.lstrip("+~") == "plugins" and value:
+            mods += [m.strip().strip("'\"") for m in value.strip().strip("[]").split(",") if m.strip()]
+    return mods
+
+
+def register_configs(argv: list[str] = ()) -> None:
     """Put the schemas in Hydra's ConfigStore (called by the app, never at import): the run's
     ``RunConfig`` and every installed plugin's ``Options`` as its config-group option."""
     from hydra.core.config_store import ConfigStore
@@ -29,8 +39,10 @@ def register_configs() -> None:
     from .plugins import load_registry
 
     ConfigStore.instance().store(name="pgrc_schema", node=RunConfig)
+    from .experiment import import_plugins
+
     try:
-        register_schemas(load_registry())
+        register_schemas(load_registry(import_plugins(argv_plugins(list(argv)))))
     except PgrcError as exc:
         if _full_error():
             raise
@@ -226,7 +238,7 @@ def _app(cfg: DictConfig) -> float | None:
 
 
 def main() -> None:
-    register_configs()
+    register_configs(sys.argv[1:])
     precheck(sys.argv[1:])
     _app()
 

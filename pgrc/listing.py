@@ -44,7 +44,19 @@ def _qualname(thing: Any) -> str:
     return f"{getattr(thing, '__module__', '?')}.{getattr(thing, '__qualname__', repr(thing))}"
 
 
-def _options(cls: type) -> dict[str, Any]:
+def _options(cls: Any) -> dict[str, Any]:
+    """A plugin's options and their defaults: its ``Options`` dataclass, else its keyword arguments."""
+    import dataclasses
+
+    from .options import options_of
+
+    opts = options_of(cls)
+    if opts is not None:
+        return {f.name: (f.default if f.default is not dataclasses.MISSING else
+                         f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
+                for f in dataclasses.fields(opts)}
+    if not inspect.isclass(cls):
+        return {}
     params = list(inspect.signature(cls.__init__).parameters.values())[1:]
     return {p.name: (None if p.default is inspect.Parameter.empty else p.default)
             for p in params if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
@@ -104,9 +116,15 @@ def collect(world: str | None = None, extra_modules: Sequence[str] = ()) -> dict
         ] + config_strategies(),
     }
     for key, kind in (("optimizers", reg.optimizers), ("evaluators", reg.evaluators), ("sinks", reg.sinks)):
-        data[key] = [{"name": n, "object": _qualname(t), "plugin": _plugin(s), "doc": _doc(t)}
-                     for _, n, t, s in kind.items()]
+        data[key] = [{"name": n, "object": _qualname(t), "options": _options(t) if key != "sinks" or
+                      _is_options(t) else {}, "plugin": _plugin(s), "doc": _doc(t)} for _, n, t, s in kind.items()]
     return data
+
+
+def _is_options(thing: Any) -> bool:
+    from .options import options_of
+
+    return options_of(thing) is not None
 
 
 # -- rich output ---------------------------------------------------------------------------------
@@ -123,9 +141,9 @@ _COLUMNS = {  # section: [(header, how to show a row)]
                   ("options", lambda r: ", ".join(f"{k}={v!r}" for k, v in r["options"].items())),
                   ("plugin", "plugin"), ("doc", "doc")],
     "strategies": [("name", "name"), ("behaviors", lambda r: " → ".join(r["behaviors"])), ("source", "source")],
-    "optimizers": [("name", "name"), ("object", "object"), ("plugin", "plugin"), ("doc", "doc")],
-    "evaluators": [("name", "name"), ("object", "object"), ("plugin", "plugin"), ("doc", "doc")],
-    "sinks": [("name", "name"), ("object", "object"), ("plugin", "plugin"), ("doc", "doc")],
+    "optimizers": [("name", "name"), ("options", lambda r: ", ".join(f"{k}={v!r}" for k, v in r["options"].items())), ("plugin", "plugin"), ("doc", "doc")],
+    "evaluators": [("name", "name"), ("options", lambda r: ", ".join(f"{k}={v!r}" for k, v in r["options"].items())), ("plugin", "plugin"), ("doc", "doc")],
+    "sinks": [("name", "name"), ("options", lambda r: ", ".join(f"{k}={v!r}" for k, v in r["options"].items())), ("plugin", "plugin"), ("doc", "doc")],
 }
 
 

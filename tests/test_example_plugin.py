@@ -69,3 +69,19 @@ def test_example_plugin_is_listed_with_its_distribution(tmp_path, example_env):
                            text=True, timeout=60)
     assert table.returncode == 0, table.stderr
     assert "careful_approach" in table.stdout
+
+
+def test_a_plugin_strategy_is_selectable_by_name(tmp_path, example_env):
+    """A strategy registered by a plugin is a config option: alone, or added to the paper's."""
+    for choice, expected in (("strategies=careful", {"careful"}),
+                             ("strategies=[paper,careful]", {"S1", "S2", "S3", "S4", "S5", "careful"})):
+        run_dir = tmp_path / choice.replace("=", "_").replace("[", "").replace("]", "").replace(",", "_")
+        proc = subprocess.run(
+            command("pgrc") + ["scenario=synthetic", "evaluator=serial", "rerun=off", choice, "budget.factor=2",
+                               "final.repeats=1", "progress=false", f"hydra.run.dir={run_dir}"],
+            cwd=tmp_path, env=example_env, capture_output=True, text=True, timeout=120,
+        )
+        assert proc.returncode == 0, proc.stderr
+        results = json.loads((run_dir / "results.json").read_text())
+        assert set(results["strategies"]) == expected
+        assert results["strategies"]["careful"]["behaviors"] == ["careful_approach", "gradual_reach", "head_straight_kick"]

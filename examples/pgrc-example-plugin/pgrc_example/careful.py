@@ -45,3 +45,9 @@ class CarefulApproach(SyntheticBehavior):
 @hookimpl
 def pgrc_register_behaviors(register):
     register(CarefulApproach)
+
+
+@hookimpl
+def pgrc_register_strategies(register):
+    # selectable by name: `pgrc strategies=careful` (only it) or `pgrc 'strategies=[paper,careful]'` (added)
+    register("careful", ["careful_approach", "gradual_reach", "head_straight_kick"])
