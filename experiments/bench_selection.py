@@ -98,6 +98,30 @@ def gradient_spread(crn: bool, noise: float, estimates: int, registry) -> tuple[
     return float(np.mean(cos)), float(np.std(cos))
 
 
+def contiguity_study(on: bool, seeds, factor, noise, registry, root) -> str:
+    """PG-RC with and without contiguity: trials, adoptions, and the fresh fitness they buy."""
+    from pgrc.journal import read_jsonl
+
+    trials = adopted = iterations = 0
+    fresh = []
+    t = time.perf_counter()
+    for seed in seeds:
+        alg = AlgorithmConfig("pgrc", contiguity_threshold=0.75 if on else None)
+        cfg = RunConfig(algorithm=alg, scenario=ScenarioConfig("synthetic", {"noise": noise}), strategies=PAPER,
+                        extra_parameters=UNUSED, seed=seed, progress=False, budget=BudgetConfig(factor),
+                        final=FinalConfig(repeats=10), sinks=["journal"])
+        d = Path(root) / f"contiguity_{on}_{seed}"
+        res = run(cfg, d, registry=registry)
+        truth = res["ground_truth"]["strategies"]
+        fresh += [s["fitness"] / truth[n]["fitness"] for n, s in res["strategies"].items()]
+        for it in read_jsonl(d / "iterations.jsonl"):
+            iterations += 1
+            trials += len(it["cluster"])
+            adopted += it["adopted"] is not None
+    return (f"| pgrc contiguity {'on (T_c 0.75)' if on else 'off'} | {trials} | {adopted} of {iterations} iterations | "
+            f"{statistics.median(fresh):.3f} | {time.perf_counter() - t:.1f} s |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)
@@ -113,6 +137,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as root:
         for label, alg, rule, crn in rows():
             print(study(label, alg, rule, crn, seeds, args.budget_factor, args.noise, registry, root), flush=True)
+        print("\n| row | contiguity trials | adopted | fresh fitness / optimum (median over strategies × seeds) | wall |")
+        print("| --- | --- | --- | --- | --- |")
+        for on in (True, False):
+            print(contiguity_study(on, seeds, args.budget_factor, args.noise, registry, root), flush=True)
     print("\n| common random numbers | cos(A, true gradient), mean ± std |")
     print("| --- | --- |")
     for crn in (False, True):

@@ -13,12 +13,12 @@ from typing import Any
 import numpy as np
 
 
-def trials(sessions: list[Any], threshold: float) -> tuple[dict[str, list[str]], list[tuple[Any, np.ndarray, int]]]:
-    """The contiguous sessions of each session, and the points to try: [(session, point, k)]."""
+def trials(sessions: list[Any], threshold: float) -> tuple[dict[str, list[str]], list[tuple[Any, np.ndarray, int, str]]]:
+    """The contiguous sessions of each session, and the points to try: [(session, point, k, from)]."""
     layer_mask = np.any([s.mask for s in sessions], axis=0)
     centers = {s.plan.id: np.asarray(s.optimizer.center, float).copy() for s in sessions}
     clusters: dict[str, list[str]] = {}
-    points: list[tuple[Any, np.ndarray, int]] = []
+    points: list[tuple[Any, np.ndarray, int, str]] = []
     for v in sessions:
         near = []
         for w in sessions:
@@ -34,7 +34,7 @@ def trials(sessions: list[Any], threshold: float) -> tuple[dict[str, list[str]],
         for k, (_, w) in enumerate(near):
             x = centers[v.plan.id].copy()
             x[layer_mask] = centers[w.plan.id][layer_mask]  # w's learned values, v's inherited ones
-            points.append((v, x, k))
+            points.append((v, x, k, w.plan.id))
     return clusters, points
 
 

@@ -66,6 +66,7 @@ class Learner:
         self.experiments = 0
         self.failed_experiments = 0
         self.sessions: dict[str, Session] = {}
+        self.adopted: dict[str, str] = {}  # this iteration's contiguity adoptions: session -> source session
 
     # -- sessions ----------------------------------------------------------------------------
 
@@ -186,6 +187,7 @@ class Learner:
             if not stepping:
                 break
             steps = self._iterate(stepping)
+            self.adopted = {}
             clusters = self._contiguity(stepping) if self.contiguity is not None else {}
             for s in stepping:
                 self._emit("iteration", self._iteration_record(s, steps[s.plan.id], clusters.get(s.plan.id, [])))
@@ -226,10 +228,12 @@ class Learner:
 
     def _contiguity(self, sessions: list[Session]) -> dict[str, list[str]]:
         clusters, points = contiguity.trials(sessions, self.contiguity)
+        self.adopted = {}
         if points:
-            recs = self._evaluate([Request(v, x, "contiguity", k) for v, x, k in points])
-            for (v, x, _), rec in zip(points, recs):
-                contiguity.adopt(v, x, rec["fitness"])
+            recs = self._evaluate([Request(v, x, "contiguity", k) for v, x, k, _ in points])
+            for (v, x, _, w), rec in zip(points, recs):
+                if contiguity.adopt(v, x, rec["fitness"]):
+                    self.adopted[v.plan.id] = w  # the last adopted is the best (each must beat the center)
         return clusters
 
     def _race(self, sessions: list[Session]) -> None:
@@ -283,7 +287,8 @@ class Learner:
             center={n: float(raw[i]) for n, i in zip(names, idx)}, center_fitness=s.center_fitness,
             gradient=column(step.gradient), relevance=column(step.relevance),
             active=[n for n, i in zip(names, idx) if active[i]], frozen=list(s.frozen), cluster=cluster,
-            evaluations_used=s.used, budget=s.budget, info=dict(step.info),
+            adopted=self.adopted.get(s.plan.id), evaluations_used=s.used, budget=s.budget,
+            info=dict(step.info),
         ).to_dict()
 
     def _run_info(self) -> RunInfo:

@@ -64,6 +64,7 @@ class IterationRecord:
     active: list[str]
     frozen: list[str]
     cluster: list[str]  # contiguity: the sessions whose points this one tried
+    adopted: Optional[str]  # contiguity: the session whose point it continues from (None: its own)
     evaluations_used: int
     budget: int
     info: dict[str, float] = field(default_factory=dict)  # optimizer extras (CMA-ES σ, ...)
