@@ -82,6 +82,9 @@ def make_plan(cfg: RunConfig, registry: Registry) -> Plan:
     ev_opts = opts.options_of(ev_factory)
     if ev_opts is not None:
         ev_values = dataclasses.asdict(opts.build("evaluator", ev_opts, ev_values))
+    # the sinks
+    for name in cfg.sinks:
+        registry.sinks.get(name, hint=" in sinks (is its plugin installed?)")
     # the scenario
     sc_name, sc_values = opts.split("scenario", cfg.scenario)
     sc_options = dict(sc_values.pop("options", None) or {})

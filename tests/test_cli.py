@@ -129,6 +129,26 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
     "two plugins, one name": (["plugins=[mymod]"], DUPLICATE,
                               ["fast_approach", "synthetic", "registered twice", "'mymod'"]),
     "missing plugin module": (["plugins=[nosuchmod]"], None, ["nosuchmod", "PYTHONPATH"]),
+    "plugin raising at import": (["plugins=[mymod]"], "raise RuntimeError('no robot here')\n",
+                                 ["mymod", "RuntimeError", "no robot here"]),
+    "plugin with a syntax error": (["plugins=[mymod]"], "def broken(:\n", ["mymod", "syntax error"]),
+    "added unknown option": (["+algorithm.bogus=1"], None, ["algorithm.bogus", "valid keys", "eta"]),
+    "added unknown engine key": (["+faults.bogus=1"], None, ["faults.bogus", "min_experiments"]),
+    "unknown fitness weight": (["+fitness.weights.bogus=1"], None, ["fitness.weights.bogus", "approach"]),
+    "option of another optimizer": (["algorithm=pg", "algorithm.relevance_rule=paper"], None,
+                                    ["algorithm.relevance_rule", "eta"]),
+    "negative seed": (["seed=-1"], None, ["seed", "-1", "[0, 2^63)"]),
+    "infinite policies factor": (["algorithm.policies_factor=inf"], None, ["algorithm.policies_factor", "inf"]),
+    "huge policies factor": (["algorithm.policies_factor=1e6"], None, ["algorithm.policies_factor", "(0, 100]"]),
+    "infinite eta": (["algorithm.eta=inf"], None, ["algorithm.eta", "inf", "(0, 100]"]),
+    "infinite evidence threshold": (["algorithm.evidence_threshold=inf"], None, ["algorithm.evidence_threshold"]),
+    "negative min experiments": (["faults.min_experiments=-5"], None, ["faults.min_experiments", "-5"]),
+    "budget too small to learn": (["budget.factor=1e-6"], None, ["budget.factor", "too small", "needs"]),
+    "empty strategies merge": (["strategies={}"], None, ["strategies={}", "~strategies"]),
+    "+ on an existing strategy": (["+strategies.S1=[fast_approach]"], None, ["strategies.S1", "already exists"]),
+    "cmaes bad sigma": (["algorithm=cmaes", "algorithm.sigma0=-1"], None, ["algorithm.sigma0", "(0, 1]"]),
+    "unknown sink": (["sinks=[journal,nosuch]"], None, ["sink", "nosuch", "journal"]),
+    "run dir under a file": (["hydra.run.dir=FILE/run"], None, ["hydra.run.dir", "is a file"]),
 }
 
 
@@ -139,6 +159,8 @@ def test_bad_input_fails_with_one_line(case, tmp_path):
     if plugin_source is not None:
         (tmp_path / "mymod.py").write_text(plugin_source)
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(tmp_path), env.get("PYTHONPATH")]))
+    (tmp_path / "FILE").write_text("a regular file")
+    args = [a.replace("FILE", str(tmp_path / "FILE")) for a in args]
     proc = run(SMALL + args, tmp_path, env)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode != 0
@@ -147,7 +169,8 @@ def test_bad_input_fails_with_one_line(case, tmp_path):
     assert lines[0].startswith("pgrc: error: ")
     for word in words:
         assert word in lines[0], f"{word!r} not in {lines[0]!r}"
-    assert all(p.stat().st_size == 0 for p in tmp_path.rglob("evaluations.jsonl"))  # before any experiment
+    assert not list(tmp_path.rglob("evaluations.jsonl"))  # before any experiment: nothing written
+    assert not (tmp_path / "outputs").exists()
 
 
 # -- commands that work ----------------------------------------------------------------------------
