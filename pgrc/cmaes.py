@@ -117,16 +117,6 @@ class CMAES(Optimizer):
         stop = {k: v for k, v in self.es.stop().items() if k not in ("maxiter", "maxfevals")}
         return ("cma: " + ", ".join(f"{k}" for k in stop)) if stop else ""
 
-    def state(self) -> dict[str, Any]:
-        import pickle
-
-        return {"pickle": pickle.dumps(self.__dict__)}
-
-    def restore(self, state: dict[str, Any]) -> None:
-        import pickle
-
-        self.__dict__.update(pickle.loads(state["pickle"]))
-
 
 class RandomSearch(Optimizer):
     """Uniform random search in a box around the start (``algorithm=random``): the baseline

@@ -198,14 +198,30 @@ class Learner:
         if reason:
             s.stop_reason = reason
             return False
-        need = s.optimizer.batch_size() + int(bool(s.optimizer.evaluates_center))
-        if need == 0 or s.used + need > s.budget - s.reserve:
+        batch = s.optimizer.batch_size()
+        if batch == 0:
+            s.stop_reason = "the optimizer asked for nothing more"
+            return False
+        need = batch + int(bool(s.optimizer.evaluates_center))
+        if s.used + need > s.budget - s.reserve:
             s.stop_reason = "budget spent"
             return False
         return True
 
+    def _ask(self, s: Session) -> list[np.ndarray]:
+        """The optimizer's points, checked (shape, finite) and clipped to the box."""
+        n = len(self.space)
+        pts = []
+        for i, x in enumerate(s.optimizer.ask()):
+            x = np.asarray(x, float)
+            if x.shape != (n,) or not np.all(np.isfinite(x)):
+                raise PluginError(f"algorithm '{self.plan.optimizer_name}': ask() point {i} of session {s.plan.id} "
+                                  f"has shape {x.shape} or non-finite values; need {n} finite values in [0, 1]")
+            pts.append(np.clip(x, 0.0, 1.0))
+        return pts
+
     def _iterate(self, sessions: list[Session]) -> dict[str, Any]:
-        asked = {s.plan.id: s.optimizer.ask() for s in sessions}
+        asked = {s.plan.id: self._ask(s) for s in sessions}
         for s in sessions:
             s.iteration += 1
         records = self._evaluate([Request(s, x, "policy", k) for s in sessions for k, x in enumerate(asked[s.plan.id])])

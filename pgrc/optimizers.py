@@ -84,8 +84,10 @@ class Optimizer(abc.ABC):
 
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:
-        if options is None:
-            options = type(self).Options(**kwargs)  # keywords: the Python API's shorthand for the options
+        if options is None:  # keywords: the Python API's shorthand for the options
+            from .options import build
+
+            options = build("algorithm", type(self).Options, kwargs)
         elif kwargs:
             raise TypeError("give the options either as an Options instance or as keywords, not both")
         self.options = options
@@ -135,13 +137,17 @@ class Optimizer(abc.ABC):
         raise NotImplementedError(f"optimizer '{self.name}' cannot move its center")
 
     def state(self) -> dict[str, Any]:
-        """Everything needed to continue later, picklable (default: the instance's ``__dict__``)."""
-        return {"__dict__": dict(self.__dict__), "rng": self.rng.bit_generator.state}
+        """A snapshot to continue from later (default: the instance's attributes, generator
+        included, pickled now, so later in-place changes do not leak into it)."""
+        import pickle
+
+        return {"pickle": pickle.dumps(self.__dict__)}
 
     def restore(self, state: dict[str, Any]) -> None:
-        """Undo to a ``state()``: the optimizer then asks exactly what it would have asked."""
-        self.__dict__.update(state["__dict__"])
-        self.rng.bit_generator.state = state["rng"]
+        """Go back to a ``state()``: the optimizer then asks exactly what it asked after it."""
+        import pickle
+
+        self.__dict__.update(pickle.loads(state["pickle"]))
 
 
 class PG(Optimizer):
