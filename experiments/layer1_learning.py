@@ -1,7 +1,7 @@
 """Layer 1 on the soccer world: PG and PG-RC learn the gait at the paper's budget.
 
     python experiments/layer1_learning.py [--seed 0] [--workers 2]
-    python experiments/layer1_learning.py --budget-factor 0.3 --fresh 1 --repeats 1 --workers 1  # a smoke run
+    python experiments/layer1_learning.py --budget-factor 1 --fresh 1 --repeats 1 --workers 1  # a smoke run
 
 Runs the paper's two layer-1 sessions (fast_approach for S1–S3, aligning_approach for S4–S5;
 11 gait parameters, 110 evaluations each, 2 experiments per evaluation) with PG and with PG-RC,

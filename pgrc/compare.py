@@ -192,8 +192,16 @@ def _kind(value: Any) -> str:
         type(value), "number" if isinstance(value, (int, float)) else type(value).__name__)
 
 
-def check_results(results: Any) -> None:
-    """Raise ``BrokenRun`` unless ``results`` looks like a finished (or stopped) run's results.json."""
+def check_results(results: Any, where: str = "results.json") -> None:
+    """Raise ``BrokenRun`` unless ``results`` looks like a finished (or stopped) run's results.json
+    (beyond ``pgrc.records.load_results``' checks: the types of what a comparison reads)."""
+    try:
+        _check_results(results)
+    except BrokenRun as exc:
+        raise BrokenRun(f"{where}: {exc}") from None
+
+
+def _check_results(results: Any) -> None:
     if not isinstance(results, dict):
         raise BrokenRun(f"holds a JSON {_kind(results)}, not an object: not a pgrc results.json")
     missing = [k for k in ("best", "strategies") if k not in results]
@@ -218,12 +226,16 @@ def check_results(results: Any) -> None:
 
 def load_run(path: Path) -> Run:
     """Read one run directory; ``BrokenRun`` (one line) when it cannot be compared."""
-    results_file = path / "results.json"
+    from .errors import PgrcError
+    from .records import load_results
+
     try:
-        results = json.loads(results_file.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise BrokenRun(f"cannot read it ({exc}): truncated or unfinished?") from None
-    check_results(results)
+        results = load_results(path / "results.json")  # the shared reader: one line on what is wrong
+    except PgrcError as exc:
+        raise BrokenRun(str(exc)) from None
+    except OSError as exc:
+        raise BrokenRun(f"{path / 'results.json'}: cannot read it ({exc})") from None
+    check_results(results, str(path / "results.json"))
     overrides: list[str] = []
     overrides_file = path / ".hydra" / "overrides.yaml"
     if overrides_file.is_file():
@@ -232,9 +244,9 @@ def load_run(path: Path) -> Run:
         try:
             loaded = yaml.safe_load(overrides_file.read_text(encoding="utf-8")) or []
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-            raise BrokenRun(f"cannot read .hydra/overrides.yaml ({' '.join(str(exc).split())})") from None
+            raise BrokenRun(f"{overrides_file}: cannot read it ({' '.join(str(exc).split())})") from None
         if not isinstance(loaded, list):
-            raise BrokenRun(f".hydra/overrides.yaml holds a {_kind(loaded)}, not a list of overrides")
+            raise BrokenRun(f"{overrides_file}: holds a {_kind(loaded)}, not a list of overrides")
         overrides = [str(o) for o in loaded]
     centers, last, bad = [], -1, 0
     journal = path / "evaluations.jsonl"
@@ -433,7 +445,7 @@ def read_runs(dirs: Sequence[str | Path], include_stopped: bool = False
     not_ok = [r for r in runs if r.status != "ok"]
     counted = runs if include_stopped else [r for r in runs if r.status == "ok"]
     if not counted:
-        problems = [f"{p / 'results.json'} {why}" for p, why in skipped]
+        problems = [why for _, why in skipped]
         problems += [f"{r.path} ended with status '{r.status}'" for r in not_ok]
         if len(problems) == 1:
             raise CompareError(problems[0] + ("; --include-stopped compares it" if not_ok else ""))
@@ -460,7 +472,7 @@ def compare(dirs: Sequence[str | Path], target: float | None = None, output: str
     note = dict(markup=False, highlight=False, soft_wrap=True)  # paths as they are, one line each
     console.print(f"{len(runs)} runs, {len(groups)} configurations; learning curves: {out}", **note)
     for path, why in skipped:
-        console.print(f"skipped {path}: results.json {why}", **note)
+        console.print(f"skipped {path}: {why}", **note)
     for r in not_ok:
         verb = "counted, flagged" if include_stopped else "not counted (--include-stopped counts it)"
         console.print(f"{verb}: {r.path}: status '{r.status}'" + (f" ({r.error})" if r.error else ""), **note)

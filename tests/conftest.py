@@ -115,7 +115,7 @@ def hydra_run(run_dir: Path, overrides: list[str]) -> dict:
     """A run as ``pgrc OVERRIDES`` makes it, in this process: the config composed by Hydra from
     conf/ with ``overrides``, run into ``run_dir``, and the overrides saved where a Hydra job saves
     them (``.hydra/overrides.yaml``, which pgrc-compare groups by). Returns results.json's content,
-    also for a run that stopped (its PgrcError is swallowed: results.json says why)."""
+    also for a run that stopped (its PgrcError is swallowed when results.json says why)."""
     import json
 
     import yaml
@@ -133,5 +133,6 @@ def hydra_run(run_dir: Path, overrides: list[str]) -> dict:
     try:
         run_from_config(cfg, run_dir)
     except PgrcError:
-        pass
+        if not (run_dir / "results.json").is_file():  # refused before running: the test's mistake
+            raise
     return json.loads((run_dir / "results.json").read_text())

@@ -77,9 +77,9 @@ def test_broken_and_partial_runs_are_skipped_with_one_line_each(sweep, tmp_path,
     assert seeds_cell(out, "algorithm=pg") == "1"
     skipped = [line for line in out if line.startswith("skipped ")]
     assert len(skipped) == 3
-    assert any(str(truncated) in s and "cannot read it" in s for s in skipped)
-    assert any(str(listed) in s and "JSON list, not an object" in s for s in skipped)
-    assert any(str(hollow) in s and "has no 'best' or 'strategies'" in s for s in skipped)
+    assert any(str(truncated) in s and "not valid JSON" in s for s in skipped)
+    assert any(str(listed) in s and "holds a JSON object, got a list" in s for s in skipped)
+    assert any(str(hollow) in s and "not a pgrc results.json (missing" in s for s in skipped)
 
 
 def test_a_garbled_journal_line_is_skipped_and_counted(sweep, tmp_path, capsys, monkeypatch):

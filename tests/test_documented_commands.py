@@ -31,7 +31,7 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 TIMEOUT_S = 900  # per command: a loaded 2-core machine is many times slower than an idle one
 
 # {ROOT}: the checkout; {SITE}: a directory on the document's PYTHONPATH (a throwaway install target).
-TINY = "budget.factor=0.2 final.repeats=1"  # the soccer demo in a few seconds: same groups, one eval each
+TINY = "budget.factor=1.2 final.repeats=1"  # the soccer demo in seconds: the smallest budget that learns every layer
 #: documented command (as written, without its comment) -> (what CI runs instead, why).
 CHEAP: dict[str, tuple[str, str]] = {
     # README.md

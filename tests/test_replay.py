@@ -21,7 +21,7 @@ from pgrc_plugins.sinks.replay import main, replay, safe_name
 
 from conftest import command, hydra_run
 
-SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=1", "final.repeats=1",
+SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=1",
          "progress=false"]
 
 
@@ -228,7 +228,7 @@ def test_a_plugin_groups_bounds_are_checked(plugin_run, capsys):
 @pytest.mark.slow
 def test_pgrc_replay_replays_a_soccer_run_and_refuses_a_list(tmp_path):
     run = tmp_path / "soccer"
-    made = subprocess.run(command("pgrc") + ["layers=[1]", "budget.factor=0.5", "final.repeats=1", "repeats=1",
+    made = subprocess.run(command("pgrc") + ["layers=[1]", "budget.factor=1", "final.repeats=1", "repeats=1",
                                              "rerun=off", "evaluator=serial", "progress=false",
                                              f"hydra.run.dir={run}"], cwd=tmp_path, capture_output=True, text=True,
                           timeout=300)
