@@ -29,6 +29,7 @@ pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 TIMEOUT_S = 900  # per command: a loaded 2-core machine is many times slower than an idle one
+AS_WRITTEN_TIMEOUT_S = 300  # a command without a CHEAP entry that takes longer needs one
 
 # {ROOT}: the checkout; {SITE}: a directory on the document's PYTHONPATH (a throwaway install target).
 TINY = "budget.factor=1.2 final.repeats=1"  # the soccer demo in seconds: the smallest budget that learns every layer
@@ -49,6 +50,9 @@ CHEAP: dict[str, tuple[str, str]] = {
         "pgrc experiment=paper algorithm=pgrc_paper --cfg job", "as experiment=paper, with another algorithm option"),
     "pgrc experiment=paper algorithm=pg": (
         "pgrc experiment=paper algorithm=pg --cfg job", "as experiment=paper, with another algorithm option"),
+    "pgrc experiment=paper algorithm=cmaes algorithm.sigma0=0.1": (
+        "pgrc experiment=paper algorithm=cmaes algorithm.sigma0=0.1 --cfg job",
+        "as experiment=paper, with another algorithm option (tests/test_contracts.py runs cmaes)"),
     "pgrc evaluator=process evaluator.workers=2": (
         "pgrc evaluator=process evaluator.workers=2 --cfg job", "the demo's own evaluator: `pgrc` above ran it"),
     "pgrc -m algorithm=pg,pgrc seed=0,1,2,3,4": (
@@ -85,6 +89,8 @@ KNOWN_BROKEN: dict[str, str] = {
         "careful_approach is the example plugin's synthetic-world behavior; the default scenario is attack_left",
     "pgrc -m rerun=off seed=0,1,2 '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]'":
         "careful_approach is the example plugin's synthetic-world behavior; the default scenario is attack_left",
+    "pgrc algorithm=one_plus_lambda algorithm.lam=6 scenario=synthetic rerun=off":
+        "needs the guide's my-es package installed (the reader writes it; no examples/ package ships it)",
     "pgrc-compare multirun/DATE/TIME@docs/writing-plugins.md":
         "compares the multirun above, which fails (careful_approach in the soccer world)",
 }
@@ -232,9 +238,9 @@ class Session:
                 line = line.replace(f"{top}/DATE/TIME", newest)
         return line.replace("{ROOT}", shlex.quote(str(ROOT))).replace("{SITE}", shlex.quote(str(self.site)))
 
-    def bash(self, line: str) -> subprocess.CompletedProcess:
+    def bash(self, line: str, timeout: float = TIMEOUT_S) -> subprocess.CompletedProcess:
         return subprocess.run(["bash", "-c", f"set -euo pipefail\n{line}"], cwd=self.cwd, env=self.env,
-                              capture_output=True, text=True, timeout=TIMEOUT_S)
+                              capture_output=True, text=True, timeout=timeout)
 
     def compose(self, extra_env: dict[str, str], argv: list[str]) -> subprocess.CompletedProcess:
         env = dict(self.env, **{k: self.expand(v) for k, v in extra_env.items()})
@@ -271,7 +277,10 @@ def test_documented_command_runs(cmd: Documented, sessions, request):
         request.applymarker(pytest.mark.xfail(reason=broken, strict=True))
     check_compositions(session, cmd.command, cmd.where)
     line = CHEAP[cmd.command][0] if cmd.command in CHEAP else cmd.command
-    done = session.bash(session.expand(line))
+    try:
+        done = session.bash(session.expand(line), TIMEOUT_S if cmd.command in CHEAP else AS_WRITTEN_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{cmd.where}: {line} ran over {AS_WRITTEN_TIMEOUT_S} s: give it a cheap variant in CHEAP")
     assert done.returncode == 0, _failure(f"{cmd.where}: {line}", done)
 
 
@@ -281,6 +290,7 @@ INLINE = [c for doc in DOCS for c in inline_pgrc_commands(doc)]
 @pytest.mark.parametrize("cmd", INLINE, ids=[c.where for c in INLINE])
 def test_inline_pgrc_command_composes(cmd: Documented, tmp_path):
     session = Session(tmp_path)
+    (session.cwd / "mymod.py").write_text("")  # `mymod` in the docs stands for the reader's module
     check_compositions(session, cmd.command, cmd.where)
 
 
