@@ -25,7 +25,7 @@ from concurrent.futures import ProcessPoolExecutor
 import mujoco
 import numpy as np
 
-from pgrc_plugins.behaviors.approach import FastApproach
+from pgrc_plugins.behaviors.soccer.approach import FastApproach
 from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT, SoccerWorld

@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-from pgrc_plugins.behaviors.approach import AligningApproach, FastApproach
-from pgrc_plugins.fitness.approach import ApproachTerm
+from pgrc_plugins.behaviors.soccer.approach import AligningApproach, FastApproach
+from pgrc_plugins.fitness.soccer.approach import ApproachTerm
 from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT

@@ -23,9 +23,9 @@ import numpy as np
 
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
-from pgrc_plugins.fitness.approach import ApproachTerm
-from pgrc_plugins.fitness.control import ControlTerm
-from pgrc_plugins.fitness.kick import KickTerm
+from pgrc_plugins.fitness.soccer.approach import ApproachTerm
+from pgrc_plugins.fitness.soccer.control import ControlTerm
+from pgrc_plugins.fitness.soccer.kick import KickTerm
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.scenario import AttackLeft

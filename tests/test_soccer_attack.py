@@ -11,11 +11,11 @@ from pgrc.errors import ConfigError
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
 from pgrc.world import Behavior, Phase, Trace
-from pgrc_plugins.behaviors.approach import FastApproach
-from pgrc_plugins.behaviors.control import HEAD_DOWN_TIME, GradualReach, RotationalCarry
-from pgrc_plugins.behaviors.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
-from pgrc_plugins.fitness.control import ControlTerm
-from pgrc_plugins.fitness.kick import KickTerm
+from pgrc_plugins.behaviors.soccer.approach import FastApproach
+from pgrc_plugins.behaviors.soccer.control import HEAD_DOWN_TIME, GradualReach, RotationalCarry
+from pgrc_plugins.behaviors.soccer.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
+from pgrc_plugins.fitness.soccer.control import ControlTerm
+from pgrc_plugins.fitness.soccer.kick import KickTerm
 from pgrc_plugins.soccer.ballcontrol import TRAP_X
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from pgrc.world import Behavior
-from pgrc_plugins.behaviors.approach import AligningApproach, FastApproach
-from pgrc_plugins.fitness.approach import ApproachTerm
+from pgrc_plugins.behaviors.soccer.approach import AligningApproach, FastApproach
+from pgrc_plugins.fitness.soccer.approach import ApproachTerm
 from pgrc_plugins.soccer.gait import GAIT_GROUP, LegKinematics, default_gait, leg_fk, legs_ik
 from pgrc_plugins.soccer.robot import JOINT_NAMES, RobotGeometry
 from pgrc_plugins.soccer.scenario import AttackLeft
@@ -222,7 +222,7 @@ def test_plugin_modules_import_without_mujoco():
     import sys
 
     code = (
-        "import sys, pgrc_plugins.soccer.plugin, pgrc_plugins.behaviors.approach, pgrc_plugins.fitness.approach; "
+        "import sys, pgrc_plugins.soccer.plugin, pgrc_plugins.behaviors.soccer.approach, pgrc_plugins.fitness.soccer.approach; "
         "assert 'mujoco' not in sys.modules, 'plugin discovery imported mujoco'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -2,12 +2,12 @@
 
 No mujoco here: plugin discovery imports this module.
 
-**control** (Θ_BC) is read by both control behaviors (``pgrc_plugins.behaviors.control``): the
+**control** (Θ_BC) is read by both control behaviors (``pgrc_plugins.behaviors.soccer.control``): the
 translation slows ∝ ball distance inside ``slow_distance``, the rotation ∝ the robot–ball (B4) or
 heading (B3) angle with ``rotation_gain``, capped by ``turn_rate``; ``chin_tilt`` is the neck tilt
 (tilt1) that holds the ball under the chin.
 
-**kick** (Θ_BK) is read by the three head kicks (``pgrc_plugins.behaviors.kicks``): three keyframes
+**kick** (Θ_BK) is read by the three head kicks (``pgrc_plugins.behaviors.soccer.kicks``): three keyframes
 k1 (wind-up), k2 (strike), k3 (follow-through) of 7 joints each — head tilt1, pan, tilt2 and the
 front legs' J1 (rotator) and J3 (knee), left and right — and two timings: how long k1 and k2 are
 held before the next keyframe is commanded; k3 is held until the ball has rolled out. Angles are

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 
-from pgrc.hookspecs import hookimpl
 from pgrc.world import FitnessTerm, Trace
 
 SPEED_WEIGHT = 0.4
@@ -51,8 +50,3 @@ class ApproachTerm(FitnessTerm):
         stability = math.exp(-(d["roll_std"] ** 2 + d["pitch_std"] ** 2) / SWAY_SIGMA**2)
         value = SPEED_WEIGHT * speed + PRECISION_WEIGHT * precision + STABILITY_WEIGHT * stability
         return min(1.0, max(0.0, value)) if math.isfinite(value) else 0.0
-
-
-@hookimpl
-def pgrc_register_fitness_terms(register) -> None:
-    register(ApproachTerm)

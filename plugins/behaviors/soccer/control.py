@@ -23,7 +23,7 @@ import numpy as np
 
 from pgrc.world import Behavior
 
-from ..soccer.ballcontrol import CHIN_TILT2, CONTROLLED_GAP, TRAP_X, PossessionMonitor, ball_speed, chin_gap, clip
+from ...soccer.ballcontrol import CHIN_TILT2, CONTROLLED_GAP, TRAP_X, PossessionMonitor, ball_speed, chin_gap, clip
 
 HEAD_DOWN_TIME = 0.4  # s: the neck needs ~0.35 s at 3.2 rad/s to bring the chin down
 PIVOT_RATIO = 2.0  # v_y per unit ω command that makes the robot turn about the trap point

@@ -36,7 +36,7 @@ import numpy as np
 
 from pgrc.world import Behavior
 
-from ..soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
+from ...soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
 
 _D = math.radians
 #: B6's pan sweep, on top of B5's motion: the head pans to the k2 pan + SPAN WINDUP_DELAY after k2 is

@@ -14,7 +14,6 @@ import math
 
 import numpy as np
 
-from pgrc.hookspecs import hookimpl
 from pgrc.world import Behavior
 
 SLOW_RADIUS = 0.12  # m: inside it the translation command falls off linearly to the target
@@ -108,9 +107,3 @@ class AligningApproach(Behavior):
 
     def done(self, world) -> bool:
         return world.ball_ready() and abs(world.heading_error_to_goal()) <= ALIGN_TOLERANCE
-
-
-@hookimpl
-def pgrc_register_behaviors(register) -> None:
-    register(FastApproach)
-    register(AligningApproach)
