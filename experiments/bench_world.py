@@ -71,7 +71,7 @@ def approach_rollouts(n: int) -> tuple[float, float]:
     t = time.perf_counter()
     for seed in range(n):
         trace = scenario.run([FastApproach()], params, np.random.default_rng(seed))
-        sim += trace.sim_time + scenario.options["settle"]
+        sim += trace.sim_time + scenario.options.settle
     wall = time.perf_counter() - t
     return sim / (CONTROL_DT / STEPS_PER_TICK) / wall, sim / wall
 

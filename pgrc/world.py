@@ -9,17 +9,25 @@ weighted sum (paper eq. 2). All of these are plugins (``pgrc.hookspecs``), and e
 
 Lifecycle of a behavior inside a stepping world (in the spirit of dm_control's composer): the
 scenario calls ``start`` once, then ``act`` every control tick until ``done`` is true or
-``timeout`` seconds of simulated time have passed. Every callback receives the world object and an
-explicit ``np.random.Generator``; none may use global randomness.
+``timeout`` seconds of simulated time have passed, then ``measurements`` once. Every callback
+receives the world object and an explicit ``np.random.Generator``; none may use global randomness.
+
+A scenario's options are a dataclass, ``Scenario.Options``: defaults in one place, absurd values
+refused with one line (``check_option``) whether they come from the config or from Python.
 """
 
 from __future__ import annotations
 
 import abc
+import dataclasses
+import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
+
+from .errors import ConfigError
 
 #: Parameters as behaviors read them: {group: {parameter short name: value in raw units}}.
 GroupParams = Mapping[str, Mapping[str, float]]
@@ -108,20 +116,41 @@ class Behavior(abc.ABC):
         """True when the behavior has reached its goal and hands over to the next one."""
         return False
 
+    def measurements(self, world: Any) -> Mapping[str, Any]:
+        """Optional: what this behavior measured during its phase, for the fitness terms.
+
+        A stepping scenario calls it once per phase, when the phase has ended — ``done`` returned
+        True, ``timeout`` simulated seconds passed, the robot fell or the simulation faulted — and
+        before the next behavior starts. What it returns (JSON scalars and lists, or dicts of them)
+        is merged into ``Phase.data`` over the scenario's own measurements of the phase; a
+        ``"summary"`` dict in it goes to the experiment's record. A world may require keys for a
+        role — the soccer world requires a kick's ``KickReport`` (docs/soccer-world.md) and
+        refuses a kick without it at its first experiment. Default: nothing.
+        """
+        return {}
+
 
 class Scenario(abc.ABC):
     """A world and a task's initial condition, with its per-experiment noise.
 
-    ``options`` are the scenario's config keys (validated by its schema in ``conf/``). A
-    scenario must be picklable or cheap to rebuild: process evaluators build one per worker.
+    ``Options`` declares the scenario's config keys (``scenario.options.*``): a ``@dataclass``
+    with a default for every field that refuses absurd values in ``__post_init__`` by raising
+    ``ConfigError("scenario.options.<key>=<value> is invalid; <what is valid>")``
+    (``check_option`` does it for a number). The engine passes the option values as keywords;
+    ``__init__`` builds ``self.options = Options(**options)``, so the Python API is checked the
+    same way, and an unknown keyword fails naming the valid ones. Without ``Options`` (None) the
+    keywords are kept as a dict. A scenario must be picklable or cheap to rebuild: process
+    evaluators build one per worker.
     """
 
     name: ClassVar[str]
     world: ClassVar[str]
     doc: ClassVar[str] = ""
+    Options: ClassVar[type | None] = None
 
     def __init__(self, **options: Any) -> None:
-        self.options = options
+        self.options: Any = make_options(self.Options, options, "scenario.options", self.name) \
+            if self.Options is not None else dict(options)
 
     @abc.abstractmethod
     def run(
@@ -135,7 +164,9 @@ class Scenario(abc.ABC):
 
         A behavior that times out or a fall ends the chain: later phases are ``skipped``.
         ``record=True`` fills ``Trace.frames``. Faults (a diverging simulation) return a trace
-        with ``status="failed"`` and the reason in ``error``; they do not raise.
+        with ``status="failed"`` and the reason in ``error``; they do not raise. A behavior that
+        breaks the world's contract (a kick without its report) raises ``PluginError``: that is
+        a bug to fix, not a fault to survive, and the run stops with that one line.
         """
 
     def scene_xml(self) -> str | None:
@@ -154,3 +185,26 @@ class FitnessTerm(abc.ABC):
     @abc.abstractmethod
     def score(self, trace: Trace) -> float:
         """A value in [0, 1]; 0 when the phase it scores did not run or failed."""
+
+
+# -- options ------------------------------------------------------------------------------------
+
+
+def make_options(cls: type, values: Mapping[str, Any], prefix: str, owner: str) -> Any:
+    """``cls(**values)``, an unknown key refused in one line naming the valid ones."""
+    valid = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(values) - set(valid))
+    if unknown:
+        raise ConfigError(f"{prefix}.{unknown[0]}: unknown option of {owner}; valid: {', '.join(valid)}")
+    return cls(**values)
+
+
+def check_option(key: str, value: Any, low: float, high: float, *, high_open: bool = False, what: str = "") -> float:
+    """``float(value)`` if it is a real number in [low, high] ([low, high) with ``high_open``),
+    else ``ConfigError("<key>=<value> is invalid; valid: a number in [low, high] <what>")``."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    ok = ok and low <= value and (value < high if high_open else value <= high)
+    if not ok:
+        span = f"[{low:g}, {high:g}{')' if high_open else ']'}"
+        raise ConfigError(f"{key}={value!r} is invalid; valid: a number in {span}{' ' + what if what else ''}")
+    return float(value)

@@ -1,6 +1,7 @@
 import os
 import shutil
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -34,3 +35,23 @@ def command(name: str) -> list[str]:
     if found is None:
         pytest.fail(f"console script '{name}' not found: pip install -e .")
     return [found]
+
+
+def installed_env(package: Path, tmp_path: Path) -> dict[str, str]:
+    """An environment in which the plugin package at ``package`` is 'installed' for subprocesses.
+
+    Installing it with pip would change the environment the other tests run in (and need a build
+    backend); instead its source and a ``NAME-VERSION.dist-info`` made from its own pyproject.toml
+    (METADATA, entry_points.txt) go on the ``PYTHONPATH`` — exactly what ``importlib.metadata``
+    (and so pluggy's entry-point loading) reads after a ``pip install``.
+    """
+    project = tomllib.loads((package / "pyproject.toml").read_text())["project"]
+    site = tmp_path / "site"
+    dist = site / f"{project['name'].replace('-', '_')}-{project['version']}.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n")
+    eps = project["entry-points"]["pgrc"]
+    (dist / "entry_points.txt").write_text("[pgrc]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(site), str(package), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env

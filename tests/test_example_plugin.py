@@ -1,43 +1,29 @@
 """The example third-party plugin (examples/pgrc-example-plugin) is discovered through its entry
 point, lists in ``pgrc-plugins`` and runs inside a strategy given on the command line.
 
-Installing it with pip would change the environment the other tests run in (and need a build
-backend); instead the test puts the package and a dist-info made from its own pyproject.toml on
-the ``PYTHONPATH`` of the subprocesses — exactly what ``importlib.metadata`` (and so pluggy's
-entry-point loading) reads after a ``pip install``.
+It is not pip-installed: ``conftest.installed_env`` puts the package and a dist-info made from its
+own pyproject.toml on the ``PYTHONPATH`` of the subprocesses, which is what a ``pip install``
+gives ``importlib.metadata`` (and so pluggy's entry-point loading).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import subprocess
-import tomllib
 from pathlib import Path
 
 import pytest
 
-from conftest import command
+from conftest import command, installed_env
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pgrc-example-plugin"
-
 
 
 @pytest.fixture
 def example_env(tmp_path) -> dict[str, str]:
     """Environment in which the example plugin is 'installed' (entry point and importable module)."""
-    project = tomllib.loads((EXAMPLE / "pyproject.toml").read_text())["project"]
-    site = tmp_path / "site"
-    dist = site / f"{project['name'].replace('-', '_')}-{project['version']}.dist-info"
-    dist.mkdir(parents=True)
-    (dist / "METADATA").write_text(
-        f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n")
-    eps = project["entry-points"]["pgrc"]
-    (dist / "entry_points.txt").write_text("[pgrc]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()))
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(site), str(EXAMPLE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    return env
+    return installed_env(EXAMPLE, tmp_path)
 
 
 def test_example_behavior_runs_in_a_command_line_strategy(tmp_path, example_env):

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from pgrc.errors import ConfigError
+from pgrc.errors import ConfigError, PluginError
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
 from pgrc.world import Behavior, Phase, Trace
+from pgrc_plugins.behaviors.soccer import Kick, KickReport
 from pgrc_plugins.behaviors.soccer.approach import FastApproach
 from pgrc_plugins.behaviors.soccer.control import HEAD_DOWN_TIME, GradualReach, RotationalCarry
 from pgrc_plugins.behaviors.soccer.kicks import HeadSpanningKick, HeadStraightKick, LateralHeadKick
@@ -234,3 +235,60 @@ def test_goal_line_option_moves_the_goal_and_refuses_one_behind_the_ball(params)
     assert trace.data["summary"]["goal"] is True
     with pytest.raises(ConfigError, match="scenario.options.goal_line"):
         AttackLeft(goal_line=0.2)
+
+
+class _Nod(Kick):
+    """A newcomer's kick: only the motion (raise the head, then bring it down on the ball)."""
+
+    name, groups, motion_time = "nod", (), 0.6
+
+    def move(self, world, t):
+        world.set_head(math.radians(-20.0 if t < 0.3 else -75.0), 0.0, 0.0)
+
+
+def test_a_kick_written_on_the_public_base_reports_what_f_bk_reads(params, ball_at_chin):
+    trace = ball_at_chin.run([GradualReach, _Nod], params, np.random.default_rng(3))
+    kick = trace.phase("kick")
+    assert kick.outcome == "done"
+    report = KickReport.from_data(kick.data, "nod")
+    assert report.finite and report.goal_distance > 1.0 and 0.0 <= report.angle_error <= math.pi
+    assert report.travel == pytest.approx(math.dist(kick.data["kick_ball_start"], kick.data["kick_ball_end"]))
+    assert kick.end_time - kick.start_time >= 0.6 + 0.3  # the motion, then SETTLE before the ball may rest
+    assert 0.0 <= KickTerm().score(trace) <= 1.0
+
+
+class _Mute(Behavior):
+    """A kick that reports only some of the KickReport keys."""
+
+    name, role, groups, world, timeout = "mute_kick", "kick", (), "soccer", 0.2
+
+    def act(self, world, rng):
+        pass
+
+    def measurements(self, world):
+        return {"kick_travel": 0.0, "goal": False}
+
+
+def test_a_kick_without_its_report_fails_in_one_line_naming_it_and_the_missing_keys(params):
+    with pytest.raises(PluginError) as err:
+        AttackLeft().run([_Mute], params, np.random.default_rng(0))
+    message = str(err.value)
+    assert message.startswith("kick 'mute_kick': its measurements(world) lack kick_progress, kick_goal_distance, "
+                              "kick_angle_error, head_strike of the soccer world's KickReport;"), message
+    assert "pgrc_plugins.behaviors.soccer.Kick" in message and "\n" not in message
+
+
+def test_measurements_must_be_a_mapping(params):
+    class _Bad(_Mute):
+        def measurements(self, world):
+            return [1.0]
+
+    with pytest.raises(PluginError, match=r"behavior 'mute_kick': measurements\(world\) returned list"):
+        AttackLeft().run([_Bad], params, np.random.default_rng(0))
+
+
+def test_a_kick_report_round_trips_through_phase_data():
+    report = KickReport(progress=0.5, goal_distance=1.4, travel=0.6, angle_error=0.2, goal=False, head_strike=True)
+    assert KickReport.from_data(report.data()) == report
+    with pytest.raises(PluginError, match="kick_travel='far' must be a number"):
+        KickReport.from_data({**report.data(), "kick_travel": "far"}, "k")

@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from pgrc.errors import ConfigError
 from pgrc.world import Behavior
 from pgrc_plugins.behaviors.soccer.approach import AligningApproach, FastApproach
 from pgrc_plugins.fitness.soccer.approach import ApproachTerm
@@ -184,15 +185,40 @@ def test_scenario_pickles_and_runs_after_unpickling():
     scenario = AttackLeft(servo_noise=0.0)
     scenario.run([FastApproach()], {}, np.random.default_rng(0))  # builds its world
     clone = pickle.loads(pickle.dumps(scenario))
-    assert clone.options["servo_noise"] == 0.0
+    assert clone.options.servo_noise == 0.0
     a = scenario.run([FastApproach()], {}, np.random.default_rng(5))
     b = clone.run([FastApproach()], {}, np.random.default_rng(5))
     assert a.phases[0].end_time == b.phases[0].end_time
 
 
-def test_unknown_scenario_option_names_the_known_ones():
-    with pytest.raises(Exception, match="known: ball_distance"):
+def test_unknown_scenario_option_names_the_valid_ones():
+    with pytest.raises(ConfigError, match=r"^scenario.options.ball_distanse: unknown option of attack_left; valid: ball_distance, "):
         AttackLeft(ball_distanse=0.4)
+
+
+@pytest.mark.parametrize("key, value, valid", [
+    ("friction_noise", 5, r"\[0, 1\)"),
+    ("friction_noise", 1.0, r"\[0, 1\)"),
+    ("robot_jitter", -0.01, r"\[0, 0.2\]"),
+    ("servo_noise", float("nan"), r"\[0, 0.1\]"),
+    ("heading_jitter", float("inf"), r"\[0, 3.14159\]"),
+    ("settle", 1e9, r"\[0, 5\]"),
+    ("ball_distance", 0.05, r"\[0.2, 2\]"),
+    ("ball_distance", 30.0, r"\[0.2, 2\]"),
+    ("goal_line", 0.2, r"\[0.5, 5\]"),
+    ("servo_bias", "0.01", r"\[0, 0.2\]"),
+    ("ball_jitter", True, r"\[0, 0.2\]"),
+])
+def test_absurd_scenario_options_are_refused_in_one_line(key, value, valid):
+    with pytest.raises(ConfigError, match=rf"^scenario.options.{key}={value!r} is invalid; valid: a number in {valid}") as err:
+        AttackLeft(**{key: value})
+    assert "\n" not in str(err.value)
+
+
+def test_options_defaults_are_the_documented_ones():
+    o = AttackLeft().options
+    assert (o.ball_distance, o.friction_noise, o.settle, o.goal_line) == (0.5, 0.1, 0.2, 1.5)
+    assert AttackLeft(settle=5.0, friction_noise=0.99).options.settle == 5.0  # the bounds themselves are valid
 
 
 def test_plugins_register_the_soccer_world():
@@ -222,7 +248,8 @@ def test_plugin_modules_import_without_mujoco():
     import sys
 
     code = (
-        "import sys, pgrc_plugins.soccer.plugin, pgrc_plugins.behaviors.soccer.approach, pgrc_plugins.fitness.soccer.approach; "
+        "import sys; from pgrc.plugins import load_registry; r = load_registry(); "
+        "assert len(r.behaviors.names('soccer')) == 7 and len(r.terms.names('soccer')) == 3; "
         "assert 'mujoco' not in sys.modules, 'plugin discovery imported mujoco'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

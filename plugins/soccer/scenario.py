@@ -14,55 +14,70 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from pgrc.errors import ConfigError
-from pgrc.world import Behavior, Frames, GroupParams, Phase, Scenario, Trace
+from pgrc.errors import PluginError
+from pgrc.world import Behavior, Frames, GroupParams, Phase, Scenario, Trace, check_option
 
 from .field import FieldGeometry, SceneOptions, scene_xml
 from .gait import default_gait
+from .reports import KickReport
 from .robot import JOINT_NAMES
 
 if TYPE_CHECKING:
     from .world import SoccerWorld
 
-#: Options (constructor keywords) with their defaults.
-DEFAULT_OPTIONS: dict[str, float] = {
-    "ball_distance": 0.5,  # m ahead of the robot
-    "robot_jitter": 0.01,  # σ (m) of the robot's start x, y
-    "heading_jitter": 0.03,  # σ (rad) of its start heading
-    "ball_jitter": 0.02,  # σ (m) of the ball's start x, y
-    "friction_noise": 0.1,  # friction scale drawn uniformly in [1 − a, 1 + a]
-    "servo_bias": 0.01,  # σ (rad) of each servo's calibration error, per experiment
-    "servo_noise": 0.005,  # σ (rad) of each servo's target noise, per tick
-    "settle": 0.2,  # s of standing before the first behavior starts
-    "goal_line": 1.5,  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0)
-}
+@dataclass(frozen=True)
+class AttackLeftOptions:
+    """``attack_left``'s options (``scenario.options.*``), each refused outside its range."""
+
+    ball_distance: float = 0.5  # m ahead of the robot, in [0.2, 2] (0.205: under the chin)
+    robot_jitter: float = 0.01  # σ (m) of the robot's start x, y, in [0, 0.2]
+    heading_jitter: float = 0.03  # σ (rad) of its start heading, in [0, π]
+    ball_jitter: float = 0.02  # σ (m) of the ball's start x, y, in [0, 0.2]
+    friction_noise: float = 0.1  # friction scale drawn uniformly in [1 − a, 1 + a], a in [0, 1)
+    servo_bias: float = 0.01  # σ (rad) of each servo's calibration error, per experiment, in [0, 0.2]
+    servo_noise: float = 0.005  # σ (rad) of each servo's target noise, per tick, in [0, 0.1]
+    settle: float = 0.2  # s of standing before the first behavior starts, in [0, 5]
+    goal_line: float = 1.5  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0), in [0.5, 5]
+
+    #: (low, high, high open, what) per option.
+    RANGES = {
+        "ball_distance": (0.2, 2.0, False, "m ahead of the robot (0.205 puts it under the chin; the field ends at 2.3)"),
+        "robot_jitter": (0.0, 0.2, False, "m, σ of the robot's start position"),
+        "heading_jitter": (0.0, math.pi, False, "rad, σ of the robot's start heading"),
+        "ball_jitter": (0.0, 0.2, False, "m, σ of the ball's start position"),
+        "friction_noise": (0.0, 1.0, True, "(friction scale drawn in [1 − a, 1 + a], must stay > 0)"),
+        "servo_bias": (0.0, 0.2, False, "rad, σ of each servo's calibration error"),
+        "servo_noise": (0.0, 0.1, False, "rad, σ of each servo's target noise per tick"),
+        "settle": (0.0, 5.0, False, "s of simulated standing before the first behavior"),
+        "goal_line": (0.5, 5.0, False, "m, y of the opponent goal line (the ball starts at y = 0)"),
+    }
+
+    def __post_init__(self) -> None:
+        for key, (low, high, high_open, what) in self.RANGES.items():
+            check_option(f"scenario.options.{key}", getattr(self, key), low, high, high_open=high_open, what=what)
 
 
 class AttackLeft(Scenario):
-    """Robot at the origin facing +x, ball 0.5 m ahead, opponent goal to the left (paper §5)."""
+    """Robot at the origin facing +x, ball 0.5 m ahead, opponent goal to the left (paper §5).
+
+    A kick's phase must report a ``KickReport`` (``pgrc_plugins.soccer.reports``): the scenario
+    checks it when the kick ends and raises ``PluginError`` naming the kick and the missing keys.
+    """
 
     name = "attack_left"
     world = "soccer"
     doc = "AIBO-like attacker, ball 50 cm ahead, goal to its left (MuJoCo)"
+    Options = AttackLeftOptions
 
     def __init__(self, **options: Any) -> None:
-        unknown = sorted(set(options) - set(DEFAULT_OPTIONS))
-        if unknown:
-            raise ConfigError(
-                f"scenario.options.{unknown[0]}: unknown option of attack_left; known: {', '.join(DEFAULT_OPTIONS)}"
-            )
-        merged = {**DEFAULT_OPTIONS, **options}
-        for key, value in merged.items():
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ConfigError(f"scenario.options.{key}={value!r}: must be a finite number ≥ 0")
-        if merged["goal_line"] < 0.5:
-            raise ConfigError(f"scenario.options.goal_line={merged['goal_line']!r}: must be ≥ 0.5 m (beyond the ball)")
-        super().__init__(**merged)
-        self.scene = SceneOptions(field=FieldGeometry(goal_center=(0.5, float(merged["goal_line"]))))
+        super().__init__(**options)
+        self.scene = SceneOptions(field=FieldGeometry(goal_center=(0.5, self.options.goal_line)))
         self._world: "SoccerWorld | None" = None
 
     # -- pickling: the world (MjModel/MjData) is rebuilt in the receiving process --------------
@@ -92,22 +107,22 @@ class AttackLeft(Scenario):
         gait = dict(default_gait())
         gait.update(params.get("gait", {}))
         start = (
-            rng.normal(0.0, o["robot_jitter"]),
-            rng.normal(0.0, o["robot_jitter"]),
-            rng.normal(0.0, o["heading_jitter"]),
+            rng.normal(0.0, o.robot_jitter),
+            rng.normal(0.0, o.robot_jitter),
+            rng.normal(0.0, o.heading_jitter),
         )
-        ball = (o["ball_distance"] + rng.normal(0.0, o["ball_jitter"]), rng.normal(0.0, o["ball_jitter"]))
-        friction = 1.0 + rng.uniform(-o["friction_noise"], o["friction_noise"])
-        bias = rng.normal(0.0, o["servo_bias"], size=len(JOINT_NAMES))
+        ball = (o.ball_distance + rng.normal(0.0, o.ball_jitter), rng.normal(0.0, o.ball_jitter))
+        friction = 1.0 + rng.uniform(-o.friction_noise, o.friction_noise)
+        bias = rng.normal(0.0, o.servo_bias, size=len(JOINT_NAMES))
         world.reset(
             gait=gait,
             robot_pose=start,
             ball_xy=ball,
             friction_scale=friction,
             servo_bias=bias,
-            servo_noise=o["servo_noise"],
+            servo_noise=o.servo_noise,
             rng=rng,
-            settle=o["settle"],
+            settle=o.settle,
         )
         return world
 
@@ -186,10 +201,13 @@ class AttackLeft(Scenario):
         phase.end_time = world.time
         phase.outcome = outcome
         phase.data = phase_measurements(world, ball_start, behavior.timeout)
-        # A behavior may add its own measurements (JSON scalars/lists) with ``measurements(world)``.
-        measurements = getattr(behavior, "measurements", None)
-        if callable(measurements):
-            phase.data.update(measurements(world))
+        own = behavior.measurements(world) if hasattr(behavior, "measurements") else {}
+        if not isinstance(own, Mapping):
+            raise PluginError(f"behavior '{behavior.name}': measurements(world) returned {type(own).__name__}; "
+                              "it must return a mapping (a dict of JSON scalars and lists)")
+        phase.data.update(own)
+        if behavior.role == "kick" and outcome in ("done", "timeout"):
+            KickReport.from_data(phase.data, behavior.name)  # the world's contract: one clear line if broken
 
 
 def summary(phases: list[Phase], fell: bool) -> dict[str, Any]:

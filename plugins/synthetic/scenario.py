@@ -7,11 +7,12 @@ optimum and optimal fitness) goes into ``results.json`` under ``ground_truth``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
-from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace
+from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace, check_option
 
 from . import model
 
@@ -57,21 +58,29 @@ BEHAVIOR_CLASSES = [
 ]
 
 
-class Synthetic(Scenario):
-    """Analytic attacker task: term values from behavior qualities plus Gaussian noise.
+@dataclass(frozen=True)
+class SyntheticOptions:
+    """``synthetic``'s options (``scenario.options.*``)."""
 
-    :param noise: standard deviation of the per-experiment noise on every term.
-    """
+    noise: float = 0.03  # standard deviation of the per-experiment noise on every term, in [0, 1]
+
+    def __post_init__(self) -> None:
+        check_option("scenario.options.noise", self.noise, 0.0, 1.0,
+                     what="(σ of the Gaussian noise on every term; the terms are in [0, 1])")
+
+
+class Synthetic(Scenario):
+    """Analytic attacker task: term values from behavior qualities plus Gaussian noise
+    (``Options.noise``, the standard deviation of the per-experiment noise on every term)."""
 
     name: ClassVar[str] = "synthetic"
     world: ClassVar[str] = model.WORLD
     doc: ClassVar[str] = "analytic stand-in of attack_left: no physics, known optimum (tests, benchmarks)"
+    Options: ClassVar[type] = SyntheticOptions
 
-    def __init__(self, noise: float = 0.03) -> None:
-        super().__init__(noise=noise)
-        if not noise >= 0:
-            raise ValueError(f"noise={noise} must be ≥ 0")
-        self.noise = float(noise)
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        self.noise = float(self.options.noise)
 
     def run(self, chain: Sequence[Behavior], params: GroupParams, rng: np.random.Generator,
             record: bool = False) -> Trace:

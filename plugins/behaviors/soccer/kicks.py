@@ -21,22 +21,28 @@ tilt2, FL_J1, FL_J3, FR_J1, FR_J3), a kick plays K' = P(K) + O, where
   striking in every kick.
 
 So the same Θ_BK serves three kicks, as in the paper; the pan parameters are irrelevant to B5 and
-B7, and B7 ignores all of K but k1's legs and hold_1 (PG-RC should find that). A kick is done when the keyframes have played and
-the ball has come to rest, entered the goal, or 3 s have passed (``BallWatch``), so the ball's
-travel is measured; the kick's measurements go to ``Phase.data``.
+B7, and B7 ignores all of K but k1's legs and hold_1 (PG-RC should find that).
+
+All three are ``KeyframeKick``s, and every kick of this world derives from ``Kick``, the public base
+a new kick subclasses (docs/writing-plugins.md): it writes only its motion, ``move(world, t)``, and
+``motion_time``; the base watches the ball, ends the kick and reports the ``KickReport`` that f_BK
+reads. A kick is done when its motion has played and the ball has come to rest, entered the goal,
+or 3 s have passed since its start (``BallWatch.over``), so the ball's whole travel is measured.
 
 No mujoco import here: behaviors talk to the world object they receive.
 """
 
 from __future__ import annotations
 
+import abc
 import math
 
 import numpy as np
 
 from pgrc.world import Behavior
 
-from ...soccer.kick_motion import BallWatch, KickPlayer, keyframes_from
+from ...soccer.kick_motion import ROLL_LIMIT, BallWatch, KickPlayer, keyframes_from
+from ...soccer.reports import KickReport
 
 _D = math.radians
 #: B6's pan sweep, on top of B5's motion: the head pans to the k2 pan + SPAN WINDUP_DELAY after k2 is
@@ -61,13 +67,59 @@ LATERAL_PREP = (0.2557, -0.842, -0.3029, 0.2772)  # walk (vx, vy, w) and its dur
 LATERAL_SWIPE = 0.0019  # s after hold_1
 
 
-class _HeadKick(Behavior):
-    """Plays ``plan(K)`` with the group's hold times and watches the ball until the kick is over."""
+class Kick(Behavior):
+    """Base of a soccer-world kick: a subclass writes its motion, the base reports the ball.
+
+    Implement ``move(world, t)``, called every control tick (8 ms) with t the seconds since the
+    kick started, to command the robot (``world.set_head``, ``world.set_joint_targets``,
+    ``world.walk``, ``world.stand``); set ``motion_time`` (s, class attribute, or in ``start``
+    from the parameters) to how long the motion lasts. Override ``start`` to read your groups
+    (call ``super().start(world, params, rng)`` first: it keeps ``self.params``, starts the ball's
+    watch and makes the robot stand).
+
+    The kick phase ends at the first of: the ball entered the goal; ``motion_time`` + ``SETTLE``
+    (0.3 s) have passed and the ball rolls slower than ``REST_SPEED`` (0.05 m/s); ``ROLL_LIMIT``
+    (3 s) since the start (``BallWatch.over``); the fall of the robot; ``timeout`` (3.5 s, a
+    backstop). Then ``measurements`` reports the ``KickReport`` (the ball's travel, progress toward
+    the goal, direction error, goal, head strike) and the watch's other figures (striker, peak
+    speed, ``summary``). A motion longer than about 2.7 s is cut by ``ROLL_LIMIT``.
+    """
 
     role = "kick"
-    groups = ("kick",)
     world = "soccer"
-    timeout = 3.5  # s: BallWatch ends every kick by 3 s
+    timeout = ROLL_LIMIT + 0.5  # s: BallWatch ends every kick by ROLL_LIMIT
+    motion_time: float = 1.0  # s the motion lasts; the kick then waits for the ball
+
+    def start(self, world, params, rng: np.random.Generator) -> None:
+        super().start(world, params, rng)
+        self.watch = BallWatch(start=world.ball_position(), t0=world.time)
+        world.stand()
+
+    @abc.abstractmethod
+    def move(self, world, t: float) -> None:
+        """Command the robot at t seconds after the kick's start (every control tick)."""
+
+    def act(self, world, rng: np.random.Generator) -> None:
+        self.move(world, world.time - self.watch.t0)
+        self.watch.update(world)
+
+    def done(self, world) -> bool:
+        return self.watch.over(world, self.motion_time)
+
+    def report(self, world) -> KickReport:
+        """The ball's displacement since the kick's start, as f_BK reads it."""
+        return KickReport.from_data(self.watch.summary(world), self.name)
+
+    def measurements(self, world) -> dict:
+        """``BallWatch.summary``: the ``KickReport`` keys, the striker, the ball's peak speed, and
+        the experiment's ``summary`` (goal, ball_travel, ball_progress, angle_error_deg, ...)."""
+        return self.watch.summary(world)
+
+
+class KeyframeKick(Kick):
+    """Plays ``plan(K)`` of the ``kick`` group (Θ_BK) with the group's hold times (B5, B6, B7)."""
+
+    groups = ("kick",)
 
     def plan(self, keyframes: np.ndarray) -> np.ndarray:
         """The keyframes this kick plays, from the group's (3, 7) array."""
@@ -88,29 +140,20 @@ class _HeadKick(Behavior):
         keyframes, h1, h2 = keyframes_from(kick), float(kick["hold_1"]), float(kick["hold_2"])
         self.prep_time = float(self.prep[3]) if self.prep else 0.0
         self.player = KickPlayer(self.plan(keyframes), h1, h2, head_events=self.head_events(keyframes, h1, h2))
-        self.watch = BallWatch(start=world.ball_position(), t0=world.time)
-        world.stand()
+        self.motion_time = self.prep_time + self.player.duration
 
-    def act(self, world, rng: np.random.Generator) -> None:
-        elapsed = world.time - self.watch.t0
-        if elapsed < self.prep_time:
+    def move(self, world, t: float) -> None:
+        if t < self.prep_time:
             vx, vy, w, _, *head = self.prep
             world.walk(vx, vy, w)
             world.set_head(*(_D(v) for v in head))
         else:
             if self.prep_time and self.player.stage < 0:
                 world.stand()
-            self.player.update(world, elapsed - self.prep_time)
-        self.watch.update(world)
-
-    def done(self, world) -> bool:
-        return self.watch.over(world, self.prep_time + self.player.duration)
-
-    def measurements(self, world) -> dict:
-        return self.watch.summary(world)
+            self.player.update(world, t - self.prep_time)
 
 
-class HeadStraightKick(_HeadKick):
+class HeadStraightKick(KeyframeKick):
     """B5: dive on the ball and hit it with the head, the pan held at 0 (K' = K with pan = 0)."""
 
     name = "head_straight_kick"
@@ -122,7 +165,7 @@ class HeadStraightKick(_HeadKick):
         return out
 
 
-class HeadSpanningKick(_HeadKick):
+class HeadSpanningKick(KeyframeKick):
     """B6: B5's dive with a pan sweep: wind-up left to k2 pan + SPAN during the dive, sweep right to
     k3 pan − SWEEP through the strike (K's pan column gives the sweep's amplitude)."""
 
@@ -141,7 +184,7 @@ class HeadSpanningKick(_HeadKick):
         )
 
 
-class LateralHeadKick(_HeadKick):
+class LateralHeadKick(KeyframeKick):
     """B7: step to the ball's right, then hit it sideways (to the robot's left) with a pan swipe to +88°."""
 
     name = "lateral_head_kick"

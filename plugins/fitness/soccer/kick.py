@@ -1,8 +1,7 @@
 """f_BK, the kick term of the soccer world (paper eq. 2): ball travel toward the goal, direction, goal.
 
-No mujoco import: the term reads the trace's kick phase, ``phase.data`` as filled by the kicks
-(``pgrc_plugins.soccer.kick_motion.BallWatch.summary``): the ball's displacement from the kick's
-start to its end (ball at rest, in the goal, or 3 s after the start).
+No mujoco import: the term reads the kick phase's ``KickReport`` (``pgrc_plugins.soccer.reports``):
+the ball's displacement from the kick's start to its end, and whether the head struck it.
 """
 
 from __future__ import annotations
@@ -10,6 +9,8 @@ from __future__ import annotations
 import math
 
 from pgrc.world import FitnessTerm, Trace
+
+from ...soccer.reports import KickReport
 
 PROGRESS_WEIGHT = 0.45
 PRECISION_WEIGHT = 0.25
@@ -32,8 +33,7 @@ class KickTerm(FitnessTerm):
         f_BK      = h · (0.45·p + 0.25·a + 0.30·G),
 
     and f_BK = 0 if the kick did not run, fell, or the experiment failed. The factor h keeps
-    learning from drifting toward paw kicks under a head-kick name (a record without a
-    ``head_strike`` entry counts as a head strike).
+    learning from drifting toward paw kicks under a head-kick name.
     """
 
     name = "kick"
@@ -45,11 +45,10 @@ class KickTerm(FitnessTerm):
         phase = trace.finished("kick")
         if phase is None:
             return 0.0
-        d = phase.data
-        progress = min(1.0, max(0.0, d["kick_progress"] / max(d["kick_goal_distance"], 1e-6)))
-        precision = max(0.0, math.cos(d["kick_angle_error"])) * min(1.0, d["kick_travel"] / PRECISION_TRAVEL)
-        value = PROGRESS_WEIGHT * progress + PRECISION_WEIGHT * precision + GOAL_WEIGHT * float(d["goal"])
-        if not d.get("head_strike", True):
+        r = KickReport.from_data(phase.data, phase.behavior)
+        progress = min(1.0, max(0.0, r.progress / max(r.goal_distance, 1e-6)))
+        precision = max(0.0, math.cos(r.angle_error)) * min(1.0, r.travel / PRECISION_TRAVEL)
+        value = PROGRESS_WEIGHT * progress + PRECISION_WEIGHT * precision + GOAL_WEIGHT * float(r.goal)
+        if not r.head_strike:
             value *= NON_HEAD_FACTOR
         return min(1.0, max(0.0, value)) if math.isfinite(value) else 0.0
-

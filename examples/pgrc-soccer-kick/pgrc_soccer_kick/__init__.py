@@ -1,0 +1,1 @@
+"""An example pgrc plugin package for the soccer world (see ``dive`` and docs/writing-plugins.md)."""
