@@ -14,7 +14,7 @@ import threading
 import time
 from typing import Sequence
 
-from .errors import ConfigError
+from .errors import ConfigError, PgrcError
 from .experiment import ExperimentRunner, Job, Outcome, RunnerSpec
 
 
@@ -81,6 +81,10 @@ class ProcessEvaluator:
         for job, fut in zip(jobs, futures):
             try:
                 out.append(fut.result())
+            except PgrcError:  # a plugin's contract broken in the worker: the run stops with its line
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+                raise
             except cf.process.BrokenProcessPool as exc:
                 broken = True
                 out.append(Outcome(job.seed, self.spec.failure_penalty, {}, 0.0, 0.0, "failed", f"worker died: {exc}"))

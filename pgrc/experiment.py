@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import PgrcError
 from .params import split_groups
 from .world import Trace
 
@@ -99,6 +100,8 @@ class ExperimentRunner:
         try:
             chain = [self.registry.behavior(name, self.world)() for name in job.chain]
             trace = self.scenario.run(chain, split_groups(job.params), np.random.default_rng(job.seed), job.record)
+        except PgrcError:  # a plugin that breaks its contract (a kick without its report): stop the run
+            raise
         except Exception as exc:  # a behavior or the scenario raised: record it, go on
             return self._failed(job, start, f"{type(exc).__name__}: {exc}", _where(exc))
         if trace.status != "ok":

@@ -169,6 +169,11 @@ class Scenario(abc.ABC):
         a bug to fix, not a fault to survive, and the run stops with that one line.
         """
 
+    def check_chain(self, chain: Sequence[type[Behavior]]) -> None:
+        """Refuse, before any experiment, a chain of behavior classes this world cannot score:
+        raise ``PluginError`` naming the behavior and what it lacks (the soccer world: a kick
+        without ``measurements``). Default: accept every chain."""
+
     def scene_xml(self) -> str | None:
         """The world's MJCF as simulated, for ``scene.xml`` in the run directory (None: no MJCF)."""
         return None

@@ -292,3 +292,27 @@ def test_a_kick_report_round_trips_through_phase_data():
     assert KickReport.from_data(report.data()) == report
     with pytest.raises(PluginError, match="kick_travel='far' must be a number"):
         KickReport.from_data({**report.data(), "kick_travel": "far"}, "k")
+
+
+@pytest.mark.parametrize("kick, evaluator, message", [
+    ("half_kick", "serial", "pgrc: error: kick 'half_kick': its measurements(world) lack kick_progress, "),
+    ("silent_kick", "process", "pgrc: error: kick 'silent_kick' reports nothing: "),
+])
+def test_a_run_with_a_kick_that_breaks_the_report_contract_stops_with_one_line(tmp_path, kick, evaluator, message):
+    """Not a failed experiment per kick and a normal table with exit 0: the first kick experiment
+    stops the run with one line naming the kick, whatever the evaluator."""
+    import os
+    import subprocess
+    from pathlib import Path
+
+    from conftest import command
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent / "plugins")}
+    proc = subprocess.run(
+        command("pgrc") + ["plugins=[mute_kick]", "~strategies", f"+strategies.S6=[fast_approach,rotational_carry,{kick}]",
+                           "~extra_parameters", "budget.factor=1", "final.repeats=1", f"evaluator={evaluator}",
+                           "rerun=off", "progress=false", f"hydra.run.dir={tmp_path / 'run'}"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith(message) and proc.stderr.count("\n") == 1, proc.stderr

@@ -126,6 +126,17 @@ class AttackLeft(Scenario):
         )
         return world
 
+    def check_chain(self, chain: Sequence[type[Behavior]]) -> None:
+        """A kick must report its ``KickReport``: one that does not define ``measurements`` is
+        refused here, before it runs (one whose report lacks keys, when its phase ends)."""
+        for cls in chain:
+            if cls.role == "kick" and getattr(cls, "measurements", Behavior.measurements) is Behavior.measurements:
+                raise PluginError(
+                    f"kick '{cls.name}' reports nothing: a soccer kick's measurements(world) must return the "
+                    f"KickReport keys ({', '.join(KickReport.KEYS.values())}); subclass "
+                    "pgrc_plugins.behaviors.soccer.Kick, which reports them (docs/writing-plugins.md)"
+                )
+
     def run(
         self,
         chain: Sequence[Behavior],
@@ -135,6 +146,7 @@ class AttackLeft(Scenario):
     ) -> Trace:
         wall = time.perf_counter()
         behaviors = [b() if isinstance(b, type) else b for b in chain]
+        self.check_chain([type(b) for b in behaviors])
         phases = [Phase(behavior=b.name, role=b.role) for b in behaviors]
         noise_rng, behavior_rng = rng.spawn(2)
         try:
