@@ -10,7 +10,7 @@ placed so that the opponent goal is to the robot's left, as in the paper's task:
 - the own goal line is y = −3.9 m.
 
 The ball is a hollow 42 mm sphere (≈45 g, inertia 2/3·m·r²) with condim 6 and rolling friction
-0.0025 (m, DESIGN §3's 0.002–0.003): a ball rolling at 1 m/s goes 1.43 m (0.005 gave 0.73 m, too short
+0.0025 (m; 0.002–0.003 is a plastic ball on carpet): a ball rolling at 1 m/s goes 1.43 m (0.005 gave 0.73 m, too short
 for a head kick to reach a goal 1.3–1.5 m away). Its contacts use solref (6 ms, damping ratio 0.4):
 an AIBO ball is a bouncy hollow plastic shell, and a damping ratio of 1 made every hit inelastic;
 0.4 gives a coefficient of restitution of about 0.35 in a 0.3 m drop on the carpet (0.3 gives 0.68;

@@ -36,7 +36,7 @@ from pgrc.params import Parameter, ParameterGroup
 
 from .robot import LEG_SIGNS, RobotGeometry
 
-#: Paper Θ_WG: 11 gait parameters. DESIGN §3's starting values (x offsets 0.05/−0.01, lateral
+#: Paper Θ_WG: 11 gait parameters. The first starting values tried (x offsets 0.05/−0.01, lateral
 #: 0.01/0.01, heights 0.10/0.11, swing 0.015/0.02) rocked about the diagonal support line and walked
 #: only ~0.09 m/s on this model; a short random + local search (swing 0.025, x offsets 0.06/−0.025,
 #: front lateral 0.03, front height 0.115) gives ~0.21 m/s without falls (experiments/measure_gait.py),
