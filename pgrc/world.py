@@ -19,7 +19,6 @@ refused with one line (``check_option``) whether they come from the config or fr
 from __future__ import annotations
 
 import abc
-import dataclasses
 import math
 import numbers
 from dataclasses import dataclass, field
@@ -149,8 +148,9 @@ class Scenario(abc.ABC):
     Options: ClassVar[type | None] = None
 
     def __init__(self, **options: Any) -> None:
-        self.options: Any = make_options(self.Options, options, "scenario.options", self.name) \
-            if self.Options is not None else dict(options)
+        from .options import build
+
+        self.options: Any = build("scenario.options", self.Options, options) if self.Options is not None else dict(options)
 
     @abc.abstractmethod
     def run(
@@ -193,15 +193,6 @@ class FitnessTerm(abc.ABC):
 
 
 # -- options ------------------------------------------------------------------------------------
-
-
-def make_options(cls: type, values: Mapping[str, Any], prefix: str, owner: str) -> Any:
-    """``cls(**values)``, an unknown key refused in one line naming the valid ones."""
-    valid = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(values) - set(valid))
-    if unknown:
-        raise ConfigError(f"{prefix}.{unknown[0]}: unknown option of {owner}; valid: {', '.join(valid)}")
-    return cls(**values)
 
 
 def check_option(key: str, value: Any, low: float, high: float, *, high_open: bool = False, what: str = "") -> float:

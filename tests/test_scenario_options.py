@@ -24,7 +24,7 @@ def test_synthetic_options_have_their_default_and_pickle():
     assert Synthetic().options.noise == 0.03 and Synthetic(noise=0).noise == 0.0
     clone = pickle.loads(pickle.dumps(Synthetic(noise=0.2)))
     assert clone.options == Synthetic(noise=0.2).options
-    with pytest.raises(ConfigError, match="^scenario.options.nosie: unknown option of synthetic; valid: noise$"):
+    with pytest.raises(ConfigError, match="^unknown key .scenario.options.nosie.; valid keys of scenario.options: noise$"):
         Synthetic(nosie=0.1)
 
 

@@ -192,7 +192,7 @@ def test_scenario_pickles_and_runs_after_unpickling():
 
 
 def test_unknown_scenario_option_names_the_valid_ones():
-    with pytest.raises(ConfigError, match=r"^scenario.options.ball_distanse: unknown option of attack_left; valid: ball_distance, "):
+    with pytest.raises(ConfigError, match=r"^unknown key .scenario.options.ball_distanse.; valid keys of scenario.options: ball_distance, "):
         AttackLeft(ball_distanse=0.4)
 
 
