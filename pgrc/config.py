@@ -111,7 +111,7 @@ class RunConfig:
 def section(value: Any, key: str) -> dict[str, Any]:
     """A plugin section (dict, dataclass instance or OmegaConf node) as a plain dict."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+        return dataclasses.asdict(value)  # nested Options (scenario.options) become dicts too
     if isinstance(value, dict):
         return dict(value)
     try:

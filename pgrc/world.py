@@ -197,10 +197,10 @@ class FitnessTerm(abc.ABC):
 
 def check_option(key: str, value: Any, low: float, high: float, *, high_open: bool = False, what: str = "") -> float:
     """``float(value)`` if it is a real number in [low, high] ([low, high) with ``high_open``),
-    else ``ConfigError("<key>=<value> is invalid; valid: a number in [low, high] <what>")``."""
+    else ``ConfigError("<key>=<value> is invalid; valid: a number in [low, high] (<what>)")``."""
     ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
     ok = ok and low <= value and (value < high if high_open else value <= high)
     if not ok:
         span = f"[{low:g}, {high:g}{')' if high_open else ']'}"
-        raise ConfigError(f"{key}={value!r} is invalid; valid: a number in {span}{' ' + what if what else ''}")
+        raise ConfigError(f"{key}={value!r} is invalid; valid: a number in {span}{f' ({what})' if what else ''}")
     return float(value)

@@ -27,20 +27,23 @@ def example_env(tmp_path) -> dict[str, str]:
     return installed_env(EXAMPLE, tmp_path)
 
 
-def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, example_env):
-    """The documented command (docs/writing-plugins.md), with a tiny budget: S6 alone, its dive
-    group learned at layer 3, every kick reporting its KickReport."""
+@pytest.mark.parametrize("strategies, name", [
+    (["strategies=dive"], "dive"),  # the plugin's own strategy, by name
+    (["~strategies", f"+strategies.S6=[{','.join(CHAIN)}]"], "S6"),  # a chain given on the command line
+])
+def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, example_env, strategies, name):
+    """The documented command (docs/writing-plugins.md), with a tiny budget: the plugin's strategy
+    alone, its dive group learned at layer 3, every kick reporting its KickReport."""
     run_dir = tmp_path / "run"
     proc = subprocess.run(
-        command("pgrc") + ["~strategies", f"+strategies.S6=[{','.join(CHAIN)}]", "~extra_parameters",
-                           "budget.factor=2", "final.repeats=1", "evaluator=serial", "rerun=off", "progress=false",
+        command("pgrc") + strategies + ["budget.factor=2", "final.repeats=1", "evaluator=serial", "rerun=off", "progress=false",
                            f"hydra.run.dir={run_dir}"],
         cwd=tmp_path, env=example_env, capture_output=True, text=True, timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
     results = json.loads((run_dir / "results.json").read_text())
-    assert list(results["strategies"]) == ["S6"]
-    s6 = results["strategies"]["S6"]
+    assert list(results["strategies"]) == [name]
+    s6 = results["strategies"][name]
     assert s6["behaviors"] == CHAIN
     assert set(DIVE) <= set(s6["params"])
     assert math.isfinite(s6["fitness"]) and s6["fitness"] > 0

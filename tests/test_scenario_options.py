@@ -29,10 +29,11 @@ def test_synthetic_options_have_their_default_and_pickle():
 
 
 @pytest.mark.parametrize("overrides, line", [
-    (["scenario=synthetic", "scenario.options.noise=-1"], "pgrc: error: scenario.options.noise=-1 is invalid; valid: a number in [0, 1]"),
+    (["scenario=synthetic", "scenario.options.noise=-1"], "pgrc: error: scenario.options.noise=-1.0 is invalid; valid: a number in [0, 1]"),
     (["scenario=synthetic", "scenario.options.noise=nan"], "pgrc: error: scenario.options.noise=nan is invalid; valid: a number in [0, 1]"),
     (["scenario.options.settle=1e9"], "pgrc: error: scenario.options.settle=1000000000.0 is invalid; valid: a number in [0, 5]"),
-    (["scenario.options.friction_noise=5"], "pgrc: error: scenario.options.friction_noise=5 is invalid; valid: a number in [0, 1)"),
+    (["scenario.options.friction_noise=5"], "pgrc: error: scenario.options.friction_noise=5.0 is invalid; valid: a number in [0, 1)"),
+    (["+scenario.options.bogus=1"], "pgrc: error: unknown key 'scenario.options.bogus'; valid keys of scenario.options: ball_distance, "),
 ])
 def test_a_bad_scenario_option_on_the_command_line_fails_before_any_experiment(tmp_path, overrides, line):
     run_dir = tmp_path / "run"

@@ -310,7 +310,7 @@ def test_a_run_with_a_kick_that_breaks_the_report_contract_stops_with_one_line(t
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent / "plugins")}
     proc = subprocess.run(
         command("pgrc") + ["plugins=[mute_kick]", "~strategies", f"+strategies.S6=[fast_approach,rotational_carry,{kick}]",
-                           "~extra_parameters", "budget.factor=1", "final.repeats=1", f"evaluator={evaluator}",
+                           "budget.factor=2", "final.repeats=1", f"evaluator={evaluator}",
                            "rerun=off", "progress=false", f"hydra.run.dir={tmp_path / 'run'}"],
         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
     )

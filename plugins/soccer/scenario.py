@@ -31,7 +31,7 @@ from .robot import JOINT_NAMES
 if TYPE_CHECKING:
     from .world import SoccerWorld
 
-@dataclass(frozen=True)
+@dataclass
 class AttackLeftOptions:
     """``attack_left``'s options (``scenario.options.*``), each refused outside its range."""
 
@@ -47,11 +47,11 @@ class AttackLeftOptions:
 
     #: (low, high, high open, what) per option.
     RANGES = {
-        "ball_distance": (0.2, 2.0, False, "m ahead of the robot (0.205 puts it under the chin; the field ends at 2.3)"),
+        "ball_distance": (0.2, 2.0, False, "m ahead of the robot; 0.205 puts it under the chin, the field ends at 2.3"),
         "robot_jitter": (0.0, 0.2, False, "m, σ of the robot's start position"),
         "heading_jitter": (0.0, math.pi, False, "rad, σ of the robot's start heading"),
         "ball_jitter": (0.0, 0.2, False, "m, σ of the ball's start position"),
-        "friction_noise": (0.0, 1.0, True, "(friction scale drawn in [1 − a, 1 + a], must stay > 0)"),
+        "friction_noise": (0.0, 1.0, True, "the friction scale is drawn in [1 − a, 1 + a] and must stay > 0"),
         "servo_bias": (0.0, 0.2, False, "rad, σ of each servo's calibration error"),
         "servo_noise": (0.0, 0.1, False, "rad, σ of each servo's target noise per tick"),
         "settle": (0.0, 5.0, False, "s of simulated standing before the first behavior"),

@@ -58,7 +58,7 @@ BEHAVIOR_CLASSES = [
 ]
 
 
-@dataclass(frozen=True)
+@dataclass
 class SyntheticOptions:
     """``synthetic``'s options (``scenario.options.*``)."""
 
@@ -66,7 +66,7 @@ class SyntheticOptions:
 
     def __post_init__(self) -> None:
         check_option("scenario.options.noise", self.noise, 0.0, 1.0,
-                     what="(σ of the Gaussian noise on every term; the terms are in [0, 1])")
+                     what="σ of the Gaussian noise on every term; the terms are in [0, 1]")
 
 
 class Synthetic(Scenario):

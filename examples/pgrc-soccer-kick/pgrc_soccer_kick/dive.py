@@ -63,3 +63,9 @@ def pgrc_register_parameter_groups(register):
 @hookimpl
 def pgrc_register_behaviors(register):
     register(HeadDiveKick)
+
+
+@hookimpl
+def pgrc_register_strategies(register):
+    # selectable by name: `pgrc strategies=dive` (only it) or `pgrc 'strategies=[paper,dive]'` (added)
+    register("dive", ["fast_approach", "rotational_carry", "head_dive_kick"])
