@@ -54,7 +54,16 @@ def compose(overrides: list[str]):
 
 def test_config_groups_have_options():
     groups = {g for g, _ in config_options()}
-    assert {"algorithm", "experiment", "scenario", "strategies", "evaluator", "rerun", "fitness"} <= groups
+    assert {"algorithm", "experiment", "strategies", "evaluator", "rerun", "fitness"} <= groups
+
+
+@pytest.mark.parametrize("scenario, key, default", [("attack_left", "goal_line", 1.5), ("synthetic", "noise", 0.03)])
+def test_scenarios_compose_from_their_options_dataclass_alone(scenario, key, default):
+    """No yaml file: scenario=NAME is the schema registered from the scenario's Options."""
+    from pgrc.config import section
+
+    s = section(compose([f"scenario={scenario}"]).scenario, "scenario")
+    assert s["name"] == scenario and s["options"][key] == default
 
 
 @pytest.mark.parametrize("group,option", config_options())

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Sequence
 
@@ -61,6 +62,10 @@ class AttackLeftOptions:
     def __post_init__(self) -> None:
         for key, (low, high, high_open, what) in self.RANGES.items():
             check_option(f"scenario.options.{key}", getattr(self, key), low, high, high_open=high_open, what=what)
+
+
+#: The options' defaults as a dict (for scenarios that derive theirs from attack_left's).
+DEFAULT_OPTIONS: dict[str, float] = dataclasses.asdict(AttackLeftOptions())
 
 
 class AttackLeft(Scenario):
