@@ -23,7 +23,7 @@ import numpy as np
 
 from . import contiguity, results
 from .config import RunConfig
-from .errors import ConfigError, PluginError, TooManyFailures
+from .errors import ConfigError, PgrcError, PluginError, TooManyFailures
 from .experiment import Job, Outcome, RunnerSpec
 from .layers import SessionPlan
 from .planning import make_plan
@@ -153,7 +153,7 @@ class Learner:
         self._emit("open", self._run_info())
         for m in self.plan.messages:
             self._emit("message", m)
-        status, error, finals = "ok", "", {}
+        status, error, finals, fault = "ok", "", {}, None
         try:
             for lp in self.layers:
                 self._run_layer([self._session(p) for p in lp.sessions])
@@ -163,6 +163,8 @@ class Learner:
                                       "last: see results.json")
         except TooManyFailures as exc:
             status, error = "stopped", str(exc)
+        except PgrcError as exc:  # a plugin broke its contract mid-run: record what was done, then say it
+            status, error, fault = "failed", str(exc), exc
         except KeyboardInterrupt:
             status, error = "interrupted", "interrupted by the user"
         finally:
@@ -171,6 +173,8 @@ class Learner:
         self._emit("close", res)  # results.json is written whatever happened
         if status == "interrupted":
             raise KeyboardInterrupt
+        if fault is not None:
+            raise fault
         if status != "ok":
             raise TooManyFailures(error)
         return res

@@ -112,6 +112,11 @@ def make_plan(cfg: RunConfig, registry: Registry) -> Plan:
                 behavior_cls[b] = registry.behavior(b, world)
             except PluginError as exc:
                 raise ConfigError(f"strategies.{name}: {exc}") from None
+    for name, chain in strategies.items():
+        try:
+            scenario.check_chain([behavior_cls[b] for b in chain])
+        except PluginError as exc:
+            raise PluginError(f"strategies.{name}: {exc}") from None
     groups_of = {b: tuple(c.groups) for b, c in behavior_cls.items()}
     layers = plan_layers(strategies, groups_of)
     for layer in cfg.layers or []:

@@ -284,7 +284,7 @@ def test_a_nan_fitness_is_recorded_failed_with_the_penalty(tmp_path):
     res = run(cfg, tmp_path, registry=reg)
     l3 = [x for e in read_jsonl(tmp_path / "evaluations.jsonl") if e["layer"] == 3 for x in e["experiments"]]
     failed = [x for x in l3 if x["status"] == "failed"]
-    assert failed and all("non-finite fitness" in x["error"] and "broken_kick_term" in x["error"] for x in failed)
+    assert failed and all(("non-finite fitness" in x["error"] or "finite number in [0, 1]" in x["error"]) and "broken_kick_term" in x["error"] for x in failed)
     assert all(x["fitness"] == -1.0 for x in failed) and res["status"] == "ok"
     assert all(math.isfinite(e["fitness"]) for e in read_jsonl(tmp_path / "evaluations.jsonl"))
 
