@@ -61,7 +61,7 @@ def test_unknown_and_bad_options_are_one_line_from_python_too(tmp_path):
         run(config(algorithm=AlgorithmConfig("pg", sigma0=0.1)), tmp_path / "a")
     with pytest.raises(ConfigError, match=r"algorithm.sigma0=2 is invalid"):
         run(config(algorithm=AlgorithmConfig("cmaes", sigma0=2)), tmp_path / "b")
-    with pytest.raises(ConfigError, match=r"'?nois'"):
+    with pytest.raises(ConfigError, match=r"unknown key 'scenario.options.nois'"):
         run(config(scenario=ScenarioConfig("synthetic", {"nois": 0.1})), tmp_path / "c")
     assert not any((tmp_path / d).exists() for d in "abc")
 
