@@ -16,6 +16,7 @@ that excludes slow tests, any test over ``FAST_TEST_LIMIT_S`` is named, so the f
 import os
 import shutil
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -32,6 +33,7 @@ SLOW_MODULES = {
     "test_soccer_world.py",  # MuJoCo soccer physics
     "test_soccer_attack.py",  # MuJoCo soccer physics
     "test_example_plugin.py",  # pgrc and pgrc-plugins subprocesses with the example package
+    "test_example_soccer_plugin.py",  # the soccer example plugin: subprocesses, MuJoCo soccer physics
     "test_experiments_smoke.py",  # every experiments/ script as a subprocess
     "test_documented_commands.py",  # every command of README.md and docs/*.md
 }
@@ -44,6 +46,7 @@ SLOW_TESTS = {
     "test_learner.py": {"test_a_dead_worker_is_recorded_and_the_run_goes_on",  # process pool
                         "test_same_seed_gives_identical_journals_with_one_and_two_workers"},  # process pool
     "test_rerun_sink.py": {"test_connect_mode_streams_to_a_running_viewer_server"},  # a rerun server
+    "test_scenario_options.py": {"test_a_bad_scenario_option_on_the_command_line_fails_before_any_experiment"},
 }
 FAST_TEST_LIMIT_S = 5.0  # wall seconds: on a loaded machine this names tests that are merely waiting
 
@@ -136,3 +139,23 @@ def hydra_run(run_dir: Path, overrides: list[str]) -> dict:
         if not (run_dir / "results.json").is_file():  # refused before running: the test's mistake
             raise
     return json.loads((run_dir / "results.json").read_text())
+
+
+def installed_env(package: Path, tmp_path: Path) -> dict[str, str]:
+    """An environment in which the plugin package at ``package`` is 'installed' for subprocesses.
+
+    Installing it with pip would change the environment the other tests run in (and need a build
+    backend); instead its source and a ``NAME-VERSION.dist-info`` made from its own pyproject.toml
+    (METADATA, entry_points.txt) go on the ``PYTHONPATH`` — exactly what ``importlib.metadata``
+    (and so pluggy's entry-point loading) reads after a ``pip install``.
+    """
+    project = tomllib.loads((package / "pyproject.toml").read_text())["project"]
+    site = tmp_path / "site"
+    dist = site / f"{project['name'].replace('-', '_')}-{project['version']}.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n")
+    eps = project["entry-points"]["pgrc"]
+    (dist / "entry_points.txt").write_text("[pgrc]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(site), str(package), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env
