@@ -63,16 +63,15 @@ CHEAP: dict[str, tuple[str, str]] = {
     "rerun outputs/DATE/TIME/pgrc.rrd": (
         "rerun rrd verify outputs/DATE/TIME/pgrc.rrd", "opens a viewer window: check the file loads instead"),
     # docs/writing-plugins.md
-    "pip install -e examples/pgrc-example-plugin": (
-        "python -m pip install -q --no-deps --target {SITE} {ROOT}/examples/pgrc-example-plugin",
+    "pip install -e examples/pgrc-soccer-kick": (
+        "python -m pip install -q --no-deps --target {SITE} {ROOT}/examples/pgrc-soccer-kick",
         "install into a throwaway target on this document's PYTHONPATH, not into the test's environment"),
-    "pgrc rerun=off '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]'": (
-        f"pgrc rerun=off '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]' {TINY}", "the demo's budget"),
-    "pgrc strategies=mine 'hydra.searchpath=[file://myconf]'": (
-        f"pgrc strategies=mine 'hydra.searchpath=[file://myconf]' {TINY}", "the demo's budget"),
-    "pgrc -m rerun=off seed=0,1,2 '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]'": (
-        f"pgrc -m rerun=off seed=0,1 '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]' {TINY}",
-        "three demos: two, at the tiny budget"),
+    "pgrc strategies=dive": (f"pgrc strategies=dive {TINY}", "the demo's budget takes ~50 s"),
+    "pgrc 'strategies=[paper,dive]'": (
+        "pgrc 'strategies=[paper,dive]' --cfg job", "the demo with a sixth strategy: `pgrc strategies=dive` ran dive"),
+    "pgrc '~strategies' '+strategies.S6=[aligning_approach,gradual_reach,head_dive_kick]'": (
+        f"pgrc '~strategies' '+strategies.S6=[aligning_approach,gradual_reach,head_dive_kick]' {TINY}",
+        "the demo's budget"),
     "pgrc-plugins --plugin mymod": (
         "touch mymod.py && PYTHONPATH=.:$PYTHONPATH pgrc-plugins --plugin mymod",
         "mymod stands for the reader's module: an empty one on PYTHONPATH"),
@@ -83,16 +82,8 @@ KNOWN_BROKEN: dict[str, str] = {
         "inside a joblib (loky) worker the demo's process evaluator spawns workers that die with "
         "\"ValueError: cannot find context for 'loky'\": every experiment fails, the runs stop",
     "pgrc-compare multirun/DATE/TIME@README.md": "compares the joblib multirun above, whose runs all stopped",
-    "pgrc rerun=off '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]'":
-        "careful_approach is the example plugin's synthetic-world behavior; the default scenario is attack_left",
-    "pgrc strategies=mine 'hydra.searchpath=[file://myconf]'":
-        "careful_approach is the example plugin's synthetic-world behavior; the default scenario is attack_left",
-    "pgrc -m rerun=off seed=0,1,2 '+strategies.S6=[careful_approach,gradual_reach,head_straight_kick]'":
-        "careful_approach is the example plugin's synthetic-world behavior; the default scenario is attack_left",
     "pgrc algorithm=one_plus_lambda algorithm.lam=6 scenario=synthetic rerun=off":
         "needs the guide's my-es package installed (the reader writes it; no examples/ package ships it)",
-    "pgrc-compare multirun/DATE/TIME@docs/writing-plugins.md":
-        "compares the multirun above, which fails (careful_approach in the soccer world)",
 }
 
 
