@@ -84,6 +84,8 @@ KNOWN_BROKEN: dict[str, str] = {
     "pgrc-compare multirun/DATE/TIME@README.md": "compares the joblib multirun above, whose runs all stopped",
     "pgrc algorithm=one_plus_lambda algorithm.lam=6 scenario=synthetic rerun=off":
         "needs the guide's my-es package installed (the reader writes it; no examples/ package ships it)",
+    "pgrc scenario=penalty scenario.options.distance=2":  # inline in docs/writing-plugins.md
+        "needs the guide's Penalty scenario (the reader writes it; the guide's run() is `...`)",
 }
 
 
@@ -279,15 +281,19 @@ INLINE = [c for doc in DOCS for c in inline_pgrc_commands(doc)]
 
 
 @pytest.mark.parametrize("cmd", INLINE, ids=[c.where for c in INLINE])
-def test_inline_pgrc_command_composes(cmd: Documented, tmp_path):
-    session = Session(tmp_path)
+def test_inline_pgrc_command_composes(cmd: Documented, sessions, request):
+    """In the document's session, after its blocks ran (so the plugins they install are there)."""
+    broken = KNOWN_BROKEN.get(cmd.command) or KNOWN_BROKEN.get(cmd.key)
+    if broken:
+        request.applymarker(pytest.mark.xfail(reason=broken, strict=True))
+    session = sessions[cmd.doc]
     (session.cwd / "mymod.py").write_text("")  # `mymod` in the docs stands for the reader's module
     check_compositions(session, cmd.command, cmd.where)
 
 
 def test_the_tables_name_documented_commands_only():
     """An entry for a command the docs no longer show is stale: remove it."""
-    shown = {c.command for c in COMMANDS} | {c.key for c in COMMANDS}
+    shown = {c.command for c in COMMANDS + INLINE} | {c.key for c in COMMANDS + INLINE}
     stale = [k for k in [*CHEAP, *KNOWN_BROKEN] if k not in shown]
     assert not stale, f"CHEAP/KNOWN_BROKEN entries no longer documented: {stale}"
     assert COMMANDS, "no ```bash block found in README.md or docs/*.md"
