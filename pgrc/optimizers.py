@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import relevance
 from .errors import ConfigError
 
 
@@ -146,24 +147,21 @@ class PGRC(PG):
     t ≤ i in which j was active, on the unit direction g. After ``relevance_warmup`` iterations,
     a parameter with R_j ≤ T_r leaves the active set for good.
 
-    ``relevance_rule="evidence"`` (pgrc's own, beyond the paper): the paper's R_j cannot tell a
-    parameter with no effect from one whose g_j was zeroed this iteration by noise, by the
-    "0-group wins" rule or by the interference of the other perturbed parameters. The evidence
-    rule asks instead whether the policies' fitness depends on θ_j at all. Per iteration, with s
-    the standard deviation of the p policy fitnesses (which includes the other parameters'
-    effects and the noise):
-
-        z_lin  = (F̄+ − F̄−) / (s·√(1/n+ + 1/n−))                      slope
-        z_curv = (F̄0 − (F̄+ + F̄−)/2) / (s·√(1/n0 + 1/4n+ + 1/4n−))   curvature (an optimum)
-
-    Under "no effect" each z is about N(0, 1), so e_j = (z_lin² + z_curv²)/df has mean 1. R_j is
-    the λ-weighted mean of e_j, and j is frozen when R_j ≤ ``evidence_threshold`` after
-    ``relevance_warmup`` iterations (default for this rule: 3). A parameter at its optimum keeps
-    a curvature signal, and a noisy iteration is averaged out, instead of freezing the parameter.
+    ``relevance_rule="evidence"`` (pgrc's own, beyond the paper; ``pgrc.relevance`` has the math
+    and docs/algorithm.md, "Relevance: pgrc's rule", the reasons): the policies' fitness ranks of
+    the last ``relevance_window`` iterations (more when they are too few for the regression) are
+    regressed on the perturbation signs of all perturbed parameters at once; E_j = t_lin² + t_curv²
+    is about χ²₂ when θ_j has no effect. R_j = E_j/2 (about 1 with no effect), and with
+    P(R_j ≤ L | no effect) = 1 − e^(−L):
+    an active parameter is frozen when R_j ≤ ``evidence_threshold``, kept for good once
+    R_j ≥ ``evidence_keep``; a frozen parameter is still perturbed by the policies
+    (``relevance_probe``; it is not stepped and costs no evaluation) and is re-admitted once
+    R_j ≥ ``evidence_readmit``.
     Contiguity is the learner's business (it spans sessions).
     """
 
     name = "pgrc"
+    MAX_WINDOW = 8  # evidence rule: the most iterations a window may pool
 
     def __init__(
         self,
@@ -177,15 +175,38 @@ class PGRC(PG):
         forgetting: float = 0.8,
         relevance_warmup: int | None = None,
         relevance_rule: str = "paper",
-        evidence_threshold: float = 1.0,
+        evidence_threshold: float = 1.6,
+        evidence_keep: float = 5.3,
+        evidence_readmit: float = 6.9,
+        relevance_window: int = 3,
+        relevance_probe: bool = True,
+        relevance_step: str = "parameter",
+        relevance_policies: str = "active",
+        relevance_decision: str = "relative",
+        relevance_ratio: float = 0.3,
     ) -> None:
         super().__init__(x0, eps, learn, rng, eta, policies_factor)
         if relevance_rule not in ("paper", "evidence"):
             raise ConfigError(f"algorithm.relevance_rule={relevance_rule!r} is invalid; valid: paper, evidence")
         if not evidence_threshold > 0:
             raise ConfigError(f"algorithm.evidence_threshold={evidence_threshold} must be > 0 (1 = no-effect level)")
+        if not evidence_keep > evidence_threshold:
+            raise ConfigError(f"algorithm.evidence_keep={evidence_keep} must be > evidence_threshold={evidence_threshold}")
+        if not evidence_readmit > evidence_threshold:
+            raise ConfigError(
+                f"algorithm.evidence_readmit={evidence_readmit} must be > evidence_threshold={evidence_threshold}")
+        if int(relevance_window) != relevance_window or relevance_window < 1:
+            raise ConfigError(f"algorithm.relevance_window={relevance_window} must be an integer ≥ 1 (iterations)")
+        if relevance_step not in ("parameter", "paper"):
+            raise ConfigError(f"algorithm.relevance_step={relevance_step!r} is invalid; valid: parameter, paper")
+        if relevance_policies not in ("active", "all"):
+            raise ConfigError(f"algorithm.relevance_policies={relevance_policies!r} is invalid; valid: active, all")
+        if relevance_decision not in ("relative", "chi2"):
+            raise ConfigError(f"algorithm.relevance_decision={relevance_decision!r} is invalid; valid: relative, chi2")
+        if not 0 < relevance_ratio < 1:
+            raise ConfigError(f"algorithm.relevance_ratio={relevance_ratio} must be in (0, 1) (κ; default 0.3)")
         if relevance_warmup is None:
-            relevance_warmup = 0 if relevance_rule == "paper" else 3
+            relevance_warmup = 0  # the evidence rule waits for enough policies on its own
         if not 0 <= relevance_threshold < 1:
             raise ConfigError(
                 f"algorithm.relevance_threshold={relevance_threshold} must be in [0, 1) "
@@ -200,44 +221,85 @@ class PGRC(PG):
         self.relevance_warmup = int(relevance_warmup)
         self.relevance_rule = relevance_rule
         self.evidence_threshold = float(evidence_threshold)
+        self.relevance_window = int(relevance_window)
+        self.relevance_probe = bool(relevance_probe)
+        self.relevance_step = relevance_step
+        self.relevance_decision = relevance_decision
+        self.relevance_ratio = float(relevance_ratio)
+        self.relevance_policies = relevance_policies
+        self._thresholds = relevance.Thresholds(2 * self.evidence_threshold, 2 * float(evidence_keep),
+                                                2 * float(evidence_readmit))
+        self._learnable = self.active.copy()
+        self.readmitted: list[int] = []  # evidence rule: the parameters the last tell() re-admitted
+        self._kept = np.zeros(self.x.size, bool)  # evidence rule: shown relevant, never frozen again
+        self._history: list[tuple[np.ndarray, np.ndarray]] = []  # evidence rule: (signs, fitness) per iteration
         self._num = np.zeros(self.x.size)  # Σ λ^(i−t) g_j^t  (or e_j^t for the evidence rule)
         self._den = np.zeros(self.x.size)  # Σ λ^(i−t)
 
+    def num_policies(self) -> int:
+        """p = max(2, round(Λ·|J|)); with ``relevance_policies="all"`` (evidence rule) |J| is the
+        session's learnable count: the policies freed by freezing are spent on repeats."""
+        if self.relevance_rule == "evidence" and self.relevance_policies == "all" and self.active.any():
+            return max(2, int(round(self.policies_factor * int(self._learnable.sum()))))
+        return super().num_policies()
+
+    def _step(self, A: np.ndarray) -> np.ndarray:
+        """PG's step; with ``relevance_step="parameter"`` (evidence rule) its length is scaled by
+        √(|J|/k), so each active parameter moves as far per step as when none was frozen."""
+        if self.relevance_rule != "evidence" or self.relevance_step != "parameter":
+            return super()._step(A)
+        eta = self.eta
+        self.eta = eta * np.sqrt(self.active.sum() / max(1, self._learnable.sum()))
+        try:
+            return super()._step(A)
+        finally:
+            self.eta = eta
+
+    def ask(self) -> list[np.ndarray]:
+        """PG's policies; with the evidence rule's probe, frozen parameters are perturbed too."""
+        points = super().ask()
+        shadow = self._learnable & ~self.active
+        if self.relevance_rule == "evidence" and self.relevance_probe and shadow.any() and points:
+            idx = np.flatnonzero(shadow)
+            self._pending[:, idx] = self.rng.integers(-1, 2, size=(self._pending.shape[0], idx.size))
+            points = [np.clip(self.x + s * self.eps, 0.0, 1.0) for s in self._pending]
+        return points
+
     def _update_relevance(self, g: np.ndarray, signs: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, list[int]]:
+        if self.relevance_rule == "evidence":
+            return self._update_evidence(signs, f)
         act = self.active
-        value = g if self.relevance_rule == "paper" else self._evidence(signs, f)
-        self._num[act] = self.forgetting * self._num[act] + value[act]
+        self._num[act] = self.forgetting * self._num[act] + g[act]
         self._den[act] = self.forgetting * self._den[act] + 1.0
         with np.errstate(invalid="ignore", divide="ignore"):
             R = np.where(self._den > 0, np.abs(self._num / self._den), np.nan)
-        threshold = self.relevance_threshold if self.relevance_rule == "paper" else self.evidence_threshold
         frozen: list[int] = []
         if self.iteration > self.relevance_warmup:
-            drop = act & (R <= threshold)
+            drop = act & (R <= self.relevance_threshold)
             frozen = [int(j) for j in np.flatnonzero(drop)]
             self.active = act & ~drop
         return R, frozen
 
-    def _evidence(self, signs: np.ndarray, f: np.ndarray) -> np.ndarray:
-        """e_j = (z_lin² + z_curv²)/df: about 1 when θ_j has no effect on the fitness."""
-        e = np.zeros(self.x.size)
-        s = float(np.std(f, ddof=1)) if f.size > 1 else 0.0
-        if s == 0.0:
-            return e  # every policy scored the same: no evidence of any effect
-        for j in np.flatnonzero(self.active):
-            col = signs[:, j]
-            plus, zero, minus = f[col == 1], f[col == 0], f[col == -1]
-            if plus.size == 0 or minus.size == 0:
-                e[j] = 1.0  # no information this iteration: count it as the no-effect level
-                continue
-            z2 = ((plus.mean() - minus.mean()) / (s * np.sqrt(1 / plus.size + 1 / minus.size))) ** 2
-            df = 1
-            if zero.size:
-                curv = zero.mean() - 0.5 * (plus.mean() + minus.mean())
-                z2 += (curv / (s * np.sqrt(1 / zero.size + 0.25 / plus.size + 0.25 / minus.size))) ** 2
-                df = 2
-            e[j] = z2 / df
-        return e
+    def _update_evidence(self, signs: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, list[int]]:
+        """pgrc's rule (``pgrc.relevance``): pooled evidence over a window, sequential decisions."""
+        self.readmitted = []
+        self._history.append((signs.copy(), f.copy()))
+        del self._history[:-self.MAX_WINDOW]
+        ev = None
+        for w in range(min(self.relevance_window, len(self._history)), len(self._history) + 1):
+            ev = relevance.pooled_evidence([s for s, _ in self._history[-w:]], [v for _, v in self._history[-w:]])
+            if ev is not None:
+                break
+        if ev is None:
+            return np.full(self.x.size, np.nan), []
+        frozen: list[int] = []
+        if self.iteration > self.relevance_warmup and self.relevance_decision == "relative":
+            self.active, frozen, self.readmitted = relevance.decide_relative(
+                ev, self.active, self._learnable, self.relevance_ratio)
+        elif self.iteration > self.relevance_warmup:
+            self.active, self._kept, frozen, self.readmitted = relevance.decide(
+                ev.E, self.active, self._learnable, self._kept, self._thresholds)
+        return ev.level, frozen
 
 
 OPTIMIZERS = {"pg": PG, "pgrc": PGRC}

@@ -1,0 +1,359 @@
+"""PG, PG-RC (the paper's rule and pgrc's), an oracle PG, CMA-ES and random search on the
+landscapes of ``experiments/landscapes.py``, at the paper's budget and protocol.
+
+    python experiments/bench_landscapes.py                      # 20 seeds, every landscape and row
+    python experiments/bench_landscapes.py --seeds 2 --landscapes sep50-far --rows pg pgrc   # smoke
+    python experiments/bench_landscapes.py --write docs         # also docs/learning.md's tables + figures
+
+Protocol (per landscape and seed): a budget of 10·k evaluations (k = 24: 240), each evaluation the
+mean of 2 experiments; the start is evaluated first (counted); PG-type rows use p = max(2,
+round(0.7·|J|)) policies, ε = 0.1, η = 3 and evaluate (and count) their center after every step,
+and start an iteration only if its p + 1 evaluations fit in what is left. CMA-ES (pycma, in the
+normalized box with bounds [0, 1], default popsize) evaluates and counts its mean after every
+generation, the same way. Random search samples the box uniformly and returns its best noisy
+point. The result of a row is its recommendation at the end — PG: its center; CMA-ES: its
+mean — scored noise-free, as a fraction of the optimum (1).
+
+Rows: ``pg``; ``pgrc-paper`` (T_r = 0.03 on the unit gradient, λ = 0.8); ``pgrc`` (pgrc's
+evidence rule, the default); ``oracle`` (PG on the effective parameters only, from the start:
+what relevance can buy at most); ``cma-0.05`` … ``cma-0.3`` (σ0 sweep); ``random``. Extra rows
+for ablations: ``pgrc-noprobe`` (frozen parameters not perturbed, hence never re-admitted).
+
+Columns: final fitness (median [IQR]); seeds reaching 90 % of the optimum and the median
+evaluations to get there (over all seeds, unreached = ∞); the median evaluations to reach PG's
+median final fitness (same convention); the shares of no-effect, weak and strong parameters
+frozen at the end; the paired Wilcoxon signed-rank test of the final fitness against PG
+(p-value, and the median paired difference).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from landscapes import Landscape, landscapes  # noqa: E402
+
+from pgrc.optimizers import PG, PGRC  # noqa: E402
+
+BUDGET_FACTOR = 10
+EXPERIMENTS = 2
+EPS, ETA, LAMBDA = 0.1, 3.0, 0.7
+SIGMAS = (0.05, 0.1, 0.2, 0.3)
+ROWS = ["pg", "pgrc-paper", "pgrc", "oracle"] + [f"cma-{s:g}" for s in SIGMAS] + ["random"]
+# pgrc's rule and its ablations: PGRC keyword arguments on top of the evidence rule's defaults
+PGRC_ROWS = {
+    "pgrc": {},
+    "pgrc-noprobe": {"relevance_probe": False},
+    "pgrc-paperstep": {"relevance_step": "paper"},
+    "pgrc-allp": {"relevance_policies": "all"},
+    "pgrc-chi2": {"relevance_decision": "chi2", "evidence_threshold": 0.5, "evidence_keep": 4.6},
+}
+EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["oracle-step"]
+GRID = np.arange(0, BUDGET_FACTOR * 24 + 1)
+
+
+def _pg_like(row: str, L: Landscape, rng: np.random.Generator):
+    eps = np.full(L.k, EPS)
+    learn = np.ones(L.k, bool)
+    if row == "pg":
+        return PG(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA)
+    if row == "oracle":
+        return PG(L.x0, eps, ~L.no_effect, rng, eta=ETA, policies_factor=LAMBDA)
+    if row == "pgrc-paper":
+        return PGRC(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, relevance_rule="paper",
+                    relevance_threshold=0.03, forgetting=0.8, relevance_warmup=0)
+    if row == "oracle-step":  # the oracle with pgrc's per-parameter step length
+        return PG(L.x0, eps, ~L.no_effect, rng, eta=ETA * math.sqrt((~L.no_effect).sum() / L.k),
+                  policies_factor=LAMBDA)
+    kw = PGRC_ROWS.get(row, VARIANTS.get(row))
+    if kw is None:
+        raise KeyError(row)
+    return PGRC(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, relevance_rule="evidence", **kw)
+
+
+VARIANTS: dict[str, dict] = {}  # ad-hoc rows (name → PGRC keywords), for design studies
+
+
+def run_one(row: str, L: Landscape, seed: int) -> dict:
+    """One session; returns the noise-free learning curve (evaluations used → recommendation's
+    fitness), the final fitness and the frozen mask."""
+    budget = BUDGET_FACTOR * L.k
+    rng = np.random.default_rng([seed, 1])  # the optimizer's draws
+    noise = np.random.default_rng([seed, 2])  # the experiments' noise
+    used = 1
+    L.evaluate(L.x0[None], noise, EXPERIMENTS)  # the start, counted
+    curve = [(used, float(L.true(L.x0)[0]))]
+    frozen = np.zeros(L.k, bool)
+    if row.startswith("cma-"):
+        import cma
+
+        es = cma.CMAEvolutionStrategy(list(L.x0), float(row[4:]), {
+            "bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9, "verb_log": 0, "verb_disp": 0,
+            "randn": lambda *shape: rng.standard_normal(shape)})
+        while used + es.popsize + 1 <= budget and not es.stop():
+            Z = np.asarray(es.ask())
+            f = L.evaluate(np.clip(Z, 0, 1), noise, EXPERIMENTS)
+            es.tell(list(Z), list(-f))
+            m = np.clip(es.mean, 0, 1)
+            L.evaluate(m[None], noise, EXPERIMENTS)  # the mean, counted
+            used += len(Z) + 1
+            curve.append((used, float(L.true(m)[0])))
+        final = curve[-1][1]
+    elif row == "random":
+        best_f, best_x = -math.inf, L.x0
+        while used < budget:
+            n = min(10, budget - used)
+            X = rng.uniform(0, 1, size=(n, L.k))
+            f = L.evaluate(X, noise, EXPERIMENTS)
+            i = int(np.argmax(f))
+            if f[i] > best_f:
+                best_f, best_x = float(f[i]), X[i]
+            used += n
+            curve.append((used, float(L.true(best_x)[0])))
+        final = curve[-1][1]
+    else:
+        opt = _pg_like(row, L, rng)
+        while not opt.converged and used + opt.num_policies() + 1 <= budget:
+            pts = np.asarray(opt.ask())
+            f = L.evaluate(pts, noise, EXPERIMENTS)
+            opt.tell(f)
+            L.evaluate(opt.x[None], noise, EXPERIMENTS)  # the center, counted
+            used += len(pts) + 1
+            curve.append((used, float(L.true(opt.x)[0])))
+        final = curve[-1][1]
+        if not row.startswith("oracle"):
+            frozen = ~opt.active
+    return {"curve": curve, "final": final, "frozen": frozen}
+
+
+def on_grid(curve: list[tuple[int, float]], grid: np.ndarray) -> np.ndarray:
+    """The recommendation's fitness after each number of evaluations (step function)."""
+    used = np.array([u for u, _ in curve])
+    f = np.array([v for _, v in curve])
+    return f[np.searchsorted(used, grid, side="right") - 1]
+
+
+def first_reach(curve, target: float) -> float:
+    for u, f in curve:
+        if f >= target:
+            return float(u)
+    return math.inf
+
+
+def wilcoxon(d: np.ndarray) -> float:
+    """Two-sided p-value of the Wilcoxon signed-rank test of paired differences d (zeros dropped)."""
+    d = np.asarray(d, float)
+    d = d[d != 0]
+    n = d.size
+    if n == 0:
+        return 1.0
+    try:
+        from scipy.stats import wilcoxon as sw
+
+        return float(sw(d).pvalue)
+    except ImportError:  # normal approximation with the tie correction
+        a = np.abs(d)
+        order = np.argsort(a)
+        ranks = np.empty(n)
+        ranks[order] = np.arange(1, n + 1)
+        _, inv, counts = np.unique(a, return_inverse=True, return_counts=True)
+        ranks = (np.bincount(inv, weights=ranks) / counts)[inv]
+        w = ranks[d > 0].sum()
+        mu = n * (n + 1) / 4
+        var = n * (n + 1) * (2 * n + 1) / 24 - np.sum(counts**3 - counts) / 48
+        z = (w - mu) / math.sqrt(var) if var > 0 else 0.0
+        return float(math.erfc(abs(z) / math.sqrt(2)))
+
+
+def median_inf(v: list[float]) -> float:
+    return float(np.median(np.asarray(v, float)))  # ∞ sorts last: the median is ∞ when half miss
+
+
+def study(L: Landscape, rows: list[str], seeds: list[int]) -> dict:
+    runs = {r: [run_one(r, L, s) for s in seeds] for r in rows}
+    out = {}
+    pg_final = np.array([x["final"] for x in runs["pg"]]) if "pg" in runs else None
+    pg_target = float(np.median(pg_final)) if pg_final is not None else math.nan
+    for r, rs in runs.items():
+        finals = np.array([x["final"] for x in rs])
+        frozen = np.array([x["frozen"] for x in rs])
+        reach90 = [first_reach(x["curve"], 0.9) for x in rs]
+        reach_pg = [first_reach(x["curve"], pg_target) for x in rs]
+        row = {
+            "final": finals,
+            "median": float(np.median(finals)),
+            "q1": float(np.percentile(finals, 25)),
+            "q3": float(np.percentile(finals, 75)),
+            "n90": int(np.isfinite(reach90).sum()),
+            "e90": median_inf(reach90),
+            "e_pg": median_inf(reach_pg),
+            "frozen_none": _share(frozen, L.no_effect),
+            "frozen_weak": _share(frozen, L.weak),
+            "frozen_strong": _share(frozen, L.strong),
+            "curve": np.median(np.array([on_grid(x["curve"], GRID) for x in rs]), axis=0),
+        }
+        if pg_final is not None and r != "pg":
+            d = finals - pg_final
+            row["p"] = wilcoxon(d)
+            row["dmed"] = float(np.median(d))
+        out[r] = row
+    return {"rows": out, "pg_target": pg_target}
+
+
+def _share(frozen: np.ndarray, mask: np.ndarray) -> float:
+    return float(frozen[:, mask].mean()) if mask.any() else math.nan
+
+
+def _e(v: float) -> str:
+    return "∞" if math.isinf(v) else f"{v:.0f}"
+
+
+def _pct(v: float) -> str:
+    return "–" if math.isnan(v) else f"{100 * v:.0f} %"
+
+
+def table(name: str, L: Landscape, res: dict, seeds: int) -> list[str]:
+    lines = [f"**{name}** ({L.shape}, {L.no_effect.sum()} no-effect / {L.weak.sum()} weak / "
+             f"{L.strong.sum()} strong, start {L.start}, noise {L.noise}; f(x0) = {L.true(L.x0)[0]:.3f}; "
+             f"PG's median final {res['pg_target']:.3f})", "",
+             "| row | final (median [IQR]) | 90 %: seeds, median evals | evals to PG's final | "
+             "frozen: no-effect / weak / strong | vs PG: Δ median, Wilcoxon p |",
+             "|---|---|---|---|---|---|"]
+    for r, x in res["rows"].items():
+        vs = "–" if "p" not in x else f"{x['dmed']:+.3f}, p = {x['p']:.3g}"
+        lines.append(f"| {r} | {x['median']:.3f} [{x['q1']:.3f}, {x['q3']:.3f}] | {x['n90']}/{seeds}, "
+                     f"{_e(x['e90'])} | {_e(x['e_pg'])} | {_pct(x['frozen_none'])} / {_pct(x['frozen_weak'])} / "
+                     f"{_pct(x['frozen_strong'])} | {vs} |")
+    return lines
+
+
+def targets(all_res: dict, Ls: dict, seeds: int) -> list[str]:
+    """The issue's targets, landscape by landscape."""
+    lines = ["| landscape | oracle − PG (p) | clear? | gain captured: final / evals | no-effect frozen | "
+             "strong frozen | pgrc vs PG (Δ, p) | best CMA σ0 (median) | pgrc vs best CMA (Δ, p) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, res in all_res.items():
+        R = res["rows"]
+        if not {"pg", "pgrc", "oracle"} <= set(R):
+            continue
+        pg, rc, orc = R["pg"], R["pgrc"], R["oracle"]
+        gain = orc["median"] - pg["median"]
+        clear = orc["p"] < 0.01 and gain >= 0.02
+        cap_f = (rc["median"] - pg["median"]) / gain if gain > 0 else math.nan
+        e_pg_pg, e_pg_or, e_pg_rc = pg["e_pg"], orc["e_pg"], rc["e_pg"]
+        cap_e = ((e_pg_pg - e_pg_rc) / (e_pg_pg - e_pg_or)
+                 if all(map(math.isfinite, (e_pg_pg, e_pg_or, e_pg_rc))) and e_pg_pg > e_pg_or else math.nan)
+        cmas = [r for r in R if r.startswith("cma-")]
+        best = max(cmas, key=lambda r: R[r]["median"]) if cmas else None
+        if best:
+            d = rc["final"] - R[best]["final"]
+            vs_cma = f"{np.median(d):+.3f}, p = {wilcoxon(d):.2g}"
+            best_s = f"{best[4:]} ({R[best]['median']:.3f})"
+        else:
+            vs_cma = best_s = "–"
+        lines.append(
+            f"| {name} | {gain:+.3f} (p = {orc['p']:.2g}) | {'yes' if clear else 'no'} | "
+            f"{_pct(cap_f) if clear else '–'} / {_pct(cap_e) if clear else '–'} | {_pct(rc['frozen_none'])} | "
+            f"{_pct(rc['frozen_strong'])} | {rc['dmed']:+.3f}, p = {rc['p']:.2g} | {best_s} | {vs_cma} |")
+    return lines
+
+
+def figures(all_res: dict, Ls: dict, out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(all_res)
+    cols = 4
+    rows = math.ceil(len(names) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False, sharex=True)
+    style = {"pg": ("k", "-"), "pgrc-paper": ("tab:red", ":"), "pgrc": ("tab:blue", "-"),
+             "oracle": ("tab:green", "--"), "random": ("0.6", "-"), "pgrc-noprobe": ("tab:purple", "-.")}
+    for ax, name in zip(axes.flat, names):
+        R = all_res[name]["rows"]
+        cmas = [r for r in R if r.startswith("cma-")]
+        best = max(cmas, key=lambda r: R[r]["median"]) if cmas else None
+        for r, x in R.items():
+            if r.startswith("cma-") and r != best:
+                continue
+            c, ls = style.get(r, ("tab:orange", "-"))
+            ax.plot(GRID, x["curve"], color=c, ls=ls, lw=1.5, label=r)
+        ax.set_title(name, fontsize=10)
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(names):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="lower right")
+    for ax in axes[-1]:
+        ax.set_xlabel("evaluations")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("median fitness / optimum")
+    fig.suptitle("Landscapes: median recommendation fitness over 20 seeds (best CMA-ES σ0 shown)")
+    fig.tight_layout()
+    p1 = out / "landscapes_curves.png"
+    fig.savefig(p1, dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    xs = np.arange(len(names))
+    for i, s in enumerate(SIGMAS):
+        r = f"cma-{s:g}"
+        ax.plot(xs, [all_res[n]["rows"][r]["median"] if r in all_res[n]["rows"] else np.nan for n in names],
+                "o-", label=f"CMA-ES σ0={s:g}", alpha=0.8)
+    for r, m in (("pg", "ks--"), ("pgrc", "b^-"), ("oracle", "gv:")):
+        ax.plot(xs, [all_res[n]["rows"][r]["median"] if r in all_res[n]["rows"] else np.nan for n in names], m,
+                label=r)
+    ax.set_xticks(xs, names, rotation=45, ha="right", fontsize=8)
+    ax.set_ylabel("median final fitness / optimum")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=3)
+    fig.tight_layout()
+    p2 = out / "landscapes_sigma0.png"
+    fig.savefig(p2, dpi=110)
+    plt.close(fig)
+    return [p1, p2]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--landscapes", nargs="*", default=None, help="names (default: all)")
+    ap.add_argument("--rows", nargs="*", default=ROWS, help=f"of {ROWS + EXTRA_ROWS}")
+    ap.add_argument("--write", type=Path, default=None, help="a docs folder: write learning_tables.md and the figures")
+    args = ap.parse_args(argv)
+    bad = [r for r in args.rows if r not in ROWS + EXTRA_ROWS + list(VARIANTS)]
+    if bad:
+        ap.error(f"unknown row(s) {bad}; valid: {', '.join(ROWS + EXTRA_ROWS)}")
+    rows = args.rows if "pg" in args.rows else ["pg"] + args.rows
+    Ls = landscapes(args.landscapes)
+    seeds = list(range(args.seeds))
+    all_res, out = {}, []
+    t0 = time.perf_counter()
+    for name, L in Ls.items():
+        t = time.perf_counter()
+        all_res[name] = study(L, rows, seeds)
+        out += table(name, L, all_res[name], args.seeds) + [f"", f"({time.perf_counter() - t:.1f} s)", ""]
+        print("\n".join(out[-(len(rows) + 7):]), flush=True)
+    tg = targets(all_res, Ls, args.seeds)
+    print("\n".join(["## Targets", ""] + tg))
+    wall = time.perf_counter() - t0
+    print(f"\nwall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds")
+    if args.write:
+        args.write.mkdir(parents=True, exist_ok=True)
+        figs = figures(all_res, Ls, args.write)
+        text = (["## Targets", ""] + tg + ["", "## Per landscape", ""] + out +
+                [f"wall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds"])
+        (args.write / "learning_tables.md").write_text("\n".join(text) + "\n")
+        print("wrote", args.write / "learning_tables.md", *figs)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
