@@ -17,7 +17,11 @@ mean — scored noise-free, as a fraction of the optimum (1).
 Rows: ``pg``; ``pgrc-paper`` (T_r = 0.03 on the unit gradient, λ = 0.8); ``pgrc`` (pgrc's
 evidence rule, the default); ``oracle`` (PG on the effective parameters only, from the start:
 what relevance can buy at most); ``cma-0.05`` … ``cma-0.3`` (σ0 sweep); ``random``. Extra rows
-for ablations: ``pgrc-noprobe`` (frozen parameters not perturbed, hence never re-admitted).
+for ablations of pgrc's rule: ``pgrc-noprobe`` (frozen parameters not perturbed, hence never
+re-admitted), ``pgrc-paperstep`` (the paper's step length, not kept per parameter),
+``pgrc-activep`` (p from the active parameters, the paper's, instead of from all),
+``pgrc-chi2`` (freeze on the absolute χ² level of the evidence instead of the relative rule), and
+``oracle-step`` (the oracle with pgrc's per-parameter step length).
 
 Columns: final fitness (median [IQR]); seeds reaching 90 % of the optimum and the median
 evaluations to get there (over all seeds, unreached = ∞); the median evaluations to reach PG's
@@ -51,11 +55,12 @@ PGRC_ROWS = {
     "pgrc": {},
     "pgrc-noprobe": {"relevance_probe": False},
     "pgrc-paperstep": {"relevance_step": "paper"},
-    "pgrc-allp": {"relevance_policies": "all"},
+    "pgrc-activep": {"relevance_policies": "active"},
     "pgrc-chi2": {"relevance_decision": "chi2", "evidence_threshold": 0.5, "evidence_keep": 4.6},
 }
 EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["oracle-step"]
 GRID = np.arange(0, BUDGET_FACTOR * 24 + 1)
+BEGIN, END = "<!-- bench_landscapes: begin -->", "<!-- bench_landscapes: end -->"
 
 
 def _pg_like(row: str, L: Landscape, rng: np.random.Generator):
@@ -326,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--landscapes", nargs="*", default=None, help="names (default: all)")
     ap.add_argument("--rows", nargs="*", default=ROWS, help=f"of {ROWS + EXTRA_ROWS}")
-    ap.add_argument("--write", type=Path, default=None, help="a docs folder: write learning_tables.md and the figures")
+    ap.add_argument("--write", type=Path, default=None, help="a docs folder: write the tables into its learning.md (between the bench's markers) and the figures")
     args = ap.parse_args(argv)
     bad = [r for r in args.rows if r not in ROWS + EXTRA_ROWS + list(VARIANTS)]
     if bad:
@@ -350,8 +355,15 @@ def main(argv: list[str] | None = None) -> int:
         figs = figures(all_res, Ls, args.write)
         text = (["## Targets", ""] + tg + ["", "## Per landscape", ""] + out +
                 [f"wall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds"])
-        (args.write / "learning_tables.md").write_text("\n".join(text) + "\n")
-        print("wrote", args.write / "learning_tables.md", *figs)
+        doc = args.write / "learning.md"
+        body = "\n".join(text)
+        if doc.exists() and BEGIN in doc.read_text():  # replace the measured part, keep the prose
+            head, rest = doc.read_text().split(BEGIN, 1)
+            tail = rest.split(END, 1)[1] if END in rest else ""
+            doc.write_text(f"{head}{BEGIN}\n{body}\n{END}{tail}")
+        else:
+            doc.write_text(f"# Learning on the landscapes\n\n{BEGIN}\n{body}\n{END}\n")
+        print("wrote", doc, *figs)
     return 0
 
 

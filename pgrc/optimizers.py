@@ -148,15 +148,25 @@ class PGRC(PG):
     a parameter with R_j ≤ T_r leaves the active set for good.
 
     ``relevance_rule="evidence"`` (pgrc's own, beyond the paper; ``pgrc.relevance`` has the math
-    and docs/algorithm.md, "Relevance: pgrc's rule", the reasons): the policies' fitness ranks of
-    the last ``relevance_window`` iterations (more when they are too few for the regression) are
-    regressed on the perturbation signs of all perturbed parameters at once; E_j = t_lin² + t_curv²
-    is about χ²₂ when θ_j has no effect. R_j = E_j/2 (about 1 with no effect), and with
-    P(R_j ≤ L | no effect) = 1 − e^(−L):
-    an active parameter is frozen when R_j ≤ ``evidence_threshold``, kept for good once
-    R_j ≥ ``evidence_keep``; a frozen parameter is still perturbed by the policies
-    (``relevance_probe``; it is not stepped and costs no evaluation) and is re-admitted once
-    R_j ≥ ``evidence_readmit``.
+    and docs/algorithm.md, "Relevance: pgrc's rule", the reasons and the measurements):
+
+    - the policies' fitnesses of the last ``relevance_window`` iterations (more when they are too
+      few) are regressed on the perturbation signs of every perturbed parameter at once, one
+      intercept per iteration: pooled slopes b_j ± se_j, with the other parameters' interference
+      removed, and a curvature t per parameter;
+    - ``relevance_decision="relative"`` (default): an active j is frozen when
+      |b_j| + se_j < κ·max_i(|b_i| − se_i) (κ = ``relevance_ratio``, 0.3) and its curvature shows no
+      optimum; a frozen j is re-admitted when |b_j| − se_j ≥ κ·max_i(|b_i| − se_i).
+      ``"chi2"``: freeze on the absolute level R_j = (t_lin² + t_curv²)/2 ≤ ``evidence_threshold``,
+      keep for good at ≥ ``evidence_keep``, re-admit at ≥ ``evidence_readmit``;
+    - ``relevance_probe``: frozen parameters are still perturbed by the policies (not stepped; no
+      extra evaluation), so their evidence keeps coming and re-admission is possible;
+    - ``relevance_policies="all"``: p stays max(2, round(Λ·k)) for the session's k, so the policies
+      freed by freezing are spent on repeats ("active": the paper's Λ·|J|);
+    - ``relevance_step="parameter"``: the step length is η·ε·√(|J|/k), so each active parameter
+      moves as far per step as before any freezing ("paper": η·ε whatever |J|).
+
+    R_j in the step records is (t_lin² + t_curv²)/2, about 1 for a parameter with no effect.
     Contiguity is the learner's business (it spans sessions).
     """
 
@@ -181,7 +191,7 @@ class PGRC(PG):
         relevance_window: int = 3,
         relevance_probe: bool = True,
         relevance_step: str = "parameter",
-        relevance_policies: str = "active",
+        relevance_policies: str = "all",
         relevance_decision: str = "relative",
         relevance_ratio: float = 0.3,
     ) -> None:

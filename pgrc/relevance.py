@@ -1,4 +1,4 @@
-"""pgrc's relevance rule: pooled evidence of an effect, decided sequentially, with re-admission.
+"""pgrc's relevance rule: pooled evidence of an effect, a relative decision, re-admission.
 
 The paper's relevance R_j = |λ-weighted mean of the unit gradient's j-th component| (Cherubini et
 al. 2010, §4) mixes two things: whether θ_j matters, and whether its finite difference happened
@@ -11,24 +11,32 @@ This module asks instead, per parameter, *is there any evidence that the fitness
 from all the policies of the last few iterations at once (docs/algorithm.md, "Relevance:
 pgrc's rule"):
 
-1. **Scores.** Within each iteration the policies' fitnesses are replaced by their centred ranks
-   (ties averaged). Ranks are indifferent to the fitness's units and to a far-off experiment (a
-   fall, a lost ball), and they remove the level of each iteration's center.
-2. **Pooled regression.** Over a window of iterations, the scores are regressed on the
-   perturbation signs s_mj ∈ {−1, 0, +1} of *every* perturbed parameter at once, with one intercept
-   per iteration. Fitting all slopes jointly removes the other parameters' perturbations from
-   each slope's error (the interference that dominates the paper's per-parameter differences).
-   The residuals are then regressed, per parameter, on s_mj² (the curvature: a parameter at its
-   optimum has no slope but its ±ε policies score lower than its 0 policies).
-3. **Evidence.** E_j = t_lin,j² + t_curv,j², the two t statistics. With no effect E_j is about
-   χ²₂ (mean 2) whatever the other parameters do; a parameter that matters drives it up with the
-   window's size. ``Evidence.level`` = E_j / 2 (mean 1 with no effect) is what is reported as R_j.
-4. **Sequential decisions** (``decide``), each a χ²₂ quantile q, c = −2·ln(1 − q):
-   - *freeze* an active parameter when E_j ≤ c(q_freeze): no sign of an effect;
-   - *keep* for good (never test again) an active parameter once E_j ≥ c(q_keep): a clear effect;
-   - *re-admit* a frozen parameter once E_j ≥ c(q_readmit): frozen parameters are still perturbed
-     by the policies (``probe``), for free, so their evidence keeps accruing and a parameter that
-     only starts to matter later (a weak one, once the others are near their optimum) returns.
+1. **Scores.** Within each iteration the policies' fitnesses are centred on their median and
+   clipped to ±4 robust standard deviations (``robust_centred``): a far-off experiment (a fall,
+   a lost ball) cannot swamp the regression, and the level of each iteration's center goes.
+2. **Pooled regression** (``pooled_evidence``). Over a window of iterations, the scores are
+   regressed on the perturbation signs s_mj ∈ {−1, 0, +1} of *every* perturbed parameter at
+   once, with one intercept per iteration: slopes b_j ± se_j. Fitting all slopes jointly removes
+   the other parameters' perturbations from each slope's error (the interference that dominates
+   the paper's per-parameter differences). The residuals are then regressed, per parameter, on
+   s_mj² (the curvature: a parameter at its optimum has no slope, but its ±ε policies score lower
+   than its 0 policies).
+3. **Evidence.** E_j = t_lin,j² + t_curv,j². With no effect E_j is about χ²₂ (mean 2) whatever the
+   other parameters do; ``Evidence.level`` = E_j / 2 (mean 1 with no effect) is what PG-RC
+   reports as R_j.
+4. **Decision, relative** (``decide_relative``, pgrc's default): with the reference
+   r = max_j (|b_j| − se_j), the largest effect the window vouches for, an active parameter is
+   frozen when |b_j| + se_j < κ·r (its effect is surely below κ of the largest) and its curvature
+   shows no optimum; a frozen one is re-admitted when |b_j| − se_j ≥ κ·r. PG steps along A/|A|, so
+   a parameter whose slope is below κ of the largest takes at most about a κ share of a step.
+   Nothing is decided before some effect is vouched for (r > 0).
+5. **Decision, absolute** (``decide``, an alternative measured in docs/learning.md): χ²₂ levels
+   c = −2·ln(1 − q) — freeze at E_j ≤ c(q_freeze), keep for good at E_j ≥ c(q_keep), re-admit at
+   E_j ≥ c(q_readmit). It freezes far more effective parameters: early in a session, or near the
+   optimum, a parameter that matters has little evidence either.
+
+Frozen parameters are still perturbed by the policies (PG-RC's ``relevance_probe``), for free, so
+their evidence keeps coming and a parameter that only starts to matter later returns.
 
 Everything here is a pure function of arrays; ``pgrc.optimizers.PGRC`` keeps the window and the
 masks.
@@ -57,23 +65,6 @@ def robust_centred(f: np.ndarray, clip: float = 4.0) -> np.ndarray:
     if mad > 0:
         d = np.clip(d, -clip * mad, clip * mad)
     return d - d.mean()
-
-
-def centred_ranks(f: np.ndarray) -> np.ndarray:
-    """Ranks of ``f`` scaled to [−½, ½] and centred (mean 0); ties share their mean rank."""
-    f = np.asarray(f, float)
-    n = f.size
-    if n < 2:
-        return np.zeros(n)
-    order = np.argsort(f, kind="stable")
-    ranks = np.empty(n)
-    ranks[order] = np.arange(n, dtype=float)
-    values, inverse = np.unique(f, return_inverse=True)
-    if values.size < n:  # average the ranks of tied values
-        sums = np.bincount(inverse, weights=ranks)
-        counts = np.bincount(inverse)
-        ranks = (sums / counts)[inverse]
-    return ranks / (n - 1) - 0.5
 
 
 @dataclass

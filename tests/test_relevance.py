@@ -29,12 +29,6 @@ def test_robust_centring_clips_a_wild_experiment_and_centres():
     assert np.array_equal(R.robust_centred(np.ones(4)), np.zeros(4))  # all equal: nothing to say
 
 
-def test_ranks_are_centred_and_share_ties():
-    r = R.centred_ranks(np.array([3.0, 1.0, 2.0, 2.0]))
-    assert r.mean() == pytest.approx(0.0)
-    assert r[2] == r[3] and r[0] == 0.5 and r[1] == -0.5
-
-
 def test_evidence_has_the_no_effect_level_when_nothing_matters():
     """With a fitness that ignores every parameter, E_j is about χ²₂: P(E/2 ≤ L) ≈ 1 − e^(−L)."""
     rng = np.random.default_rng(0)
@@ -201,3 +195,20 @@ def test_bad_relevance_options_fail_naming_the_key(kwargs, key):
     with pytest.raises(ConfigError, match=key):
         PGRC(np.full(2, 0.5), np.full(2, 0.1), np.ones(2, bool), np.random.default_rng(0),
              relevance_rule="evidence", **kwargs)
+
+
+def test_landscape_bench_runs_in_smoke_mode(capsys, tmp_path):
+    """experiments/bench_landscapes.py end to end on one landscape and two seeds (real optimizers)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "experiments" / "bench_landscapes.py"
+    spec = importlib.util.spec_from_file_location("bench_landscapes", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.main(["--seeds", "2", "--landscapes", "sep50-far", "--rows", "pg", "pgrc", "oracle",
+                       "cma-0.1", "random", "--write", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "| pgrc |" in out and "| cma-0.1 |" in out and "## Targets" in out
+    assert (tmp_path / "learning.md").read_text().count("| oracle |") == 1
+    assert (tmp_path / "landscapes_curves.png").stat().st_size > 10_000

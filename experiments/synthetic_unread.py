@@ -1,0 +1,73 @@
+"""Relevance on the synthetic world: the paper's experiment with 12 more kick parameters nothing reads.
+
+    python experiments/synthetic_unread.py --seeds 10            # the issue's check (seeds 0–9)
+    python experiments/synthetic_unread.py --seeds 1 --factor 2  # smoke
+
+Rows, each the paper's protocol (``experiment=paper``: 2 experiments per evaluation, 10·k
+evaluations per layer, final re-evaluation on 10 fresh seeds) on ``scenario=synthetic``:
+  pg          PG with the 12 unread kick parameters (k = 36 at layer 3)
+  pgrc        pgrc's PG-RC (relevance_rule=evidence) with them
+  pgrc-paper  the paper's PG-RC (T_r = 0.03, λ = 0.8) with them
+  oracle      PG without them, at the budget factor that gives layer 3 the same evaluations
+              (10·36/24 = 15; layers 1–2 get 1.5× too)
+  oracle-10   PG without them at factor 10 (the same evaluations per parameter)
+It prints the median final fitness (the best strategy re-evaluated, summed terms; optimum 3), its
+IQR, and the share of the unread parameters frozen in the layer-3 sessions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from pgrc.api import run
+from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig
+from pgrc.plugins import load_registry
+from pgrc.presets import strategies
+
+PAPER = strategies("paper")
+UNREAD = [{"name": f"unread_{i}", "low": 0.0, "high": 1.0, "init": 0.5} for i in range(12)]
+BASE = [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]  # experiment=paper's 24th kick parameter
+PAPER_RC = dict(relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75)
+ROWS = {
+    "pg": (AlgorithmConfig(name="pg"), True, 1.0),
+    "pgrc": (AlgorithmConfig(name="pgrc", relevance_rule="evidence", **PAPER_RC), True, 1.0),
+    "pgrc-paper": (AlgorithmConfig(name="pgrc", relevance_rule="paper", **PAPER_RC), True, 1.0),
+    "oracle": (AlgorithmConfig(name="pg"), False, 36 / 24),
+    "oracle-10": (AlgorithmConfig(name="pg"), False, 1.0),
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--factor", type=float, default=10.0, help="budget factor (paper 10)")
+    ap.add_argument("--rows", nargs="*", default=list(ROWS))
+    args = ap.parse_args()
+    registry = load_registry()
+    with tempfile.TemporaryDirectory() as root:
+        for name in args.rows:
+            alg, unread, scale = ROWS[name]
+            finals, frozen, total, t = [], 0, 0, time.perf_counter()
+            for seed in range(args.seeds):
+                extra = {"kick": BASE + (UNREAD if unread else [])}
+                cfg = RunConfig(algorithm=alg, strategies=PAPER, extra_parameters=extra, seed=seed, progress=False,
+                                repeats=2, budget=BudgetConfig(factor=args.factor * scale),
+                                final=FinalConfig(repeats=10))
+                res = run(cfg, Path(root) / f"{name}_{seed}", registry=registry)
+                finals.append(res["best"]["fitness"])
+                for s in res["strategies"].values():
+                    fr = set(s["layers"]["3"]["frozen"])
+                    frozen += sum(f"kick.{p['name']}" in fr for p in UNREAD) if unread else 0
+                    total += len(UNREAD) if unread else 0
+            q = statistics.quantiles(finals, n=4) if len(finals) > 1 else [finals[0]] * 3
+            share = f"{100 * frozen / total:.0f} %" if total else "–"
+            print(f"{name:11s} final median {statistics.median(finals):.3f} [{q[0]:.3f}, {q[2]:.3f}]  "
+                  f"unread frozen {share}  ({time.perf_counter() - t:.0f} s)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
