@@ -10,8 +10,8 @@ mean of 2 experiments; the start is evaluated first (counted); PG-type rows use 
 round(0.7·|J|)) policies, ε = 0.1, η = 3 and evaluate (and count) their center after every step,
 and start an iteration only if its p + 1 evaluations fit in what is left. CMA-ES (pycma, in the
 normalized box with bounds [0, 1], default popsize) evaluates and counts its mean after every
-generation, the same way. Random search samples the box uniformly and returns its best noisy
-point. The result of a row is its recommendation at the end — PG: its center; CMA-ES: its
+generation, the same way (``pgrc.cmaes.CMAES``). Random search (``pgrc.cmaes.RandomSearch``)
+samples the box uniformly, 10 points a batch, and returns its best noisy point. The result of a row is its recommendation at the end — PG: its center; CMA-ES: its
 mean — scored noise-free, as a fraction of the optimum (1).
 
 Rows: ``pg``; ``pgrc-paper`` (T_r = 0.03 on the unit gradient, λ = 0.8); ``pgrc`` (pgrc's
@@ -43,6 +43,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from landscapes import Landscape, landscapes  # noqa: E402
 
+from pgrc.cmaes import CMAES, RandomSearch  # noqa: E402
 from pgrc.optimizers import PG, PGRC  # noqa: E402
 
 BUDGET_FACTOR = 10
@@ -59,7 +60,7 @@ PGRC_ROWS = {
     "pgrc-chi2": {"relevance_decision": "chi2", "evidence_threshold": 0.5, "evidence_keep": 4.6},
 }
 EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["oracle-step"]
-GRID = np.arange(0, BUDGET_FACTOR * 24 + 1)
+GRID = np.arange(1, BUDGET_FACTOR * 24 + 1)  # evaluations used (the start is the first)
 BEGIN, END = "<!-- bench_landscapes: begin -->", "<!-- bench_landscapes: end -->"
 
 
@@ -95,45 +96,26 @@ def run_one(row: str, L: Landscape, seed: int) -> dict:
     L.evaluate(L.x0[None], noise, EXPERIMENTS)  # the start, counted
     curve = [(used, float(L.true(L.x0)[0]))]
     frozen = np.zeros(L.k, bool)
-    if row.startswith("cma-"):
-        import cma
-
-        es = cma.CMAEvolutionStrategy(list(L.x0), float(row[4:]), {
-            "bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9, "verb_log": 0, "verb_disp": 0,
-            "randn": lambda *shape: rng.standard_normal(shape)})
-        while used + es.popsize + 1 <= budget and not es.stop():
-            Z = np.asarray(es.ask())
-            f = L.evaluate(np.clip(Z, 0, 1), noise, EXPERIMENTS)
-            es.tell(list(Z), list(-f))
-            m = np.clip(es.mean, 0, 1)
-            L.evaluate(m[None], noise, EXPERIMENTS)  # the mean, counted
-            used += len(Z) + 1
-            curve.append((used, float(L.true(m)[0])))
-        final = curve[-1][1]
-    elif row == "random":
-        best_f, best_x = -math.inf, L.x0
-        while used < budget:
-            n = min(10, budget - used)
-            X = rng.uniform(0, 1, size=(n, L.k))
-            f = L.evaluate(X, noise, EXPERIMENTS)
-            i = int(np.argmax(f))
-            if f[i] > best_f:
-                best_f, best_x = float(f[i]), X[i]
-            used += n
-            curve.append((used, float(L.true(best_x)[0])))
-        final = curve[-1][1]
+    eps, learn = np.full(L.k, EPS), np.ones(L.k, bool)
+    if row.startswith("cma-"):  # pgrc's CMA-ES (pycma): normalized box, bounds [0, 1], default popsize
+        opt = CMAES(L.x0, eps, learn, rng, sigma0=float(row[4:]))  # evaluates (and counts) its mean
+    elif row == "random":  # uniform in the box; its center is its best noisy point
+        opt = RandomSearch(L.x0, eps, learn, rng, batch=10, radius=1.0)
     else:
         opt = _pg_like(row, L, rng)
-        while not opt.converged and used + opt.num_policies() + 1 <= budget:
-            pts = np.asarray(opt.ask())
-            f = L.evaluate(pts, noise, EXPERIMENTS)
-            opt.tell(f)
-            L.evaluate(opt.x[None], noise, EXPERIMENTS)  # the center, counted
-            used += len(pts) + 1
-            curve.append((used, float(L.true(opt.x)[0])))
-        final = curve[-1][1]
-        if not row.startswith("oracle"):
-            frozen = ~opt.active
+    # the learner's loop: ask, evaluate, tell, evaluate the center if the optimizer wants it, while it fits
+    while not opt.stop_reason and opt.batch_size() > 0 and \
+            used + opt.batch_size() + int(opt.evaluates_center) <= budget:
+        pts = np.asarray(opt.ask())
+        opt.tell(L.evaluate(pts, noise, EXPERIMENTS))
+        used += len(pts)
+        if opt.evaluates_center:
+            L.evaluate(np.asarray(opt.center)[None], noise, EXPERIMENTS)  # counted
+            used += 1
+        curve.append((used, float(L.true(opt.recommendation())[0])))
+    final = curve[-1][1]
+    if isinstance(opt, PGRC):
+        frozen = ~opt.active
     return {"curve": curve, "final": final, "frozen": frozen}
 
 
@@ -280,14 +262,14 @@ def figures(all_res: dict, Ls: dict, out: Path) -> list[Path]:
     rows = math.ceil(len(names) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False, sharex=True)
     style = {"pg": ("k", "-"), "pgrc-paper": ("tab:red", ":"), "pgrc": ("tab:blue", "-"),
-             "oracle": ("tab:green", "--"), "random": ("0.6", "-"), "pgrc-noprobe": ("tab:purple", "-.")}
+             "oracle": ("tab:green", "--"), "random": ("0.6", "-"), "oracle-step": ("tab:olive", "-.")}
     for ax, name in zip(axes.flat, names):
         R = all_res[name]["rows"]
         cmas = [r for r in R if r.startswith("cma-")]
         best = max(cmas, key=lambda r: R[r]["median"]) if cmas else None
         for r, x in R.items():
-            if r.startswith("cma-") and r != best:
-                continue
+            if (r.startswith("cma-") and r != best) or (r not in style and not r.startswith("cma-")):
+                continue  # the best σ0 only; ablations are in the tables
             c, ls = style.get(r, ("tab:orange", "-"))
             ax.plot(GRID, x["curve"], color=c, ls=ls, lw=1.5, label=r)
         ax.set_title(name, fontsize=10)

@@ -119,7 +119,9 @@ def pooled_evidence(signs: list[np.ndarray], fitness: list[np.ndarray], min_dof:
     if s2 <= 0.0:  # a perfect fit: every perturbed parameter with a slope is relevant
         t_lin[cols] = np.where(np.abs(b) > 0, np.inf, 0.0)
         t_curv[cols] = 0.0
-        return Evidence(t_lin, t_curv, dof)
+        slope, zero = np.full(n, np.nan), np.full(n, np.nan)
+        slope[cols], zero[cols] = b, 0.0
+        return Evidence(t_lin, t_curv, dof, slope, zero)
     se = np.sqrt(np.maximum(np.diag(inv), 0.0) * s2)
     slope = np.full(n, np.nan)
     slope_se = np.full(n, np.nan)
