@@ -251,6 +251,21 @@ def targets(all_res: dict, Ls: dict, seeds: int) -> list[str]:
     return lines
 
 
+def sweep(all_res: dict) -> list[str]:
+    """Median final fitness per landscape of PG, pgrc's PG-RC, the oracle and every CMA-ES σ0."""
+    rows = [r for r in ["pg", "pgrc", "oracle", "oracle-step"] + [f"cma-{s:g}" for s in SIGMAS] + ["random"]
+            if any(r in res["rows"] for res in all_res.values())]
+    lines = ["| landscape | " + " | ".join(rows) + " |", "|---|" + "---|" * len(rows)]
+    for name, res in all_res.items():
+        R = res["rows"]
+        cmas = [r for r in R if r.startswith("cma-")]
+        best = max(cmas, key=lambda r: R[r]["median"]) if cmas else None
+        cells = [("–" if r not in R else (f"**{R[r]['median']:.3f}**" if r == best else f"{R[r]['median']:.3f}"))
+                 for r in rows]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def figures(all_res: dict, Ls: dict, out: Path) -> list[Path]:
     import matplotlib
 
@@ -329,13 +344,15 @@ def main(argv: list[str] | None = None) -> int:
         out += table(name, L, all_res[name], args.seeds) + [f"", f"({time.perf_counter() - t:.1f} s)", ""]
         print("\n".join(out[-(len(rows) + 7):]), flush=True)
     tg = targets(all_res, Ls, args.seeds)
-    print("\n".join(["## Targets", ""] + tg))
+    sw = sweep(all_res)
+    print("\n".join(["## Targets", ""] + tg + ["", "## Median final fitness, CMA-ES σ0 sweep (best σ0 in bold)", ""] + sw))
     wall = time.perf_counter() - t0
     print(f"\nwall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds")
     if args.write:
         args.write.mkdir(parents=True, exist_ok=True)
         figs = figures(all_res, Ls, args.write)
-        text = (["## Targets", ""] + tg + ["", "## Per landscape", ""] + out +
+        text = (["### Targets", ""] + tg + ["", "### Median final fitness and the CMA-ES σ0 sweep (best σ0 in bold)", ""]
+                + sw + ["", "### Per landscape", ""] + out +
                 [f"wall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds"])
         doc = args.write / "learning.md"
         body = "\n".join(text)
