@@ -210,5 +210,7 @@ def test_landscape_bench_runs_in_smoke_mode(capsys, tmp_path):
                        "cma-0.1", "random", "--write", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "| pgrc |" in out and "| cma-0.1 |" in out and "## Targets" in out
-    assert (tmp_path / "learning.md").read_text().count("| oracle |") == 1
+    doc = (tmp_path / "learning.md").read_text()
+    assert sum(line.startswith("| oracle | 0.") for line in doc.splitlines()) == 1  # its row, once
+    assert "σ0 sweep" in doc
     assert (tmp_path / "landscapes_curves.png").stat().st_size > 10_000
