@@ -12,7 +12,8 @@ evaluations per layer, final re-evaluation on 10 fresh seeds) on ``scenario=synt
               (10·36/24 = 15; layers 1–2 get 1.5× too)
   oracle-10   PG without them at factor 10 (the same evaluations per parameter)
 It prints the median final fitness (the best strategy re-evaluated, summed terms; optimum 3), its
-IQR, and the share of the unread parameters frozen in the layer-3 sessions.
+IQR, the share of the unread parameters frozen in the layer-3 sessions, and each row's paired
+Wilcoxon test against PG over the seeds.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import tempfile
+import sys
 import time
 from pathlib import Path
 
@@ -27,6 +29,8 @@ from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 PAPER = strategies("paper")
 UNREAD = [{"name": f"unread_{i}", "low": 0.0, "high": 1.0, "init": 0.5} for i in range(12)]
@@ -48,6 +52,7 @@ def main() -> None:
     ap.add_argument("--rows", nargs="*", default=list(ROWS))
     args = ap.parse_args()
     registry = load_registry()
+    by_row: dict[str, list[float]] = {}
     with tempfile.TemporaryDirectory() as root:
         for name in args.rows:
             alg, unread, scale = ROWS[name]
@@ -63,10 +68,18 @@ def main() -> None:
                     fr = set(s["layers"]["3"]["frozen"])
                     frozen += sum(f"kick.{p['name']}" in fr for p in UNREAD) if unread else 0
                     total += len(UNREAD) if unread else 0
+            by_row[name] = finals
             q = statistics.quantiles(finals, n=4) if len(finals) > 1 else [finals[0]] * 3
             share = f"{100 * frozen / total:.0f} %" if total else "–"
             print(f"{name:11s} final median {statistics.median(finals):.3f} [{q[0]:.3f}, {q[2]:.3f}]  "
                   f"unread frozen {share}  ({time.perf_counter() - t:.0f} s)", flush=True)
+    if "pg" in by_row:  # paired over the seeds, as the landscape bench
+        from bench_landscapes import wilcoxon  # experiments/, on the path above
+
+        for name, finals in by_row.items():
+            if name != "pg":
+                d = [a - b for a, b in zip(finals, by_row["pg"])]
+                print(f"{name:11s} vs pg: median paired Δ {statistics.median(d):+.3f}, Wilcoxon p = {wilcoxon(d):.2g}")
 
 
 if __name__ == "__main__":

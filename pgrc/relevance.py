@@ -166,8 +166,7 @@ def decide(E: np.ndarray, active: np.ndarray, learnable: np.ndarray, kept: np.nd
     nan evidence (a parameter the window did not perturb) decides nothing.
     """
     E = np.asarray(E, float)
-    known = np.isfinite(E) | np.isinf(E)
-    known &= ~np.isnan(E)
+    known = ~np.isnan(E)  # +inf (a perfect fit) is evidence
     open_ = active & ~kept & known
     keep_now = open_ & (E >= th.keep)
     freeze = open_ & ~keep_now & (E <= th.freeze)
