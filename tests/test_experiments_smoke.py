@@ -22,13 +22,16 @@ EXPERIMENTS = ROOT / "experiments"
 
 #: script -> (tiny arguments, text its stdout must contain). Seconds each on 2 idle cores.
 SMOKE: dict[str, tuple[list[str], str]] = {
+    "bench_landscapes.py": (["--seeds", "1", "--landscapes", "sep50-far", "--rows", "pg", "pgrc"], "sep50-far"),
     "bench_optimizers.py": (["--seeds", "1", "--variants", "pg"], "final/opt"),
     "bench_selection.py": (["--seeds", "1", "--budget-factor", "2", "--estimates", "2"], "optimism"),
     "bench_rerun.py": (["--repeats", "1", "scenario=synthetic", "budget.factor=2", "final.repeats=1"], "overhead"),
     "bench_world.py": (["--experiments", "1"], "real-time factor"),
+    "landscapes.py": ([], "heavy50-far"),  # the family's ground truth
     "layer1_learning.py": (["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], "f_WG default"),
     "measure_gait.py": (["--seeds", "1", "--seconds", "1"], "fast_approach"),
     "measure_strategies.py": (["--seeds", "1"], "S5"),
+    "synthetic_unread.py": (["--seeds", "1", "--factor", "2", "--rows", "pg", "pgrc"], "unread frozen"),
     "render_scene.py": ([], "wrote outputs/scene.png"),  # the default path: never a tracked file
 }
 TIMEOUT_S = 900  # a loaded 2-core machine runs these many times slower than an idle one
