@@ -1,47 +1,253 @@
-"""Evaluators run batches of experiments: in this process, or in a pool of worker processes.
+"""Evaluators run batches of experiments: in this process, in a pool of worker processes, or on Ray.
 
-Both return outcomes in the order of the jobs, and every job carries its own seed, so results do
-not depend on the evaluator, the number of workers or the order in which experiments finish.
-A worker that dies marks its experiments failed ("worker died") and the pool is rebuilt.
+Every evaluator returns outcomes in the order of the jobs, and every job carries its own seed, so
+results do not depend on the evaluator, the number of workers, the order in which experiments
+finish or how often one was retried.
+
+Faults of the machinery, not of the experiment, are retried:
+
+- a worker that dies (a segfault, an OOM kill, ``kill -9``) loses only the experiment it was
+  running; that experiment runs again on a fresh worker, up to ``retries`` times, and is recorded
+  failed ("worker died ...") only when the retries are spent;
+- an experiment that runs past its wall-time limit (``timeout_s``) is killed with its worker,
+  retried once, then recorded failed ("timed out ...").
+
+Every outcome carries its retry count (``retries`` in ``evaluations.jsonl``). The default limit is
+derived from the scenario's bound on simulated time (``Scenario.sim_time_bound``):
+``LIMIT_FLOOR_S + WALL_PER_SIM_S`` × that bound.
+
+The process pool starts its workers as plain ``python`` subprocesses talking over pipes, not
+through ``multiprocessing``: it works the same inside any parent (a Hydra joblib/loky worker, a
+submitit job, a Ray task, a daemon process) and needs no ``if __name__ == "__main__"`` guard.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
-import multiprocessing as mp
+import collections
+import dataclasses
+import math
 import os
+import signal
+import subprocess
+import sys
 import threading
 import time
-from typing import Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from typing import Any, Callable, Optional, Sequence
 
-from .errors import ConfigError
+from .errors import ConfigError, PgrcError
 from .experiment import ExperimentRunner, Job, Outcome, RunnerSpec
+
+#: Default wall-time limit of one experiment: this floor (the first experiment of a worker also
+#: builds its world) plus this many wall seconds per simulated second of the scenario's bound.
+LIMIT_FLOOR_S = 60.0
+WALL_PER_SIM_S = 10.0
+
+
+#: Set in every worker process (to "process" or "ray"): plugins and tests can tell where they run.
+WORKER_ENV = "PGRC_WORKER"
+
+
+class EvaluatorError(PgrcError):
+    """The evaluator itself cannot go on (a worker cannot build the world, no Ray worker starts)."""
+
+
+# -- options ---------------------------------------------------------------------------------
+
+
+def _check_timeout(group: str, value: Any) -> None:
+    if value is not None and not (isinstance(value, (int, float)) and value > 0):
+        raise ConfigError(f"evaluator.timeout_s={value!r} is invalid; give seconds > 0 of wall time per experiment, "
+                          f"inf for no limit, or null for the default derived from the scenario ({group})")
+
+
+def _check_retries(value: Any) -> None:
+    if not (isinstance(value, int) and value >= 0):
+        raise ConfigError(f"evaluator.retries={value!r} is invalid; give an integer ≥ 0 (re-runs of an experiment "
+                          "whose worker died)")
+
+
+def build_options(cls: type, options: dict[str, Any]) -> Any:
+    """``cls.Options(**options)``, an unknown key failing in one line that lists the valid ones."""
+    fields = [f.name for f in dataclasses.fields(cls.Options)]
+    unknown = sorted(set(options) - set(fields))
+    if unknown:
+        name = getattr(cls, "name", cls.__name__)
+        raise ConfigError(f"evaluator.{unknown[0]} is not an option of evaluator={name}; valid: {', '.join(fields)}")
+    return cls.Options(**options)
+
+
+# -- time limits -------------------------------------------------------------------------------
+
+
+class TimeLimits:
+    """The wall-time limit of an experiment of a chain: ``timeout_s``, or derived from the scenario.
+
+    ``bound`` computes the scenario's simulated-time bound of a chain (``ExperimentRunner.time_bound``);
+    it is only called, once per chain, when ``timeout_s`` is None.
+    """
+
+    def __init__(self, timeout_s: float | None, bound: Callable[[tuple[str, ...]], float | None]) -> None:
+        self.timeout_s = timeout_s
+        self._bound = bound
+        self._cache: dict[tuple[str, ...], tuple[float | None, str]] = {}
+
+    def __call__(self, chain: tuple[str, ...]) -> float | None:
+        return self._get(tuple(chain))[0]
+
+    def describe(self, chain: tuple[str, ...]) -> str:
+        return self._get(tuple(chain))[1]
+
+    def _get(self, chain: tuple[str, ...]) -> tuple[float | None, str]:
+        if chain not in self._cache:
+            if self.timeout_s is not None:
+                limit = None if math.isinf(self.timeout_s) else float(self.timeout_s)
+                self._cache[chain] = (limit, f"evaluator.timeout_s={self.timeout_s:g}")
+            else:
+                try:
+                    b = self._bound(chain)
+                except Exception:  # an unknown behavior: the experiment itself reports it
+                    b = None
+                if b is None or not math.isfinite(b):
+                    self._cache[chain] = (None, "no limit: the scenario declares no simulated-time bound")
+                else:
+                    limit = LIMIT_FLOOR_S + WALL_PER_SIM_S * b
+                    self._cache[chain] = (limit, f"the default evaluator.timeout_s, {LIMIT_FLOOR_S:g} s + "
+                                                 f"{WALL_PER_SIM_S:g} × the scenario's {b:g} s simulated-time bound")
+        return self._cache[chain]
+
+
+def _failed(job: Job, spec: RunnerSpec, error: str, retries: int, wall: float = 0.0) -> Outcome:
+    return Outcome(job.seed, spec.failure_penalty, {}, 0.0, wall, "failed", error, None, retries)
+
+
+def _timed_out_error(limit: float, why: str, attempts: int) -> str:
+    return (f"timed out: ran past its {limit:g} s wall-time limit ({why}) on {attempts} attempt(s) and was "
+            "killed; raise evaluator.timeout_s if it is legitimately slow")
+
+
+class _Tracker:
+    """Per-job attempts of a batch: which job runs next, what happened to it, its final outcome."""
+
+    def __init__(self, jobs: Sequence[Job], spec: RunnerSpec, retries: int) -> None:
+        self.jobs, self.spec, self.retries = list(jobs), spec, retries
+        self.queue = collections.deque(range(len(jobs)))
+        self.results: list[Outcome | None] = [None] * len(jobs)
+        self.deaths = [0] * len(jobs)
+        self.timeouts = [0] * len(jobs)
+        self.left = len(jobs)
+
+    def reruns(self, i: int) -> int:
+        return self.deaths[i] + self.timeouts[i]
+
+    def done(self, i: int, outcome: Outcome) -> None:
+        outcome.retries = self.reruns(i)
+        if self.results[i] is None:
+            self.left -= 1
+        self.results[i] = outcome
+
+    def lost(self, i: int, how: str) -> None:
+        """Job ``i``'s worker died under it: run it again, or record it failed once retries are spent."""
+        self.deaths[i] += 1
+        if self.reruns(i) <= self.retries:
+            self.queue.appendleft(i)
+        else:
+            self.done(i, _failed(self.jobs[i], self.spec,
+                                 f"worker died ({how}) on each of {self.reruns(i)} attempt(s) of this experiment; "
+                                 f"retries spent (evaluator.retries={self.retries})", 0))
+            self.results[i].retries = self.reruns(i) - 1
+
+    def timed_out(self, i: int, limit: float, why: str) -> None:
+        """Job ``i`` ran past its limit and was killed: retried once, then recorded failed."""
+        self.timeouts[i] += 1
+        if self.timeouts[i] <= 1 and self.reruns(i) <= max(self.retries, 1):
+            self.queue.appendleft(i)
+        else:
+            self.done(i, _failed(self.jobs[i], self.spec, _timed_out_error(limit, why, self.reruns(i)), 0, limit))
+            self.results[i].retries = self.reruns(i) - 1
+
+    def outcomes(self) -> list[Outcome]:
+        assert self.left == 0
+        return list(self.results)  # type: ignore[arg-type]
+
+
+# -- serial ------------------------------------------------------------------------------------
+
+
+class _TimedOut(BaseException):
+    """Raised by SIGALRM inside an experiment: a BaseException, so the runner does not record it."""
 
 
 class SerialEvaluator:
-    """Runs every experiment in this process."""
+    """Runs every experiment in this process, one at a time; the wall-time limit by SIGALRM."""
 
-    def __init__(self, spec: RunnerSpec, registry=None, workers: int = 1) -> None:
+    name = "serial"
+
+    @dataclass
+    class Options:
+        timeout_s: Optional[float] = None  # wall s per experiment; None: derived from the scenario; inf: none
+        workers: int = 1  # always 1: evaluator=process evaluator.workers=N runs N at once
+
+        def __post_init__(self) -> None:
+            _check_timeout("serial", self.timeout_s)
+            if self.workers != 1:
+                raise ConfigError(f"evaluator.workers={self.workers!r} is invalid for evaluator=serial (one "
+                                  f"experiment at a time); use evaluator=process evaluator.workers={self.workers}")
+
+    def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
+        self.options = build_options(type(self), options)
+        self.spec = spec
         self.runner = ExperimentRunner(spec, registry)
+        self.limits = TimeLimits(self.options.timeout_s, self.runner.time_bound)
+        self._alarm = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+        if not self._alarm and self.options.timeout_s is not None and not math.isinf(self.options.timeout_s):
+            raise ConfigError("evaluator.timeout_s: evaluator=serial enforces it with SIGALRM, which works only in "
+                              "the main thread; use evaluator=process, or evaluator.timeout_s=inf")
 
     def run(self, jobs: Sequence[Job]) -> list[Outcome]:
-        return [self.runner.run(j) for j in jobs]
+        return [self._run(job) for job in jobs]
+
+    def _run(self, job: Job) -> Outcome:
+        limit = self.limits(job.chain) if self._alarm else None
+        if limit is None:
+            return self.runner.run(job)
+        for attempt in range(2):  # a time-out is retried once
+            out = self._run_limited(job, limit)
+            if out is not None:
+                out.retries = attempt
+                return out
+        return _failed(job, self.spec, _timed_out_error(limit, self.limits.describe(job.chain), 2), 1, limit)
+
+    def _run_limited(self, job: Job, limit: float) -> Outcome | None:
+        armed = [True]
+
+        def on_alarm(signum, frame):
+            if armed[0]:
+                raise _TimedOut()
+
+        previous = signal.signal(signal.SIGALRM, on_alarm)
+        signal.setitimer(signal.ITIMER_REAL, limit)
+        try:
+            out = self.runner.run(job)
+            armed[0] = False
+            return out
+        except _TimedOut:
+            return None
+        finally:
+            armed[0] = False
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
 
     def close(self) -> None:
         pass
 
 
-_WORKER: ExperimentRunner | None = None
-
-
-def _init_worker(spec: RunnerSpec) -> None:
-    global _WORKER
-    _exit_with_parent(os.getppid())
-    _WORKER = ExperimentRunner(spec)
+# -- process pool ------------------------------------------------------------------------------
 
 
 def _exit_with_parent(parent: int) -> None:
-    """A worker whose parent was killed (a timeout, Ctrl-C) must not linger: watch and exit."""
+    """A worker whose parent was killed (a timeout, kill -9) must not linger: watch and exit."""
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -51,51 +257,239 @@ def _exit_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="pgrc-parent-watch", daemon=True).start()
 
 
-def _run_in_worker(job: Job) -> Outcome:
-    assert _WORKER is not None
-    return _WORKER.run(job)
+def _worker_main() -> None:
+    """A pool worker: ``python -c '...' JOBS_FD OUT_FD``; builds the world once, runs jobs until told to stop."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's business: it stops us
+    os.environ[WORKER_ENV] = "process"
+    jobs = Connection(int(sys.argv[1]), writable=False)
+    out = Connection(int(sys.argv[2]), readable=False)
+    _exit_with_parent(os.getppid())
+    try:
+        spec, path = jobs.recv()
+    except (EOFError, OSError):
+        return
+    sys.path[:] = path
+    try:
+        runner = ExperimentRunner(spec)
+    except BaseException as exc:
+        out.send(("init_failed", f"{type(exc).__name__}: {exc}"))
+        return
+    out.send(("ready", os.getpid()))
+    while True:
+        try:
+            msg = jobs.recv()
+        except (EOFError, OSError):
+            return
+        if msg is None:
+            return
+        i, job = msg
+        outcome = runner.run(job)
+        try:
+            out.send(("done", i, outcome))
+        except Exception as exc:  # an outcome that cannot be pickled: Connection.send pickles first
+            out.send(("done", i, Outcome(job.seed, spec.failure_penalty, {}, outcome.sim_time, outcome.wall_time,
+                                         "failed", f"worker error: its outcome cannot be sent back "
+                                                   f"({type(exc).__name__}: {exc})")))
+
+
+def _how(code: int | None) -> str:
+    if code is None:
+        return "no exit status"
+    if code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"
+
+
+class _PoolWorker:
+    """One worker subprocess and its two pipes."""
+
+    def __init__(self, spec: RunnerSpec) -> None:
+        job_r, job_w = os.pipe()
+        out_r, out_w = os.pipe()
+        code = "from pgrc.evaluators import _worker_main; _worker_main()"
+        try:
+            self.proc = subprocess.Popen([sys.executable, "-c", code, str(job_r), str(out_w)],
+                                         pass_fds=(job_r, out_w), stdin=subprocess.DEVNULL, start_new_session=True)
+        finally:
+            os.close(job_r)
+            os.close(out_w)
+        self.send = Connection(job_w, readable=False)
+        self.recv = Connection(out_r, writable=False)
+        self.state = "starting"  # starting | idle | busy | dead
+        self.was_ready = False
+        self.job: int | None = None
+        self.started = 0.0
+        self.limit: float | None = None
+        try:
+            self.send.send((spec, list(sys.path)))
+        except OSError:
+            pass  # it died at once: the pipe's EOF says so
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def assign(self, i: int, job: Job, limit: float | None) -> bool:
+        self.job, self.limit, self.started, self.state = i, limit, time.monotonic(), "busy"
+        try:
+            self.send.send((i, job))
+            return True
+        except OSError:  # died between two jobs: its EOF is read next
+            return False
+
+    def kill(self) -> int | None:
+        self.state = "dead"
+        try:
+            self.proc.kill()
+        except ProcessLookupError:
+            pass
+        return self.reap()
+
+    def reap(self) -> int | None:
+        self.state = "dead"
+        try:
+            code = self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            code = self.proc.wait()
+        for c in (self.send, self.recv):
+            try:
+                c.close()
+            except OSError:
+                pass
+        return code
+
+    def stop(self) -> None:
+        if self.state == "dead":
+            return
+        try:
+            self.send.send(None)
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout=3)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+        self.reap()
 
 
 class ProcessEvaluator:
-    """Runs experiments in ``workers`` processes (spawned: safe with MuJoCo and threads)."""
+    """Runs experiments in ``workers`` worker processes, each building its world once.
 
-    def __init__(self, spec: RunnerSpec, registry=None, workers: int = 2) -> None:
-        if int(workers) < 1:
-            raise ConfigError(f"evaluator.workers={workers} must be ≥ 1")
+    A dead worker loses only its own experiment, retried on a fresh worker; a time-out kills the
+    worker running it (see the module's doc).
+    """
+
+    name = "process"
+
+    @dataclass
+    class Options:
+        workers: int = 2  # worker processes, each running one experiment at a time
+        timeout_s: Optional[float] = None  # wall s per experiment; None: derived from the scenario; inf: none
+        retries: int = 2  # re-runs of an experiment whose worker died
+
+        def __post_init__(self) -> None:
+            if not (isinstance(self.workers, int) and self.workers >= 1):
+                raise ConfigError(f"evaluator.workers={self.workers!r} is invalid; give an integer ≥ 1 "
+                                  "(worker processes)")
+            _check_timeout("process", self.timeout_s)
+            _check_retries(self.retries)
+
+    #: a worker that dies this many times in a row before it is ready: the evaluator gives up
+    MAX_START_FAILURES = 3
+
+    def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
+        self.options = build_options(type(self), options)
         self.spec = spec
-        self.workers = int(workers)
-        self._pool: cf.ProcessPoolExecutor | None = None
+        self.workers = self.options.workers
+        self._pool: list[_PoolWorker] = []
+        self._start_failures = 0
+        self._registry = registry
+        self._bound_runner: ExperimentRunner | None = None
+        self.limits = TimeLimits(self.options.timeout_s, self._time_bound)
+        self.stats = collections.Counter()  # deaths, timeouts, respawns: for benchmarks and reports
 
-    def _get_pool(self) -> cf.ProcessPoolExecutor:
-        if self._pool is None:
-            self._pool = cf.ProcessPoolExecutor(
-                self.workers, mp_context=mp.get_context("spawn"), initializer=_init_worker, initargs=(self.spec,)
-            )
-        return self._pool
+    def _time_bound(self, chain: tuple[str, ...]) -> float | None:
+        # a scenario is cheap to build (worlds build on their first experiment): ask one here
+        if self._bound_runner is None:
+            self._bound_runner = ExperimentRunner(self.spec, self._registry)
+        return self._bound_runner.time_bound(chain)
+
+    @property
+    def pids(self) -> list[int]:
+        """The live workers' process ids."""
+        return [w.pid for w in self._pool if w.state != "dead"]
+
+    def _fill(self) -> None:
+        self._pool = [w for w in self._pool if w.state != "dead"]
+        while len(self._pool) < self.workers:
+            self._pool.append(_PoolWorker(self.spec))
 
     def run(self, jobs: Sequence[Job]) -> list[Outcome]:
-        pool = self._get_pool()
-        futures = [pool.submit(_run_in_worker, j) for j in jobs]
-        out: list[Outcome] = []
-        broken = False
-        for job, fut in zip(jobs, futures):
-            try:
-                out.append(fut.result())
-            except cf.process.BrokenProcessPool as exc:
-                broken = True
-                out.append(Outcome(job.seed, self.spec.failure_penalty, {}, 0.0, 0.0, "failed", f"worker died: {exc}"))
-            except Exception as exc:  # e.g. an outcome that cannot be pickled
-                out.append(Outcome(job.seed, self.spec.failure_penalty, {}, 0.0, 0.0, "failed",
-                                   f"worker error: {type(exc).__name__}: {exc}"))
-        if broken:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
-        return out
+        t = _Tracker(jobs, self.spec, self.options.retries)
+        while t.left:
+            self._fill()
+            for w in self._pool:
+                if w.state == "idle" and t.queue:
+                    i = t.queue.popleft()
+                    w.assign(i, t.jobs[i], self.limits(t.jobs[i].chain))
+            waiting = [w for w in self._pool if w.state in ("starting", "busy")]
+            now = time.monotonic()
+            deadlines = [w.started + w.limit for w in waiting if w.state == "busy" and w.limit is not None]
+            timeout = max(0.0, min(deadlines) - now) if deadlines else None
+            ready = set(wait([w.recv for w in waiting], timeout))
+            for w in waiting:
+                if w.recv in ready:
+                    self._receive(w, t)
+            now = time.monotonic()
+            for w in self._pool:
+                if w.state == "busy" and w.limit is not None and now >= w.started + w.limit:
+                    i = w.job
+                    w.kill()
+                    self.stats["timeouts"] += 1
+                    t.timed_out(i, w.limit, self.limits.describe(t.jobs[i].chain))
+        return t.outcomes()
+
+    def _receive(self, w: _PoolWorker, t: _Tracker) -> None:
+        try:
+            msg = w.recv.recv()
+        except (EOFError, OSError):
+            self._died(w, w.reap(), t)
+            return
+        kind = msg[0]
+        if kind == "ready":
+            w.state, w.was_ready = "idle", True
+            self._start_failures = 0
+        elif kind == "done":
+            _, i, outcome = msg
+            t.done(i, outcome)
+            w.job, w.state = None, "idle"
+        elif kind == "init_failed":
+            w.reap()
+            self.close()
+            raise EvaluatorError(f"evaluator=process: a worker cannot build scenario '{self.spec.scenario}': {msg[1]}")
+
+    def _died(self, w: _PoolWorker, code: int | None, t: _Tracker) -> None:
+        self.stats["deaths"] += 1
+        if w.job is None:  # died before it was ready, or between jobs
+            if w.was_ready:
+                return
+            self._start_failures += 1
+            if self._start_failures >= self.MAX_START_FAILURES:
+                self.close()
+                raise EvaluatorError(f"evaluator=process: {self._start_failures} workers in a row died before "
+                                     f"running an experiment ({_how(code)}); see their output above")
+            return
+        i, w.job = w.job, None
+        t.lost(i, _how(code))
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=True)
-            self._pool = None
+        for w in self._pool:
+            w.stop()
+        self._pool = []
 
 
 EVALUATORS = {"serial": SerialEvaluator, "process": ProcessEvaluator}

@@ -53,6 +53,7 @@ class Outcome:
     status: str  # ok | failed
     error: str = ""
     trace: Trace | None = field(default=None, repr=False)
+    retries: int = 0  # times the evaluator re-ran it (a dead worker, a time limit); same seed, same result
 
     def record(self) -> dict[str, Any]:
         return {
@@ -63,6 +64,7 @@ class Outcome:
             "wall_time": self.wall_time,
             "status": self.status,
             "error": self.error,
+            "retries": self.retries,
             # a world's own per-experiment figures (JSON scalars), e.g. {"goal": true, "ball_travel": 1.2}
             "summary": dict(self.trace.data.get("summary", {})) if self.trace is not None else {},
         }
@@ -93,6 +95,11 @@ class ExperimentRunner:
         scenario_cls = self.registry.scenario(spec.scenario)
         self.scenario = scenario_cls(**spec.scenario_options)
         self.world = scenario_cls.world
+
+    def time_bound(self, chain: tuple[str, ...]) -> float | None:
+        """The scenario's bound on the simulated seconds of one experiment of ``chain`` (None: none)."""
+        classes = [self.registry.behavior(name, self.world) for name in chain]
+        return self.scenario.sim_time_bound(classes)
 
     def run(self, job: Job) -> Outcome:
         start = time.perf_counter()

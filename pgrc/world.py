@@ -138,6 +138,14 @@ class Scenario(abc.ABC):
         with ``status="failed"`` and the reason in ``error``; they do not raise.
         """
 
+    def sim_time_bound(self, chain: Sequence[type[Behavior]]) -> float | None:
+        """At most how many simulated seconds one experiment of ``chain`` (behavior classes) runs:
+        the ``settle`` option (0 if none) plus every behavior's ``timeout``. Evaluators derive their
+        default wall-time limit from it; a scenario that cannot bound its experiments returns None."""
+        options = getattr(self, "options", None) or {}
+        settle = options.get("settle", 0.0) if isinstance(options, Mapping) else 0.0
+        return float(settle) + sum(float(getattr(b, "timeout", 0.0)) for b in chain)
+
     def scene_xml(self) -> str | None:
         """The world's MJCF as simulated, for ``scene.xml`` in the run directory (None: no MJCF)."""
         return None
