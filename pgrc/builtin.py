@@ -19,9 +19,11 @@ def pgrc_register_optimizers(register):
 @hookimpl
 def pgrc_register_evaluators(register):
     from .evaluators import ProcessEvaluator, SerialEvaluator
+    from .ray_evaluator import RayEvaluator  # imports ray only when built: an optional extra
 
     register("serial", SerialEvaluator)
     register("process", ProcessEvaluator)
+    register("ray", RayEvaluator)
 
 
 @hookimpl

@@ -1,0 +1,264 @@
+"""``evaluator=ray``: experiments on Ray actors, on this machine or on a Ray cluster.
+
+Each actor builds an ``ExperimentRunner`` (plugins, scenario, world) once and keeps it between
+experiments and batches; the evaluator keeps one experiment in flight per actor, so it knows which
+experiment each actor runs. An actor that dies (its process killed, its node gone) loses only
+that experiment, which runs again on another actor, up to ``retries`` times; a replacement actor
+is started wherever the cluster has room. A time-out kills the actor (``ray.kill``) and retries
+the experiment once. Results are those of ``evaluator=serial`` for the same seed (every job
+carries its own seed). See docs/cluster.md.
+
+Ray is an optional dependency: ``pip install -e ".[ray]"``.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any, Optional, Sequence
+
+from .errors import ConfigError
+from .evaluators import (WORKER_ENV, EvaluatorError, TimeLimits, _check_retries, _check_timeout, _Tracker,
+                         build_options)
+from .experiment import ExperimentRunner, Job, Outcome, RunnerSpec
+
+
+class _RayWorker:
+    """The actor: one ``ExperimentRunner`` for its whole life."""
+
+    def __init__(self, spec: RunnerSpec, paths: list[str]) -> None:
+        os.environ[WORKER_ENV] = "ray"
+        for p in paths:  # the driver's extra import paths that exist here (plugin folders)
+            if p not in sys.path and os.path.isdir(p):
+                sys.path.append(p)
+        self.runner = ExperimentRunner(spec)
+
+    def ready(self) -> tuple[int, str]:
+        import ray
+
+        return os.getpid(), ray.get_runtime_context().get_node_id()
+
+    def time_bound(self, chain: tuple[str, ...]) -> float | None:
+        return self.runner.time_bound(chain)
+
+    def run(self, job: Job) -> Outcome:
+        return self.runner.run(job)
+
+
+class _Actor:
+    def __init__(self, handle: Any, ready_ref: Any) -> None:
+        self.handle = handle
+        self.ref = ready_ref  # the call in flight: ready() while starting, run() while busy
+        self.state = "starting"  # starting | idle | busy | dead
+        self.job: int | None = None
+        self.started = 0.0
+        self.limit: float | None = None
+        self.pid: int | None = None
+        self.node: str | None = None
+
+
+class RayEvaluator:
+    """Runs experiments on Ray actors, each keeping its built world between experiments."""
+
+    name = "ray"
+
+    @dataclass
+    class Options:
+        address: str = "local"  # local: a private Ray instance here; auto: the cluster `ray start` made; host:port or ray://host:10001
+        num_cpus: Optional[int] = None  # CPUs of the private local instance (None: all of this machine)
+        workers: Optional[int] = None  # actors (None: the cluster's CPUs / cpus_per_worker)
+        cpus_per_worker: float = 1.0  # Ray CPUs each actor reserves
+        timeout_s: Optional[float] = None  # wall s per experiment; None: derived from the scenario; inf: none
+        retries: int = 2  # re-runs of an experiment whose actor died (its process, its node)
+        start_timeout_s: float = 300.0  # give up when no actor is up for this long (a cluster with no room)
+
+        def __post_init__(self) -> None:
+            if not isinstance(self.address, str) or not self.address:
+                raise ConfigError(f"evaluator.address={self.address!r} is invalid; give local, auto, host:port "
+                                  "or ray://host:port")
+            if self.num_cpus is not None and not (isinstance(self.num_cpus, int) and self.num_cpus >= 1):
+                raise ConfigError(f"evaluator.num_cpus={self.num_cpus!r} is invalid; give an integer ≥ 1 or null")
+            if self.num_cpus is not None and self.address != "local":
+                raise ConfigError(f"evaluator.num_cpus={self.num_cpus} applies only to evaluator.address=local; "
+                                  f"a cluster ({self.address}) has the CPUs its nodes were started with")
+            if self.workers is not None and not (isinstance(self.workers, int) and self.workers >= 1):
+                raise ConfigError(f"evaluator.workers={self.workers!r} is invalid; give an integer ≥ 1 or null "
+                                  "(one actor per CPU)")
+            if not (isinstance(self.cpus_per_worker, (int, float)) and self.cpus_per_worker > 0):
+                raise ConfigError(f"evaluator.cpus_per_worker={self.cpus_per_worker!r} is invalid; give a number > 0")
+            _check_timeout("ray", self.timeout_s)
+            _check_retries(self.retries)
+            if not (isinstance(self.start_timeout_s, (int, float)) and self.start_timeout_s > 0):
+                raise ConfigError(f"evaluator.start_timeout_s={self.start_timeout_s!r} is invalid; give seconds > 0")
+
+    MAX_START_FAILURES = 3
+
+    def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
+        self.options = o = build_options(type(self), options)
+        try:
+            import ray
+        except ImportError:
+            raise ConfigError('evaluator=ray needs Ray: pip install -e ".[ray]" (or pip install "ray>=2.9"), '
+                              "or use evaluator=process") from None
+        self.ray = ray
+        self.spec = spec
+        self._owns = False
+        if ray.is_initialized():
+            self._check_nested()
+        else:
+            kw: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.WARNING, log_to_driver=True)
+            if o.address == "local":
+                kw["num_cpus"] = o.num_cpus
+            try:
+                ray.init(address=o.address, **kw)
+            except (ConnectionError, ValueError, RuntimeError) as exc:
+                first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                raise ConfigError(f"evaluator.address={o.address}: cannot connect to a Ray cluster ({first}); start "
+                                  "one with `ray start --head`, or use evaluator.address=local") from None
+            self._owns = True
+        cpus = float(ray.cluster_resources().get("CPU", 0.0))
+        self.workers = o.workers or max(1, int(cpus // o.cpus_per_worker))
+        self._remote = ray.remote(num_cpus=o.cpus_per_worker, max_restarts=0, max_task_retries=0)(_RayWorker)
+        self._paths = [p for p in sys.path if p and os.path.isdir(p)]
+        self._actors: list[_Actor] = []
+        self._start_failures = 0
+        self.limits = TimeLimits(o.timeout_s, self._time_bound)
+        self.stats: dict[str, int] = {"deaths": 0, "timeouts": 0}
+
+    def _check_nested(self) -> None:
+        """Inside a Ray task (Hydra's Ray launcher), reuse its cluster, if it has a CPU left for actors."""
+        ray = self.ray
+        if self.options.address not in ("local", "auto"):
+            return
+        in_task = ray.get_runtime_context().worker.mode == ray.WORKER_MODE
+        if in_task and float(ray.available_resources().get("CPU", 0.0)) < self.options.cpus_per_worker:
+            raise ConfigError("evaluator=ray inside a Ray task whose cluster has no free CPU for its actors (the "
+                              "launcher's jobs hold them); use evaluator=serial with hydra/launcher=ray, or "
+                              "hydra/launcher=basic with evaluator=ray")
+
+    # -- actors ----------------------------------------------------------------------------
+
+    def _start_actor(self) -> _Actor:
+        handle = self._remote.remote(self.spec, self._paths)
+        return _Actor(handle, handle.ready.remote())
+
+    def _fill(self) -> None:
+        self._actors = [a for a in self._actors if a.state != "dead"]
+        while len(self._actors) < self.workers:
+            self._actors.append(self._start_actor())
+
+    def _kill(self, a: _Actor) -> None:
+        a.state = "dead"
+        try:
+            self.ray.kill(a.handle, no_restart=True)
+        except Exception:
+            pass
+
+    def _time_bound(self, chain: tuple[str, ...]) -> float | None:
+        up = [a for a in self._actors if a.state in ("idle", "busy")]
+        if not up:  # before any actor is up: build the scenario here (cheap: worlds build lazily)
+            return ExperimentRunner(self.spec).time_bound(chain)
+        return self.ray.get(up[0].handle.time_bound.remote(chain))
+
+    @property
+    def pids(self) -> list[tuple[int, str]]:
+        """(pid, node id) of the actors that are up."""
+        return [(a.pid, a.node) for a in self._actors if a.state in ("idle", "busy") and a.pid is not None]
+
+    # -- a batch ---------------------------------------------------------------------------
+
+    def run(self, jobs: Sequence[Job]) -> list[Outcome]:
+        ray = self.ray
+        t = _Tracker(jobs, self.spec, self.options.retries)
+        last_up = time.monotonic()
+        while t.left:
+            self._fill()
+            for a in self._actors:
+                if a.state == "idle" and t.queue:
+                    i = t.queue.popleft()
+                    limit = self.limits(t.jobs[i].chain)
+                    a.job, a.limit, a.started, a.state = i, limit, time.monotonic(), "busy"
+                    a.ref = a.handle.run.remote(t.jobs[i])
+            waiting = {a.ref: a for a in self._actors if a.state in ("starting", "busy")}
+            now = time.monotonic()
+            if any(a.state in ("idle", "busy") for a in self._actors):
+                last_up = now
+            elif now - last_up > self.options.start_timeout_s:
+                self.close()
+                raise EvaluatorError(f"evaluator=ray: no actor started within evaluator.start_timeout_s="
+                                     f"{self.options.start_timeout_s:g} s (cluster resources: "
+                                     f"{ray.cluster_resources()}); add nodes or lower evaluator.cpus_per_worker")
+            deadlines = [a.started + a.limit for a in waiting.values() if a.state == "busy" and a.limit is not None]
+            timeout = max(0.0, min(deadlines) - now) if deadlines else None
+            timeout = 1.0 if timeout is None else min(timeout, 1.0)
+            ready, _ = ray.wait(list(waiting), num_returns=1, timeout=timeout)
+            for ref in ready:
+                self._receive(waiting[ref], ref, t)
+            now = time.monotonic()
+            for a in self._actors:
+                if a.state == "busy" and a.limit is not None and now >= a.started + a.limit:
+                    i = a.job
+                    self._kill(a)
+                    self.stats["timeouts"] += 1
+                    t.timed_out(i, a.limit, self.limits.describe(t.jobs[i].chain))
+        return t.outcomes()
+
+    def _receive(self, a: _Actor, ref: Any, t: _Tracker) -> None:
+        ray = self.ray
+        try:
+            value = ray.get(ref)
+        except ray.exceptions.RayTaskError as exc:  # the call itself raised: not a lost worker
+            if a.state == "starting":
+                self.close()
+                raise EvaluatorError(f"evaluator=ray: an actor cannot build scenario '{self.spec.scenario}': "
+                                     f"{_summary(exc)}") from None
+            i, a.job, a.state = a.job, None, "idle"
+            t.done(i, Outcome(t.jobs[i].seed, self.spec.failure_penalty, {}, 0.0, 0.0, "failed",
+                              f"worker error: {_summary(exc)}"))
+            return
+        except (ray.exceptions.RayActorError, ray.exceptions.RayError) as exc:
+            if isinstance(exc, ray.exceptions.RayActorError) and "creation task" in str(exc) and a.state == "starting":
+                self.close()
+                raise EvaluatorError(f"evaluator=ray: an actor cannot build scenario '{self.spec.scenario}': "
+                                     f"{_summary(exc)}") from None
+            self._died(a, exc, t)
+            return
+        if a.state == "starting":
+            a.pid, a.node = value
+            a.state = "idle"
+            self._start_failures = 0
+        elif a.state == "busy":
+            i, a.job, a.state = a.job, None, "idle"
+            t.done(i, value)
+
+    def _died(self, a: _Actor, exc: BaseException, t: _Tracker) -> None:
+        was = a.state
+        self._kill(a)
+        self.stats["deaths"] += 1
+        if was == "starting":
+            self._start_failures += 1
+            if self._start_failures >= self.MAX_START_FAILURES:
+                self.close()
+                raise EvaluatorError(f"evaluator=ray: {self._start_failures} actors in a row died before running an "
+                                     f"experiment: {_summary(exc)}")
+            return
+        i, a.job = a.job, None
+        t.lost(i, f"Ray: {type(exc).__name__}")
+
+    def close(self) -> None:
+        for a in self._actors:
+            if a.state != "dead":
+                self._kill(a)
+        self._actors = []
+        if self._owns and self.ray.is_initialized():
+            self.ray.shutdown()
+            self._owns = False
+
+
+def _summary(exc: BaseException) -> str:
+    text = str(exc).strip()
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[-1] if lines else type(exc).__name__
