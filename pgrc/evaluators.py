@@ -410,7 +410,8 @@ class ProcessEvaluator:
         self._registry = registry
         self._bound_runner: ExperimentRunner | None = None
         self.limits = TimeLimits(self.options.timeout_s, self._time_bound)
-        self.stats = collections.Counter()  # deaths, timeouts, respawns: for benchmarks and reports
+        self.stats = collections.Counter()  # deaths, timeouts: for benchmarks and reports
+        self.batch: _Tracker | None = None  # the batch being run (its queue, what is left)
 
     def _time_bound(self, chain: tuple[str, ...]) -> float | None:
         # a scenario is cheap to build (worlds build on their first experiment): ask one here
@@ -420,8 +421,8 @@ class ProcessEvaluator:
 
     @property
     def pids(self) -> list[int]:
-        """The live workers' process ids."""
-        return [w.pid for w in self._pool if w.state != "dead"]
+        """The process ids of the workers that are up (ready for or running an experiment)."""
+        return [w.pid for w in self._pool if w.state in ("idle", "busy")]
 
     def _fill(self) -> None:
         self._pool = [w for w in self._pool if w.state != "dead"]
@@ -429,7 +430,7 @@ class ProcessEvaluator:
             self._pool.append(_PoolWorker(self.spec))
 
     def run(self, jobs: Sequence[Job]) -> list[Outcome]:
-        t = _Tracker(jobs, self.spec, self.options.retries)
+        t = self.batch = _Tracker(jobs, self.spec, self.options.retries)
         while t.left:
             self._fill()
             for w in self._pool:

@@ -127,6 +127,7 @@ class RayEvaluator:
         self._start_failures = 0
         self.limits = TimeLimits(o.timeout_s, self._time_bound)
         self.stats: dict[str, int] = {"deaths": 0, "timeouts": 0}
+        self.batch: _Tracker | None = None  # the batch being run (its queue, what is left)
 
     def _check_nested(self) -> None:
         """Inside a Ray task (Hydra's Ray launcher), reuse its cluster, if it has a CPU left for actors."""
@@ -172,7 +173,7 @@ class RayEvaluator:
 
     def run(self, jobs: Sequence[Job]) -> list[Outcome]:
         ray = self.ray
-        t = _Tracker(jobs, self.spec, self.options.retries)
+        t = self.batch = _Tracker(jobs, self.spec, self.options.retries)
         last_up = time.monotonic()
         while t.left:
             self._fill()

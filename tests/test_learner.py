@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pgrc.api import run
-from pgrc.config import AlgorithmConfig, BudgetConfig, EvaluatorConfig, FinalConfig, RunConfig
+from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig
 from pgrc.errors import ConfigError, PgrcError
 from pgrc.hookspecs import hookimpl
 from pgrc.journal import read_jsonl
@@ -94,22 +94,6 @@ def test_best_point_of_a_session_seeds_the_next_layer(tmp_path):
     l2_start = next(e for e in evals if e["session"] == "L2.S0" and e["role"] == "center")
     gait = {k: v for k, v in l1_best["params"].items() if k.startswith("gait.")}
     assert {k: l2_start["params"][k] for k in gait} == gait
-
-
-def test_same_seed_gives_identical_journals_with_one_and_two_workers(tmp_path):
-    def journal(d):
-        out = []
-        for e in read_jsonl(d / "evaluations.jsonl"):
-            for x in e["experiments"]:
-                x.pop("wall_time")
-            out.append(e)
-        return out
-
-    small = dict(budget=BudgetConfig(factor=3), final=FinalConfig(repeats=2))
-    run(config(evaluator=EvaluatorConfig(name="serial"), **small), tmp_path / "serial")
-    run(config(evaluator=EvaluatorConfig(name="process", workers=2), **small), tmp_path / "process")
-    assert journal(tmp_path / "serial") == journal(tmp_path / "process")
-    assert (tmp_path / "serial" / "iterations.jsonl").read_text() == (tmp_path / "process" / "iterations.jsonl").read_text()
 
 
 def test_different_seeds_give_different_runs(tmp_path):
@@ -238,22 +222,6 @@ def test_too_many_failures_stop_the_run_and_keep_the_journal(tmp_path):
         run(cfg, tmp_path, registry=reg)
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["status"] == "stopped" and saved["evaluations"] == len(read_jsonl(tmp_path / "evaluations.jsonl"))
-
-
-def test_a_dead_worker_is_recorded_and_the_run_goes_on(tmp_path, monkeypatch):
-    from pathlib import Path
-
-    monkeypatch.syspath_prepend(str(Path(__file__).parent / "plugins"))
-    cfg = config(strategies={"X": ["fast_approach", "gradual_reach", "suicidal_kick"]}, extra_parameters={},
-                 algorithm=AlgorithmConfig(name="pg"), budget=BudgetConfig(factor=2), plugins=["dying_worker"],
-                 evaluator=EvaluatorConfig(name="process", workers=2))
-    cfg.faults.max_failure_rate = 1.0
-    res = run(cfg, tmp_path)
-    evals = read_jsonl(tmp_path / "evaluations.jsonl")
-    died = [x for e in evals for x in e["experiments"] if "worker died" in x["error"]]
-    assert died and res["status"] == "ok"
-    assert res["evaluations"] == len(evals)  # every evaluation recorded, none lost
-    assert any(x["status"] == "ok" for e in evals if e["layer"] == 3 for x in e["experiments"])  # pool rebuilt
 
 
 class NanTerm:

@@ -4,7 +4,6 @@ It dies only inside a worker (never in the test process itself), and only for so
 so that a run with the process evaluator meets dead workers and must survive them.
 """
 
-import multiprocessing
 import os
 
 from pgrc.hookspecs import hookimpl
@@ -15,7 +14,7 @@ class SuicidalKick(SyntheticBehavior):
     name, role, groups = "suicidal_kick", "kick", ("kick",)
 
     def quality(self, params):
-        if multiprocessing.parent_process() is not None and params["kick"]["k1_tilt1"] > 0.1:
+        if os.environ.get("PGRC_WORKER") and params["kick"]["k1_tilt1"] > 0.1:  # set in evaluator workers
             os._exit(3)  # a segfault, an OOM kill: the worker is gone without a word
         return 0.5
 

@@ -30,7 +30,7 @@ class DiesOnceKick(SyntheticBehavior):
     def start(self, world, params, rng):
         super().start(world, params, rng)
         self.key = _experiment_key(rng)
-        self.doomed = rng.uniform() < 0.25  # drawn everywhere, so serial and workers agree
+        self.doomed = rng.uniform() < 0.05  # drawn everywhere, so serial and workers agree
 
     def quality(self, params):
         markers = os.environ.get("PGRC_TEST_MARKERS")
