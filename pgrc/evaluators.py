@@ -24,7 +24,6 @@ submitit job, a Ray task, a daemon process) and needs no ``if __name__ == "__mai
 from __future__ import annotations
 
 import collections
-import dataclasses
 import math
 import os
 import signal
@@ -70,12 +69,9 @@ def _check_retries(value: Any) -> None:
 
 def build_options(cls: type, options: dict[str, Any]) -> Any:
     """``cls.Options(**options)``, an unknown key failing in one line that lists the valid ones."""
-    fields = [f.name for f in dataclasses.fields(cls.Options)]
-    unknown = sorted(set(options) - set(fields))
-    if unknown:
-        name = getattr(cls, "name", cls.__name__)
-        raise ConfigError(f"evaluator.{unknown[0]} is not an option of evaluator={name}; valid: {', '.join(fields)}")
-    return cls.Options(**options)
+    from .options import build
+
+    return build("evaluator", cls.Options, options)
 
 
 # -- time limits -------------------------------------------------------------------------------

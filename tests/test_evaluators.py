@@ -232,7 +232,7 @@ def test_the_default_limit_derives_from_the_scenario_bound(registry):
     (ProcessEvaluator, dict(workers=0), "evaluator.workers=0"),
     (ProcessEvaluator, dict(retries=-1), "evaluator.retries=-1"),
     (ProcessEvaluator, dict(timeout_s=0), "evaluator.timeout_s=0"),
-    (ProcessEvaluator, dict(wrokers=2), "evaluator.wrokers is not an option of evaluator=process"),
+    (ProcessEvaluator, dict(wrokers=2), "unknown key 'evaluator.wrokers'"),
     (SerialEvaluator, dict(workers=2), "use evaluator=process evaluator.workers=2"),
     (SerialEvaluator, dict(timeout_s=-3.0), "evaluator.timeout_s=-3.0"),
 ])
@@ -278,7 +278,7 @@ def test_joblib_launcher_with_the_process_evaluator(tmp_path):
     import hydra_plugins.hydra_joblib_launcher  # noqa: F401  (the [test] extra installs it)
 
     args = ["-m", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "algorithm=pg,pgrc", "seed=0",
-            "scenario=synthetic", "evaluator=process", "evaluator.workers=2", "rerun=off", "budget.factor=1",
+            "scenario=synthetic", "evaluator=process", "evaluator.workers=2", "rerun=off", "budget.factor=2",
             "final.repeats=1", "progress=false", f"hydra.sweep.dir={tmp_path / 'mr'}"]
     proc = subprocess.run(command("pgrc") + args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -296,7 +296,7 @@ def test_optuna_sweeps_eta_on_the_synthetic_world(tmp_path):
                         reason='the Optuna sweeper is the [optuna] extra: pip install -e ".[optuna]"')
     args = ["-m", "hydra/sweeper=optuna", "algorithm.eta=interval(1,5)", "hydra.sweeper.n_trials=3",
             "hydra.sweeper.direction=maximize", "hydra.sweeper.sampler.seed=0", "scenario=synthetic",
-            "evaluator=serial", "rerun=off", "budget.factor=1", "final.repeats=1", "progress=false",
+            "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=1", "progress=false",
             f"hydra.sweep.dir={tmp_path / 'mr'}"]
     proc = subprocess.run(command("pgrc") + args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
