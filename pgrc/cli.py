@@ -228,6 +228,8 @@ def _app(cfg: DictConfig) -> float | None:
 def main() -> None:
     register_configs()
     precheck(sys.argv[1:])
+    if "hydra/sweeper=optuna" in sys.argv and not any(a.startswith("hydra.sweeper.direction=") for a in sys.argv):
+        sys.argv.append("hydra.sweeper.direction=maximize")  # a job returns its best fitness: higher is better
     _app()
 
 

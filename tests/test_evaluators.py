@@ -295,7 +295,7 @@ def test_optuna_sweeps_eta_on_the_synthetic_world(tmp_path):
     pytest.importorskip("hydra_plugins.hydra_optuna_sweeper",
                         reason='the Optuna sweeper is the [optuna] extra: pip install -e ".[optuna]"')
     args = ["-m", "hydra/sweeper=optuna", "algorithm.eta=interval(1,5)", "hydra.sweeper.n_trials=3",
-            "hydra.sweeper.direction=maximize", "hydra.sweeper.sampler.seed=0", "scenario=synthetic",
+            "hydra.sweeper.sampler.seed=0", "scenario=synthetic",
             "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=1", "progress=false",
             f"hydra.sweep.dir={tmp_path / 'mr'}"]
     proc = subprocess.run(command("pgrc") + args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
