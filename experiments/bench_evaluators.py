@@ -206,7 +206,8 @@ def launcher_table(tiny: bool) -> None:
                     cells.append(f"works, {wall:.0f} s")
                 else:
                     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
-                    said = next((ln for ln in lines if ln.startswith("pgrc: error:")), lines[-1] if lines else "")
+                    said = next((ln[ln.index("pgrc: error:"):] for ln in lines if "pgrc: error:" in ln),
+                                lines[-1] if lines else "")
                     cells.append(f"fails (exit {proc.returncode}): {said.strip()[:200]}")
         print(f"| {launcher} | " + " | ".join(cells) + " |", flush=True)
 

@@ -143,6 +143,11 @@ class _Tracker:
             self.left -= 1
         self.results[i] = outcome
 
+    def requeue(self, indices: Sequence[int]) -> None:
+        """Jobs sent to a worker that was lost before it started them: next in line, no retry counted."""
+        for i in reversed(list(indices)):
+            self.queue.appendleft(i)
+
     def lost(self, i: int, how: str) -> None:
         """Job ``i``'s worker died under it: run it again, or record it failed once retries are spent."""
         self.deaths[i] += 1
@@ -316,9 +321,8 @@ class _PoolWorker:
         self.recv = Connection(out_r, writable=False)
         self.state = "starting"  # starting | idle | busy | dead
         self.was_ready = False
-        self.job: int | None = None
-        self.started = 0.0
-        self.limit: float | None = None
+        self.inflight: collections.deque[tuple[int, float | None]] = collections.deque()  # sent, in order
+        self.started = 0.0  # when the first job in flight started
         try:
             self.send.send((spec, list(sys.path)))
         except OSError:
@@ -328,13 +332,36 @@ class _PoolWorker:
     def pid(self) -> int:
         return self.proc.pid
 
-    def assign(self, i: int, job: Job, limit: float | None) -> bool:
-        self.job, self.limit, self.started, self.state = i, limit, time.monotonic(), "busy"
+    @property
+    def job(self) -> int | None:
+        """The job it is running: the first of those in flight (a worker runs them in order)."""
+        return self.inflight[0][0] if self.inflight else None
+
+    @property
+    def limit(self) -> float | None:
+        return self.inflight[0][1] if self.inflight else None
+
+    def assign(self, i: int, job: Job, limit: float | None) -> None:
+        if not self.inflight:
+            self.started = time.monotonic()
+        self.inflight.append((i, limit))
+        self.state = "busy"
         try:
             self.send.send((i, job))
-            return True
-        except OSError:  # died between two jobs: its EOF is read next
-            return False
+        except OSError:  # it died: its EOF is read next
+            pass
+
+    def finished(self) -> int:
+        """The running job is done; the next one in flight starts now."""
+        i, _ = self.inflight.popleft()
+        self.started = time.monotonic()
+        if not self.inflight:
+            self.state = "idle"
+        return i
+
+    def unsent(self) -> list[int]:
+        """The jobs in flight behind the running one: they never started."""
+        return [i for i, _ in list(self.inflight)[1:]]
 
     def kill(self) -> int | None:
         self.state = "dead"
@@ -396,6 +423,8 @@ class ProcessEvaluator:
 
     #: a worker that dies this many times in a row before it is ready: the evaluator gives up
     MAX_START_FAILURES = 3
+    #: jobs in flight per worker: the running one and the next, already in its pipe
+    DEPTH = 2
 
     def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
         self.options = build_options(type(self), options)
@@ -429,10 +458,11 @@ class ProcessEvaluator:
         t = self.batch = _Tracker(jobs, self.spec, self.options.retries)
         while t.left:
             self._fill()
-            for w in self._pool:
-                if w.state == "idle" and t.queue:
-                    i = t.queue.popleft()
-                    w.assign(i, t.jobs[i], self.limits(t.jobs[i].chain))
+            for depth in range(1, self.DEPTH + 1):  # the next job waits in the worker's pipe
+                for w in self._pool:
+                    if w.state in ("idle", "busy") and len(w.inflight) < depth and t.queue:
+                        i = t.queue.popleft()
+                        w.assign(i, t.jobs[i], self.limits(t.jobs[i].chain))
             waiting = [w for w in self._pool if w.state in ("starting", "busy")]
             now = time.monotonic()
             deadlines = [w.started + w.limit for w in waiting if w.state == "busy" and w.limit is not None]
@@ -444,10 +474,11 @@ class ProcessEvaluator:
             now = time.monotonic()
             for w in self._pool:
                 if w.state == "busy" and w.limit is not None and now >= w.started + w.limit:
-                    i = w.job
+                    i, limit, behind = w.job, w.limit, w.unsent()
                     w.kill()
                     self.stats["timeouts"] += 1
-                    t.timed_out(i, w.limit, self.limits.describe(t.jobs[i].chain))
+                    t.requeue(behind)
+                    t.timed_out(i, limit, self.limits.describe(t.jobs[i].chain))
         return t.outcomes()
 
     def _receive(self, w: _PoolWorker, t: _Tracker) -> None:
@@ -462,8 +493,8 @@ class ProcessEvaluator:
             self._start_failures = 0
         elif kind == "done":
             _, i, outcome = msg
+            assert w.finished() == i
             t.done(i, outcome)
-            w.job, w.state = None, "idle"
         elif kind == "init_failed":
             w.reap()
             self.close()
@@ -480,7 +511,9 @@ class ProcessEvaluator:
                 raise EvaluatorError(f"evaluator=process: {self._start_failures} workers in a row died before "
                                      f"running an experiment ({_how(code)}); see their output above")
             return
-        i, w.job = w.job, None
+        i, behind = w.job, w.unsent()
+        w.inflight.clear()
+        t.requeue(behind)
         t.lost(i, _how(code))
 
     def close(self) -> None:

@@ -13,6 +13,7 @@ Ray is an optional dependency: ``pip install -e ".[ray]"``.
 
 from __future__ import annotations
 
+import collections
 import logging
 import os
 import sys
@@ -51,13 +52,36 @@ class _RayWorker:
 class _Actor:
     def __init__(self, handle: Any, ready_ref: Any) -> None:
         self.handle = handle
-        self.ref = ready_ref  # the call in flight: ready() while starting, run() while busy
+        self.ready_ref = ready_ref  # ready() while starting
         self.state = "starting"  # starting | idle | busy | dead
-        self.job: int | None = None
-        self.started = 0.0
-        self.limit: float | None = None
+        self.inflight: collections.deque[tuple[Any, int, float | None]] = collections.deque()  # run() calls
+        self.started = 0.0  # when the first call in flight started (an actor runs its calls in order)
         self.pid: int | None = None
         self.node: str | None = None
+
+    @property
+    def job(self) -> int | None:
+        return self.inflight[0][1] if self.inflight else None
+
+    @property
+    def limit(self) -> float | None:
+        return self.inflight[0][2] if self.inflight else None
+
+    def refs(self) -> list[Any]:
+        return [self.ready_ref] if self.state == "starting" else [r for r, _, _ in self.inflight]
+
+    def finished(self, ref: Any) -> int:
+        k = next(n for n, (r, _, _) in enumerate(self.inflight) if r == ref)
+        _, i, _ = self.inflight[k]
+        del self.inflight[k]
+        if k == 0:
+            self.started = time.monotonic()
+        if not self.inflight:
+            self.state = "idle"
+        return i
+
+    def unsent(self) -> list[int]:
+        return [i for _, i, _ in list(self.inflight)[1:]]
 
 
 class RayEvaluator:
@@ -95,6 +119,7 @@ class RayEvaluator:
                 raise ConfigError(f"evaluator.start_timeout_s={self.start_timeout_s!r} is invalid; give seconds > 0")
 
     MAX_START_FAILURES = 3
+    DEPTH = 2  # run() calls in flight per actor: the running one and the next
 
     def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
         self.options = o = build_options(type(self), options)
@@ -177,13 +202,16 @@ class RayEvaluator:
         last_up = time.monotonic()
         while t.left:
             self._fill()
-            for a in self._actors:
-                if a.state == "idle" and t.queue:
-                    i = t.queue.popleft()
-                    limit = self.limits(t.jobs[i].chain)
-                    a.job, a.limit, a.started, a.state = i, limit, time.monotonic(), "busy"
-                    a.ref = a.handle.run.remote(t.jobs[i])
-            waiting = {a.ref: a for a in self._actors if a.state in ("starting", "busy")}
+            for depth in range(1, self.DEPTH + 1):  # the next call waits at the actor
+                for a in self._actors:
+                    if a.state in ("idle", "busy") and len(a.inflight) < depth and t.queue:
+                        i = t.queue.popleft()
+                        limit = self.limits(t.jobs[i].chain)
+                        if not a.inflight:
+                            a.started = time.monotonic()
+                        a.inflight.append((a.handle.run.remote(t.jobs[i]), i, limit))
+                        a.state = "busy"
+            waiting = {r: a for a in self._actors if a.state in ("starting", "busy") for r in a.refs()}
             now = time.monotonic()
             if any(a.state in ("idle", "busy") for a in self._actors):
                 last_up = now
@@ -197,14 +225,17 @@ class RayEvaluator:
             timeout = 1.0 if timeout is None else min(timeout, 1.0)
             ready, _ = ray.wait(list(waiting), num_returns=1, timeout=timeout)
             for ref in ready:
-                self._receive(waiting[ref], ref, t)
+                if waiting[ref].state != "dead":
+                    self._receive(waiting[ref], ref, t)
             now = time.monotonic()
             for a in self._actors:
                 if a.state == "busy" and a.limit is not None and now >= a.started + a.limit:
-                    i = a.job
+                    i, limit, behind = a.job, a.limit, a.unsent()
                     self._kill(a)
+                    a.inflight.clear()
                     self.stats["timeouts"] += 1
-                    t.timed_out(i, a.limit, self.limits.describe(t.jobs[i].chain))
+                    t.requeue(behind)
+                    t.timed_out(i, limit, self.limits.describe(t.jobs[i].chain))
         return t.outcomes()
 
     def _receive(self, a: _Actor, ref: Any, t: _Tracker) -> None:
@@ -216,7 +247,7 @@ class RayEvaluator:
                 self.close()
                 raise EvaluatorError(f"evaluator=ray: an actor cannot build scenario '{self.spec.scenario}': "
                                      f"{_summary(exc)}") from None
-            i, a.job, a.state = a.job, None, "idle"
+            i = a.finished(ref)
             t.done(i, Outcome(t.jobs[i].seed, self.spec.failure_penalty, {}, 0.0, 0.0, "failed",
                               f"worker error: {_summary(exc)}"))
             return
@@ -232,8 +263,7 @@ class RayEvaluator:
             a.state = "idle"
             self._start_failures = 0
         elif a.state == "busy":
-            i, a.job, a.state = a.job, None, "idle"
-            t.done(i, value)
+            t.done(a.finished(ref), value)
 
     def _died(self, a: _Actor, exc: BaseException, t: _Tracker) -> None:
         was = a.state
@@ -246,7 +276,9 @@ class RayEvaluator:
                 raise EvaluatorError(f"evaluator=ray: {self._start_failures} actors in a row died before running an "
                                      f"experiment: {_summary(exc)}")
             return
-        i, a.job = a.job, None
+        i, behind = a.job, a.unsent()
+        a.inflight.clear()
+        t.requeue(behind)
         t.lost(i, f"Ray: {type(exc).__name__}")
 
     def close(self) -> None:

@@ -5,8 +5,8 @@
   test process itself. The experiments it picks die once: a marker file per experiment, in the
   directory named by ``PGRC_TEST_MARKERS``, says "already died". A retried experiment then gives
   exactly the result of an uninterrupted run.
-- ``hanging_kick`` never returns for about one experiment in five (picked by the experiment's own
-  random generator, so the same ones in every evaluator): an infinite loop, as a deadlocked
+- ``hanging_kick`` never returns for about one experiment in five (``PGRC_TEST_HANG_RATE``; picked
+  by the experiment's own random generator, so the same ones in every evaluator): an infinite loop, as a deadlocked
   controller would. Only a wall-time limit stops it.
 """
 
@@ -47,7 +47,7 @@ class HangingKick(SyntheticBehavior):
 
     def start(self, world, params, rng):
         super().start(world, params, rng)
-        self.hangs = rng.uniform() < 0.2
+        self.hangs = rng.uniform() < float(os.environ.get("PGRC_TEST_HANG_RATE", "0.2"))
 
     def quality(self, params):
         while self.hangs:
