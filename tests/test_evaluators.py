@@ -306,3 +306,17 @@ def test_optuna_sweeps_eta_on_the_synthetic_world(tmp_path):
     assert 1 <= best["best_params"]["algorithm.eta"] <= 5
     finals = [json.loads(p.read_text())["best"]["fitness"] for p in (tmp_path / "mr").glob("*/results.json")]
     assert len(finals) == 3 and best["best_value"] == pytest.approx(max(finals))
+
+
+# -- the benchmark -----------------------------------------------------------------------------------
+
+
+def test_bench_evaluators_runs_with_tiny_arguments(tmp_path):
+    import sys
+
+    script = Path(__file__).parent.parent / "experiments" / "bench_evaluators.py"
+    proc = subprocess.run([sys.executable, str(script), "--tiny", "--no-ray"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rows = [ln for ln in proc.stdout.splitlines() if ln.startswith("| serial") or ln.startswith("| process")]
+    assert len(rows) == 2 and all(ln.rstrip().endswith("| True |") for ln in rows)  # outcomes = serial's
