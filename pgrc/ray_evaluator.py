@@ -42,9 +42,6 @@ class _RayWorker:
 
         return os.getpid(), ray.get_runtime_context().get_node_id()
 
-    def time_bound(self, chain: tuple[str, ...]) -> float | None:
-        return self.runner.time_bound(chain)
-
     def run(self, job: Job) -> Outcome:
         return self.runner.run(job)
 
@@ -130,6 +127,8 @@ class RayEvaluator:
                               "or use evaluator=process") from None
         self.ray = ray
         self.spec = spec
+        self._registry = registry
+        self._bound_runner: ExperimentRunner | None = None
         self._owns = False
         if ray.is_initialized():
             self._check_nested()
@@ -184,10 +183,10 @@ class RayEvaluator:
             pass
 
     def _time_bound(self, chain: tuple[str, ...]) -> float | None:
-        up = [a for a in self._actors if a.state in ("idle", "busy")]
-        if not up:  # before any actor is up: build the scenario here (cheap: worlds build lazily)
-            return ExperimentRunner(self.spec).time_bound(chain)
-        return self.ray.get(up[0].handle.time_bound.remote(chain))
+        # the scenario is cheap to build here (a world builds on its first experiment)
+        if self._bound_runner is None:
+            self._bound_runner = ExperimentRunner(self.spec, self._registry)
+        return self._bound_runner.time_bound(chain)
 
     @property
     def pids(self) -> list[tuple[int, str]]:
