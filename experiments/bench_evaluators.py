@@ -16,6 +16,8 @@ one seed per experiment), for:
 For each: the start-up time (building the evaluator and a first batch of one experiment per
 worker, which builds the worlds), experiments/s over ``--rounds`` timed batches (median), and the
 overhead per experiment: wall time × workers − the time spent inside experiments, per experiment.
+The evaluators take turns batch by batch (1–3 together, then 4 with a fresh process pool, whose
+rate is the "× process" reference of 4), so that the load of a shared machine hits them alike.
 Outcomes are checked identical to serial's.
 
 ``--launchers`` runs, instead, a 2-job synthetic sweep (``pgrc -m algorithm=pg,pgrc
@@ -62,26 +64,34 @@ def key(outs) -> list[tuple]:
     return [(o.seed, o.fitness, o.status, o.error) for o in outs]
 
 
-def measure(name: str, make, jobs: list[Job], rounds: int, reference) -> dict:
+def start(name: str, make, jobs: list[Job]) -> dict:
+    """Build the evaluator and run one experiment per worker (every worker builds its world)."""
     t0 = time.perf_counter()
     ev = make()
     workers = getattr(ev, "workers", 1)
-    ev.run(jobs[:workers])  # every worker builds its world
-    startup = time.perf_counter() - t0
-    rates, overheads, same = [], [], True
+    ev.run(jobs[:workers])
+    return {"name": name, "ev": ev, "workers": workers, "startup": time.perf_counter() - t0, "rates": [],
+            "overheads": [], "outs": None}
+
+
+def interleaved(rows: list[dict], jobs: list[Job], rounds: int) -> None:
+    """Time ``rounds`` batches per evaluator, taking turns, so that a change of the machine's load
+    (other users of the cores) hits them alike; close them all."""
     try:
         for _ in range(rounds):
-            t = time.perf_counter()
-            outs = ev.run(jobs)
-            wall = time.perf_counter() - t
-            inside = sum(o.wall_time for o in outs)
-            rates.append(len(jobs) / wall)
-            overheads.append((wall * workers - inside) / len(jobs))
-            same = same and (reference is None or key(outs) == reference)
+            for r in rows:
+                t = time.perf_counter()
+                outs = r["ev"].run(jobs)
+                wall = time.perf_counter() - t
+                r["rates"].append(len(jobs) / wall)
+                r["overheads"].append((wall * r["workers"] - sum(o.wall_time for o in outs)) / len(jobs))
+                r["same"] = r.get("same", True) and (r["outs"] is None or key(outs) == key(r["outs"]))
+                r["outs"] = outs
     finally:
-        ev.close()
-    return {"name": name, "workers": workers, "startup": startup, "rate": statistics.median(rates),
-            "overhead": statistics.median(overheads), "same": same, "outs": outs}
+        for r in rows:
+            r["ev"].close()
+    for r in rows:
+        r["rate"], r["overhead"] = statistics.median(r["rates"]), statistics.median(r["overheads"])
 
 
 def ray_cluster(nodes: int):
@@ -229,23 +239,38 @@ def main() -> None:
     spec = RunnerSpec("attack_left", {})
     print(f"{n} attack_left experiments (S1, start parameters) per batch, {rounds} timed batch(es) each; "
           f"{os.cpu_count()} cores (shared: figures are upper bounds of the overheads)")
-    rows = [measure("serial", lambda: SerialEvaluator(spec), jobs, rounds, None)]
-    reference = key(rows[0]["outs"])
-    rows.append(measure("process ×2", lambda: ProcessEvaluator(spec, workers=2), jobs, rounds, reference))
+    # phase 1: serial, process and Ray on a private local instance, taking turns
+    rows = [start("serial", lambda: SerialEvaluator(spec), jobs),
+            start("process ×2", lambda: ProcessEvaluator(spec, workers=2), jobs)]
     if not args.no_ray:
         from pgrc.ray_evaluator import RayEvaluator
 
-        rows.append(measure("ray ×2 (local, 2 CPUs)", lambda: RayEvaluator(spec, workers=2, num_cpus=2), jobs,
-                            rounds, reference))
-        rows.append(with_cluster(lambda cluster: measure(
-            "ray ×2 (2-node Cluster)", lambda: RayEvaluator(spec, workers=2), jobs, rounds, reference)))
-    serial, process = rows[0]["rate"], rows[1]["rate"]
+        rows.append(start("ray ×2 (local, 2 CPUs)", lambda: RayEvaluator(spec, workers=2, num_cpus=2), jobs))
+    interleaved(rows, jobs, rounds)
+    reference = key(rows[0]["outs"])
+    for r in rows:
+        r["same"] = r["same"] and key(r["outs"]) == reference
+        r["vs_process"] = r["rate"] / rows[1]["rate"]
+    if not args.no_ray:
+        # phase 2: Ray on a local 2-node cluster, taking turns with a fresh process pool
+        def phase2(cluster):
+            pair = [start("process ×2 (again)", lambda: ProcessEvaluator(spec, workers=2), jobs),
+                    start("ray ×2 (2-node Cluster)", lambda: RayEvaluator(spec, workers=2), jobs)]
+            interleaved(pair, jobs, rounds)
+            return pair
+
+        pair = with_cluster(phase2)
+        for r in pair:
+            r["same"] = r["same"] and key(r["outs"]) == reference
+            r["vs_process"] = r["rate"] / pair[0]["rate"]
+        rows += pair
+    serial = rows[0]["rate"]
     print(f"\n| evaluator | workers | start-up s | experiments/s | × serial | × process | overhead ms/experiment "
           f"| outcomes = serial |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         print(f"| {r['name']} | {r['workers']} | {r['startup']:.1f} | {r['rate']:.1f} | {r['rate'] / serial:.2f} | "
-              f"{r['rate'] / process:.2f} | {1000 * r['overhead']:.1f} | {r['same']} |")
+              f"{r['vs_process']:.2f} | {1000 * r['overhead']:.1f} | {r['same']} |")
     if args.faults and not args.no_ray:
         faults(soccer_jobs(max(n, 12), seed0=1000), key(SerialEvaluator(spec).run(soccer_jobs(max(n, 12), 1000))))
 
