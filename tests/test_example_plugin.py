@@ -1,43 +1,29 @@
 """The example third-party plugin (examples/pgrc-example-plugin) is discovered through its entry
 point, lists in ``pgrc-plugins`` and runs inside a strategy given on the command line.
 
-Installing it with pip would change the environment the other tests run in (and need a build
-backend); instead the test puts the package and a dist-info made from its own pyproject.toml on
-the ``PYTHONPATH`` of the subprocesses — exactly what ``importlib.metadata`` (and so pluggy's
-entry-point loading) reads after a ``pip install``.
+It is not pip-installed: ``conftest.installed_env`` puts the package and a dist-info made from its
+own pyproject.toml on the ``PYTHONPATH`` of the subprocesses, which is what a ``pip install``
+gives ``importlib.metadata`` (and so pluggy's entry-point loading).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 import subprocess
-import tomllib
 from pathlib import Path
 
 import pytest
 
-from conftest import command
+from conftest import command, installed_env
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pgrc-example-plugin"
-
 
 
 @pytest.fixture
 def example_env(tmp_path) -> dict[str, str]:
     """Environment in which the example plugin is 'installed' (entry point and importable module)."""
-    project = tomllib.loads((EXAMPLE / "pyproject.toml").read_text())["project"]
-    site = tmp_path / "site"
-    dist = site / f"{project['name'].replace('-', '_')}-{project['version']}.dist-info"
-    dist.mkdir(parents=True)
-    (dist / "METADATA").write_text(
-        f"Metadata-Version: 2.1\nName: {project['name']}\nVersion: {project['version']}\n")
-    eps = project["entry-points"]["pgrc"]
-    (dist / "entry_points.txt").write_text("[pgrc]\n" + "".join(f"{k} = {v}\n" for k, v in eps.items()))
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(site), str(EXAMPLE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
-    return env
+    return installed_env(EXAMPLE, tmp_path)
 
 
 def test_example_behavior_runs_in_a_command_line_strategy(tmp_path, example_env):
@@ -69,3 +55,19 @@ def test_example_plugin_is_listed_with_its_distribution(tmp_path, example_env):
                            text=True, timeout=60)
     assert table.returncode == 0, table.stderr
     assert "careful_approach" in table.stdout
+
+
+def test_a_plugin_strategy_is_selectable_by_name(tmp_path, example_env):
+    """A strategy registered by a plugin is a config option: alone, or added to the paper's."""
+    for choice, expected in (("strategies=careful", {"careful"}),
+                             ("strategies=[paper,careful]", {"S1", "S2", "S3", "S4", "S5", "careful"})):
+        run_dir = tmp_path / choice.replace("=", "_").replace("[", "").replace("]", "").replace(",", "_")
+        proc = subprocess.run(
+            command("pgrc") + ["scenario=synthetic", "evaluator=serial", "rerun=off", choice, "budget.factor=2",
+                               "final.repeats=1", "progress=false", f"hydra.run.dir={run_dir}"],
+            cwd=tmp_path, env=example_env, capture_output=True, text=True, timeout=120,
+        )
+        assert proc.returncode == 0, proc.stderr
+        results = json.loads((run_dir / "results.json").read_text())
+        assert set(results["strategies"]) == expected
+        assert results["strategies"]["careful"]["behaviors"] == ["careful_approach", "gradual_reach", "head_straight_kick"]
