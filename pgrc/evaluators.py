@@ -284,7 +284,11 @@ def _worker_main() -> None:
         if msg is None:
             return
         i, job = msg
-        outcome = runner.run(job)
+        try:
+            outcome = runner.run(job)
+        except PgrcError as exc:  # a plugin that breaks its contract: the parent stops the run with this line
+            out.send(("raise", i, exc))
+            continue
         try:
             out.send(("done", i, outcome))
         except Exception as exc:  # an outcome that cannot be pickled: Connection.send pickles first
@@ -455,7 +459,6 @@ class ProcessEvaluator:
             self._pool.append(_PoolWorker(self.spec))
 
     def run(self, jobs: Sequence[Job]) -> list[Outcome]:
-<<<<<<< HEAD
         t = self.batch = _Tracker(jobs, self.spec, self.options.retries)
         while t.left:
             self._fill()
@@ -496,6 +499,9 @@ class ProcessEvaluator:
             _, i, outcome = msg
             assert w.finished() == i
             t.done(i, outcome)
+        elif kind == "raise":
+            self.close()
+            raise msg[2]
         elif kind == "init_failed":
             w.reap()
             self.close()
@@ -516,29 +522,6 @@ class ProcessEvaluator:
         w.inflight.clear()
         t.requeue(behind)
         t.lost(i, _how(code))
-=======
-        pool = self._get_pool()
-        futures = [pool.submit(_run_in_worker, j) for j in jobs]
-        out: list[Outcome] = []
-        broken = False
-        for job, fut in zip(jobs, futures):
-            try:
-                out.append(fut.result())
-            except PgrcError:  # a plugin's contract broken in the worker: the run stops with its line
-                self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = None
-                raise
-            except cf.process.BrokenProcessPool as exc:
-                broken = True
-                out.append(Outcome(job.seed, self.spec.failure_penalty, {}, 0.0, 0.0, "failed", f"worker died: {exc}"))
-            except Exception as exc:  # e.g. an outcome that cannot be pickled
-                out.append(Outcome(job.seed, self.spec.failure_penalty, {}, 0.0, 0.0, "failed",
-                                   f"worker error: {type(exc).__name__}: {exc}"))
-        if broken:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
-        return out
->>>>>>> main
 
     def close(self) -> None:
         for w in self._pool:

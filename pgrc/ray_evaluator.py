@@ -21,7 +21,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Optional, Sequence
 
-from .errors import ConfigError
+from .errors import ConfigError, PgrcError
 from .evaluators import (WORKER_ENV, EvaluatorError, TimeLimits, _check_retries, _check_timeout, _Tracker,
                          build_options)
 from .experiment import ExperimentRunner, Job, Outcome, RunnerSpec
@@ -242,6 +242,9 @@ class RayEvaluator:
         try:
             value = ray.get(ref)
         except ray.exceptions.RayTaskError as exc:  # the call itself raised: not a lost worker
+            if isinstance(exc.cause, PgrcError):  # a plugin that breaks its contract: stop the run, one line
+                self.close()
+                raise exc.cause from None
             if a.state == "starting":
                 self.close()
                 raise EvaluatorError(f"evaluator=ray: an actor cannot build scenario '{self.spec.scenario}': "
