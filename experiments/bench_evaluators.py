@@ -183,7 +183,7 @@ EVALUATORS = {"serial": ["evaluator=serial"], "process": ["evaluator=process", "
               "ray": ["evaluator=ray", "evaluator.workers=2", "evaluator.num_cpus=2"]}
 
 
-def launcher_table(tiny: bool) -> None:
+def launcher_table(tiny: bool, launchers: list[str]) -> None:
     import json
     import shutil
     import subprocess
@@ -199,7 +199,7 @@ def launcher_table(tiny: bool) -> None:
     print("\n2-job synthetic sweep: pgrc " + " ".join(sweep) + " hydra/launcher=L <evaluator>")
     print("\n| launcher \\ evaluator | " + " | ".join(EVALUATORS) + " |")
     print("| --- |" + " --- |" * len(EVALUATORS))
-    for launcher in LAUNCHERS[:2] if tiny else LAUNCHERS:
+    for launcher in launchers[:2] if tiny else launchers:
         cells = []
         for ev, ev_args in EVALUATORS.items():
             if tiny and ev == "ray":
@@ -229,10 +229,11 @@ def main() -> None:
     ap.add_argument("--tiny", action="store_true", help="4 experiments, 1 round: a smoke test")
     ap.add_argument("--faults", action="store_true", help="also kill a worker and remove a node mid-batch")
     ap.add_argument("--no-ray", action="store_true", help="serial and process only")
-    ap.add_argument("--launchers", action="store_true", help="the Hydra launcher × evaluator table instead")
+    ap.add_argument("--launchers", nargs="?", const=",".join(LAUNCHERS), default=None,
+                    help=f"the Hydra launcher × evaluator table instead (default: {','.join(LAUNCHERS)})")
     args = ap.parse_args()
     if args.launchers:
-        launcher_table(args.tiny)
+        launcher_table(args.tiny, args.launchers.split(","))
         return
     n, rounds = (4, 1) if args.tiny else (args.experiments, args.rounds)
     jobs = soccer_jobs(n)
