@@ -130,9 +130,7 @@ class RayEvaluator:
         self._registry = registry
         self._bound_runner: ExperimentRunner | None = None
         self._owns = False
-        if ray.is_initialized():
-            self._check_nested()
-        else:
+        if not ray.is_initialized():
             kw: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.WARNING, log_to_driver=True)
             if o.address == "local":
                 kw["num_cpus"] = o.num_cpus
@@ -143,6 +141,8 @@ class RayEvaluator:
                 raise ConfigError(f"evaluator.address={o.address}: cannot connect to a Ray cluster ({first}); start "
                                   "one with `ray start --head`, or use evaluator.address=local") from None
             self._owns = True
+        # else: a Ray driver or task already (Hydra's Ray launcher, a user's script): use its cluster.
+        # A task blocked waiting on our actors lends its CPU to them, so this nests without deadlock.
         cpus = float(ray.cluster_resources().get("CPU", 0.0))
         self.workers = o.workers or max(1, int(cpus // o.cpus_per_worker))
         self._remote = ray.remote(num_cpus=o.cpus_per_worker, max_restarts=0, max_task_retries=0)(_RayWorker)
@@ -152,17 +152,6 @@ class RayEvaluator:
         self.limits = TimeLimits(o.timeout_s, self._time_bound)
         self.stats: dict[str, int] = {"deaths": 0, "timeouts": 0}
         self.batch: _Tracker | None = None  # the batch being run (its queue, what is left)
-
-    def _check_nested(self) -> None:
-        """Inside a Ray task (Hydra's Ray launcher), reuse its cluster, if it has a CPU left for actors."""
-        ray = self.ray
-        if self.options.address not in ("local", "auto"):
-            return
-        in_task = ray.get_runtime_context().worker.mode == ray.WORKER_MODE
-        if in_task and float(ray.available_resources().get("CPU", 0.0)) < self.options.cpus_per_worker:
-            raise ConfigError("evaluator=ray inside a Ray task whose cluster has no free CPU for its actors (the "
-                              "launcher's jobs hold them); use evaluator=serial with hydra/launcher=ray, or "
-                              "hydra/launcher=basic with evaluator=ray")
 
     # -- actors ----------------------------------------------------------------------------
 
