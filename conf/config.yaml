@@ -7,7 +7,7 @@ defaults:
   - scenario: attack_left # attack_left (MuJoCo soccer world) | synthetic (analytic, no physics)
   - strategies: paper     # the behavior chains to learn: the paper's S1..S5
   - fitness: paper        # weights K_WG, K_BC, K_BK of paper eq. 2, and the terms per layer
-  - evaluator: serial     # serial | process (with evaluator.workers)
+  - evaluator: serial     # serial | process | ray (docs/cluster.md)
   - rerun: save           # off | save | spawn | connect
   - _self_                # the keys below, before the preset so that a preset can change them
   - experiment: demo      # a preset that sets budgets and repeats: demo | paper | ...

@@ -1,3 +1,0 @@
-# Every experiment in this process.
-name: serial
-workers: 1
