@@ -54,7 +54,7 @@ def compose(overrides: list[str]):
 
 def test_config_groups_have_options():
     groups = {g for g, _ in config_options()}
-    assert {"algorithm", "experiment", "strategies", "evaluator", "rerun", "fitness"} <= groups
+    assert {"algorithm", "experiment", "strategies", "rerun", "fitness"} <= groups  # evaluator, scenario: schemas only
 
 
 @pytest.mark.parametrize("scenario, key, default", [("attack_left", "goal_line", 1.5), ("synthetic", "noise", 0.03)])

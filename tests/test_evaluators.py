@@ -320,3 +320,24 @@ def test_bench_evaluators_runs_with_tiny_arguments(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     rows = [ln for ln in proc.stdout.splitlines() if ln.startswith("| serial") or ln.startswith("| process")]
     assert len(rows) == 2 and all(ln.rstrip().endswith("| True |") for ln in rows)  # outcomes = serial's
+
+
+@pytest.mark.parametrize("overrides, expected", [
+    (["evaluator=serial"], {"name": "serial", "workers": 1, "timeout_s": None}),
+    (["evaluator=process", "evaluator.timeout_s=120", "evaluator.retries=1"],
+     {"name": "process", "workers": 2, "timeout_s": 120.0, "retries": 1}),
+    (["evaluator=ray", "evaluator.address=auto", "evaluator.timeout_s=inf"],
+     {"name": "ray", "address": "auto", "workers": None, "timeout_s": float("inf"), "retries": 2}),
+])
+def test_evaluator_options_compose_from_their_dataclasses(overrides, expected):
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    import pgrc.cli
+    from pgrc.config import section
+
+    pgrc.cli.register_configs()
+    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+        cfg = OmegaConf.to_object(compose("config", overrides=overrides))
+    got = section(cfg.evaluator, "evaluator")
+    assert {k: got[k] for k in expected} == expected
