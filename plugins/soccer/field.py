@@ -21,8 +21,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from dataclasses import field as _field  # `field` is shadowed inside SceneOptions
 
-from .robot import RobotGeometry, robot_actuator_xml, robot_body_xml, robot_defaults_xml, robot_materials_xml
+from .robot import (
+    RobotGeometry,
+    robot_actuator_xml,
+    robot_ball_sensors_xml,
+    robot_body_xml,
+    robot_defaults_xml,
+    robot_materials_xml,
+)
 
 
 @dataclass(frozen=True)
@@ -132,6 +140,42 @@ def _ball_xml(f: FieldGeometry, pos: tuple[float, float]) -> str:
     </body>"""
 
 
+PROBES = ("sensor", "python")
+SETTLES = ("restore", "simulate")
+COASTS = ("ball", "world")
+
+
+@dataclass(frozen=True)
+class SpeedSettings:
+    """How ``SoccerWorld`` computes an experiment: each choice has the fast way (the default) and
+    the way it was done before (``REFERENCE_SPEED``), kept selectable so that
+    ``experiments/bench_world.py --compare reference`` measures both in one run (docs/speed.md).
+
+    - ``probe``: the kick's ball-contact probe (``SoccerWorld.probe_ball_contacts``): ``sensor``
+      sums MuJoCo contact sensors (one per robot geom, ``robot.BALL_CONTACT_GEOMS``) after each
+      physics step; ``python`` walks ``data.contact`` in Python after each step.
+    - ``settle``: the 0.2 s stand before the first behavior: ``restore`` simulates it once per
+      gait and then restores that settled state, moved to each experiment's start pose;
+      ``simulate`` simulates it in every experiment.
+    - ``coast``: once a kick's ball rolls free of a still robot (``kick_motion.BallWatch``),
+      ``ball`` finishes its roll in a model of the field and ball alone; ``world`` keeps stepping
+      the whole world until the ball rests.
+    """
+
+    probe: str = "sensor"
+    settle: str = "restore"
+    coast: str = "ball"
+
+    def __post_init__(self) -> None:
+        for key, valid in (("probe", PROBES), ("settle", SETTLES), ("coast", COASTS)):
+            if getattr(self, key) not in valid:
+                raise ValueError(f"SpeedSettings.{key}={getattr(self, key)!r} is invalid; valid: {', '.join(valid)}")
+
+
+#: Every choice as it was before the speed work (2026-12, docs/speed.md).
+REFERENCE_SPEED = SpeedSettings(probe="python", settle="simulate", coast="world")
+
+
 @dataclass(frozen=True)
 class SceneOptions:
     """Everything that shapes the compiled scene (the model cache is keyed by it)."""
@@ -142,14 +186,20 @@ class SceneOptions:
     impratio: float = 10.0
     tolerance: float = 1e-8  # solver tolerance (MuJoCo's default)
     lines: bool = True  # draw the field lines (visual only)
+    speed: SpeedSettings = _field(default_factory=SpeedSettings)
 
 
-def scene_xml(opts: SceneOptions = SceneOptions()) -> str:
-    """The complete MJCF: options, assets, field, goals, ball, robot and its servos."""
+def scene_xml(opts: SceneOptions = SceneOptions(), robot: bool = True) -> str:
+    """The complete MJCF: options, assets, field, goals, ball, robot and its servos (and, with the
+    ``sensor`` probe, the ball contact sensors). ``robot=False``: the field and the ball alone,
+    without the field lines (the model a free ball coasts in, ``SpeedSettings.coast``)."""
     f = opts.field
     cx, cy = f.center
     floor_half = (f.width / 2 + f.margin + 0.2, f.length / 2 + f.margin + f.goal_depth + 0.2)
-    lines = _lines_xml(f) if opts.lines else ""
+    lines = _lines_xml(f) if opts.lines and robot else ""
+    body = robot_body_xml(opts.robot) if robot else ""
+    actuators = robot_actuator_xml(opts.robot) if robot else ""
+    sensors = f"\n  <sensor>\n{robot_ball_sensors_xml()}\n  </sensor>" if robot and opts.speed.probe == "sensor" else ""
     return f"""<mujoco model="pgrc_soccer">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{opts.timestep}" integrator="implicitfast" cone="elliptic" impratio="{opts.impratio}" tolerance="{opts.tolerance}"/>
@@ -178,11 +228,11 @@ def scene_xml(opts: SceneOptions = SceneOptions()) -> str:
   <worldbody>
     <light name="sun" pos="{cx} {cy} 6" dir="0 0 -1" directional="true" diffuse="0.6 0.6 0.6" castshadow="false"/>
     <geom name="floor" type="plane" pos="{cx} {cy} 0" size="{floor_half[0]:.3f} {floor_half[1]:.3f} 0.05" material="carpet" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001"/>
-{lines}{_goal_xml(f, 'goal_opp', f.goal_center, -1, 'goal_opp')}{_goal_xml(f, 'goal_own', f.own_goal_center, 1, 'goal_own')}{_walls_xml(f)}{_ball_xml(f, (0.5, 0.0))}{robot_body_xml(opts.robot)}
+{lines}{_goal_xml(f, 'goal_opp', f.goal_center, -1, 'goal_opp')}{_goal_xml(f, 'goal_own', f.own_goal_center, 1, 'goal_own')}{_walls_xml(f)}{_ball_xml(f, (0.5, 0.0))}{body}
     <camera name="overview" pos="{cx + 0.2:.3f} -1.6 1.3" xyaxes="1 0 0 0 0.6 0.8" fovy="45"/>
   </worldbody>
   <actuator>
-{robot_actuator_xml(opts.robot)}
-  </actuator>
+{actuators}
+  </actuator>{sensors}
 </mujoco>
 """

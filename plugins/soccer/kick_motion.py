@@ -32,12 +32,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ballcontrol import ball_in_goal, ball_speed
+from .ballcontrol import ball_in_goal, ball_speed, in_goal
 from .groups_attack import KICK_JOINTS
 
 SETTLE = 0.3  # s after keyframe 3 is commanded before the ball may be judged at rest
 REST_SPEED = 0.05  # m/s
 ROLL_LIMIT = 3.0  # s after the kick's start: the kick is over whatever the ball does
+CONTROL_DT = 0.008  # s: the world's control tick (``world.CONTROL_DT``; no mujoco import here)
 
 HEAD_INDEX = (0, 1, 2)  # tilt1, pan, tilt2 in a keyframe row
 LEG_JOINTS = tuple(joint for _, joint in KICK_JOINTS[3:])
@@ -159,7 +160,38 @@ class BallWatch:
         elapsed = world.time - self.t0
         if self.goal or elapsed >= ROLL_LIMIT:
             return True
-        return elapsed >= motion_duration + SETTLE and ball_speed(world) < REST_SPEED
+        if elapsed < motion_duration + SETTLE:
+            return False
+        if ball_speed(world) < REST_SPEED:
+            return True
+        if getattr(world, "speed", None) is not None and world.speed.coast == "ball" and world.ball_is_free():
+            self._coast(world, motion_duration)
+            return True
+        return False
+
+    def _coast(self, world, motion_duration: float) -> None:
+        """The rest of the kick with the ball rolling free of the robot (``SoccerWorld.coast_ball``):
+        tick for tick what ``update`` and ``over`` would do, on the ball alone."""
+        self._observe_ball(world, *world.ball_position()[:2], ball_speed(world), world.time)
+        t0, rest_from = self.t0, motion_duration + SETTLE
+
+        def after_tick(t: float, pos, vel) -> bool:
+            speed = math.hypot(float(vel[0]), float(vel[1]))
+            elapsed = t - t0
+            if self.goal or elapsed >= ROLL_LIMIT or (elapsed >= rest_from and speed < REST_SPEED):
+                return True  # over(), at the start of the next tick
+            self._observe_ball(world, float(pos[0]), float(pos[1]), speed, t)  # update(), before it
+            return False
+
+        world.coast_ball(after_tick, max_ticks=int(math.ceil((t0 + ROLL_LIMIT - world.time) / CONTROL_DT)) + 1)
+        self._v = world.ball_velocity()
+
+    def _observe_ball(self, world, x: float, y: float, speed: float, t: float) -> None:
+        """``update``'s peak speed and goal for a ball at (x, y) rolling at ``speed`` at time t."""
+        if speed > self.peak_speed:
+            self.peak_speed = speed
+        if not self.goal and in_goal(world, x, y):
+            self.goal, self.goal_time = True, t - self.t0
 
     def summary(self, world) -> dict:
         """JSON scalars for ``Phase.data``: the ball's start, end, travel, direction and goal."""

@@ -116,6 +116,18 @@ def joint_speed(joint: str) -> float:
     return SERVO_SPEED[joint.split("_")[-1]]
 
 
+#: Robot geoms that can touch the ball (every geom but the visual ones), in model order: the ball
+#: contact probe has one MuJoCo contact sensor per name (``field.scene_xml``).
+BALL_CONTACT_GEOMS = (
+    "trunk",
+    "neck",
+    "skull",
+    "head_front",
+    "chin",
+    *(f"{leg}_{part}" for leg in LEGS for part in ("shoulder", "thigh", "shin", "paw")),
+)
+
+
 def _vec(*v: float) -> str:
     return " ".join(f"{x:.6g}" for x in v)
 
@@ -212,6 +224,14 @@ def robot_body_xml(g: RobotGeometry = RobotGeometry(), pos: tuple[float, float, 
       <site name="imu" pos="0 0 0" size="0.005"/>
       <light name="robot_spot" mode="trackcom" pos="0.4 -0.4 2.0" dir="-0.2 0.2 -1" diffuse="0.3 0.3 0.3" cutoff="35" exponent="1" castshadow="false"/>{_head_xml(g)}{legs}
     </body>"""
+
+
+def robot_ball_sensors_xml() -> str:
+    """One ``<contact>`` sensor per ``BALL_CONTACT_GEOMS`` name: the net force (world frame) of that
+    geom's contacts with the ball, computed by MuJoCo in each step (the kick's striker probe)."""
+    return "\n".join(
+        f'    <contact name="ball_{g}" geom1="{g}" geom2="ball" data="force" reduce="netforce"/>' for g in BALL_CONTACT_GEOMS
+    )
 
 
 def robot_actuator_xml(g: RobotGeometry = RobotGeometry()) -> str:

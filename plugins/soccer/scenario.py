@@ -236,15 +236,29 @@ class FrameRecorder:
         self.time: list[float] = []
         self.xpos: list[np.ndarray] = []
         self.xquat: list[np.ndarray] = []
+        self._coasted = len(world.coast_track)
         self.add()
 
+    def _add_coasted(self) -> None:
+        """The ticks the ball coasted alone (``SoccerWorld.coast_ball``): the robot as last recorded."""
+        track, ball = self.world.coast_track, self.world.ball_id
+        for t, pos, quat in track[self._coasted :]:
+            xpos, xquat = self.xpos[-1].copy(), self.xquat[-1].copy()
+            xpos[ball], xquat[ball] = pos, quat
+            self.time.append(float(t))
+            self.xpos.append(xpos)
+            self.xquat.append(xquat)
+        self._coasted = len(track)
+
     def add(self) -> None:
+        self._add_coasted()
         d = self.world.data
         self.time.append(float(d.time))
         self.xpos.append(d.xpos.copy())
         self.xquat.append(d.xquat.copy())
 
     def frames(self) -> Frames:
+        self._add_coasted()
         xpos = np.array(self.xpos)
         return Frames(
             time=np.array(self.time),

@@ -31,7 +31,7 @@ import numpy as np
 
 from .field import SceneOptions, scene_xml
 from .gait import TrotGait
-from .robot import HEAD_JOINTS, JOINT_NAMES, LEGS, joint_range, joint_speed
+from .robot import BALL_CONTACT_GEOMS, HEAD_JOINTS, JOINT_NAMES, LEGS, joint_range, joint_speed
 
 CONTROL_DT = 0.008  # s, AIBO's frame
 FALL_HEIGHT = 0.05  # m, trunk center
@@ -47,19 +47,29 @@ READY_X = 0.20  # m ahead of the trunk center (front paws reach ≈ 0.155 m + pa
 READY_TOL_X = 0.04
 READY_TOL_Y = 0.03
 
+# A kick's ball is free (``SoccerWorld.ball_is_free``) beyond FREE_DISTANCE from the trunk center:
+# the farthest robot geom, the head front with the neck fully down, is 0.26 m ahead of it, plus
+# the ball's radius 0.042 m; and the trunk is still: slower than these (m/s, rad/s).
+FREE_DISTANCE = 0.35
+STILL_LINEAR = 0.1
+STILL_ANGULAR = 1.0
+
 #: mjtWarning names by index (mjWARN_INERTIA, ..., mjWARN_BADCTRL).
 WARNING_NAMES = tuple(
     name for name, _ in sorted(mujoco.mjtWarning.__members__.items(), key=lambda kv: int(kv[1])) if name != "mjNWARNING"
 )
 
-_MODELS: dict[SceneOptions, mujoco.MjModel] = {}  # the per-process model cache
+_MODELS: dict[tuple[SceneOptions, bool], mujoco.MjModel] = {}  # the per-process model cache
+_SETTLED: dict[tuple, tuple[np.ndarray, ...]] = {}  # settled start states (SpeedSettings.settle)
+_SETTLED_MAX = 64  # entries kept (layer 1 learns the gait: each new gait is a new entry)
 
 
-def compiled_model(opts: SceneOptions) -> mujoco.MjModel:
-    """The compiled scene for ``opts``, compiled once per process (callers get a private copy)."""
-    model = _MODELS.get(opts)
+def compiled_model(opts: SceneOptions, robot: bool = True) -> mujoco.MjModel:
+    """The compiled scene for ``opts``, compiled once per process (callers get a private copy);
+    ``robot=False``: the field and ball alone (``field.scene_xml``)."""
+    model = _MODELS.get((opts, robot))
     if model is None:
-        model = _MODELS[opts] = mujoco.MjModel.from_xml_string(scene_xml(opts))
+        model = _MODELS[opts, robot] = mujoco.MjModel.from_xml_string(scene_xml(opts, robot=robot))
     return copy.copy(model)
 
 
@@ -106,6 +116,7 @@ class SoccerWorld:
 
     def __init__(self, options: SceneOptions = SceneOptions()) -> None:
         self.options = options
+        self.speed = options.speed
         self.model = compiled_model(options)
         self.data = mujoco.MjData(self.model)
         self.gait = TrotGait(options.robot)
@@ -124,6 +135,7 @@ class SoccerWorld:
         self.body_names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i) or "world" for i in range(m.nbody)]
         jadr = lambda n: m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]  # noqa: E731
         self.root_qpos, self.ball_qpos = jadr("root"), jadr("ball")
+        self.root_qvel = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root")]
         self.ball_qvel = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "ball")]
         self.joint_qpos = np.array([jadr(j) for j in JOINT_NAMES])
         geom = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)  # noqa: E731
@@ -133,8 +145,17 @@ class SoccerWorld:
         self.robot_geom = root == self.trunk_id  # geoms of the robot (bool per geom id)
         self.geom_names = [m.geom(i).name or f"geom{i}" for i in range(m.ngeom)]
         self._probe_ball = False
-        self.ball_impulse: dict[str, np.ndarray] = {}
+        self._impulse: dict[str, np.ndarray] = {}
         self._force6 = np.zeros(6)
+        self._coast: tuple[mujoco.MjModel, mujoco.MjData] | None = None  # the ball-only model
+        self.coast_track: list[tuple[float, np.ndarray, np.ndarray]] = []  # (t, ball xyz, quat) per coasted tick
+        if self.speed.probe == "sensor":
+            adr = [m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ball_{g}")] for g in BALL_CONTACT_GEOMS]
+            n = len(BALL_CONTACT_GEOMS)
+            if adr != list(range(adr[0], adr[0] + 3 * n, 3)):
+                raise RuntimeError("SoccerWorld: the ball contact sensors are not contiguous in sensordata")
+            self._sensor_force = self.data.sensordata[adr[0] : adr[0] + 3 * n].reshape(n, 3)  # a view
+            self._force_sum = np.zeros((n, 3))
         self.chin_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "chin_tip")
 
     def _servo_arrays(self) -> None:
@@ -198,18 +219,71 @@ class SoccerWorld:
         mujoco.mj_forward(m, d)
         self.refresh()
         self.fallen, self.fault, self._ticks = False, "", 0
-        self._probe_ball, self.ball_impulse = False, {}
+        self.probe_ball_contacts(False)
+        self.coast_track = []
         self.stats = TrunkStats()
-        self._settle(settle, ball_xy)
-
-    def _settle(self, duration: float, ball_xy: tuple[float, float]) -> None:
-        """Let the robot stand on its paws, then put the ball back at rest and zero the clock."""
-        d = self.data
-        for _ in range(int(round(duration / CONTROL_DT))):
-            self.tick()
-        d.time = 0.0
+        if self.speed.settle == "restore":
+            self._restore_settled(settle, robot_pose, friction_scale)
+        else:
+            self._settle(settle)
         self.place_ball(*ball_xy)
         self.stats = TrunkStats()
+
+    def _settle(self, duration: float) -> None:
+        """Let the robot stand on its paws (ticks of the controller), then zero the clock."""
+        for _ in range(int(round(duration / CONTROL_DT))):
+            self.tick()
+        self.data.time = 0.0
+
+    def _restore_settled(self, duration: float, pose: tuple[float, float, float], friction_scale: float) -> None:
+        """``SpeedSettings.settle == "restore"``: the state ``_settle`` reaches from the nominal start
+        (pose 0, friction 1, no servo bias or noise), simulated once per gait and settle time, moved
+        to ``pose``. The servo noise stream skips the rows the settle would have drawn, so every
+        tick after the settle draws the same noise as with ``simulate``; the bias and the friction
+        of this experiment act from its first tick on."""
+        m, d = self.model, self.data
+        ticks = int(round(duration / CONTROL_DT))
+        key = (self.options, tuple(self.gait.params.values()), ticks)
+        state = _SETTLED.get(key)
+        if state is None:
+            bias, noise, rng = self._bias.copy(), self._noise_std, self._rng
+            self._bias[:], self._noise_std = 0.0, 0.0
+            self._apply_friction(1.0)
+            x0 = d.qpos.copy()
+            x0[self.root_qpos : self.root_qpos + 4] = (0.0, 0.0, x0[self.root_qpos + 2], 1.0)
+            x0[self.root_qpos + 4 : self.root_qpos + 7] = 0.0
+            d.qpos[:] = x0
+            d.qvel[:] = 0.0
+            mujoco.mj_forward(m, d)
+            self._settle(duration)
+            state = (d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), self._cmd.copy())
+            if len(_SETTLED) >= _SETTLED_MAX:
+                _SETTLED.pop(next(iter(_SETTLED)))
+            _SETTLED[key] = state
+            self._bias[:], self._noise_std, self._rng = bias, noise, rng
+            self._apply_friction(friction_scale)
+            self.stats, self.fallen, self.fault, self._ticks = TrunkStats(), False, "", 0
+        qpos, qvel, warm, cmd = state
+        x, y, heading = pose
+        c, s = math.cos(heading), math.sin(heading)
+        r, v = self.root_qpos, self.root_qvel
+        d.qpos[:] = qpos
+        px, py = qpos[r], qpos[r + 1]
+        d.qpos[r : r + 2] = (x + c * px - s * py, y + s * px + c * py)
+        mujoco.mju_mulQuat(d.qpos[r + 3 : r + 7], np.array(yaw_quat(heading)), qpos[r + 3 : r + 7].copy())
+        d.qvel[:] = qvel
+        d.qacc_warmstart[:] = warm
+        # the free joint's linear velocity is in the world frame (its angular velocity in the trunk's)
+        d.qvel[v : v + 2] = (c * qvel[v] - s * qvel[v + 1], s * qvel[v] + c * qvel[v + 1])
+        d.qacc_warmstart[v : v + 2] = (c * warm[v] - s * warm[v + 1], s * warm[v] + c * warm[v + 1])
+        self._cmd[:] = cmd
+        d.ctrl[:] = cmd + self._bias
+        d.time = 0.0
+        if self._noise_std > 0.0:  # the rows the settle's ticks would have used
+            for _ in range(ticks):
+                self._next_noise()
+        mujoco.mj_forward(m, d)
+        self.refresh()
 
     def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
         """Put the ball on the floor at (x, y), rolling without slip at (vx, vy) m/s (at rest by default)."""
@@ -287,13 +361,26 @@ class SoccerWorld:
         if self._noise_std > 0.0:
             ctrl += self._next_noise()
         if self._probe_ball:
-            self.ball_impulse = {}
-            for _ in range(4):
-                mujoco.mj_step(self.model, self.data)
-                self._collect_ball_impulse()
+            self._probe_steps()
         else:
             mujoco.mj_step(self.model, self.data, nstep=4)
         self._observe()
+
+    def _probe_steps(self) -> None:
+        """The tick's 4 physics steps one by one, summing the robot's contact forces on the ball."""
+        m, d = self.model, self.data
+        if self.speed.probe == "sensor":
+            total, force = self._force_sum, self._sensor_force
+            mujoco.mj_step(m, d)
+            np.copyto(total, force)
+            for _ in range(3):
+                mujoco.mj_step(m, d)
+                total += force
+            return
+        self._impulse = {}
+        for _ in range(4):
+            mujoco.mj_step(m, d)
+            self._collect_ball_impulse()
 
     @property
     def probing_ball(self) -> bool:
@@ -305,8 +392,25 @@ class SoccerWorld:
         robot geom in contact gives the ball (contact force on the ball · timestep, N·s, world
         frame, 3-vector) into ``ball_impulse`` {geom name: impulse}, renewed each tick. A strike
         shorter than a tick (8 ms) is then seen by the geom that gave it, not only by the geoms
-        touching at the tick's end."""
-        self._probe_ball, self.ball_impulse = on, {}
+        touching at the tick's end. With ``SpeedSettings.probe == "sensor"`` MuJoCo's contact
+        sensors compute the forces (they are off while the probe is)."""
+        self._probe_ball, self._impulse = on, {}
+        if self.speed.probe == "sensor":
+            self._force_sum[:] = 0.0
+            flags = self.model.opt.disableflags
+            bit = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+            self.model.opt.disableflags = (flags & ~bit) if on else (flags | bit)
+
+    @property
+    def ball_impulse(self) -> dict[str, np.ndarray]:
+        """{robot geom name: impulse (3,) it gave the ball during the last tick} (``probe_ball_contacts``);
+        geoms that did not push the ball are absent."""
+        if self.speed.probe != "sensor":
+            return self._impulse
+        if not self._probe_ball:
+            return {}
+        total, dt = self._force_sum, self.model.opt.timestep
+        return {BALL_CONTACT_GEOMS[i]: total[i] * dt for i in np.flatnonzero(total.any(axis=1))}
 
     def _collect_ball_impulse(self) -> None:
         m, d, ball = self.model, self.data, self.ball_geom
@@ -325,8 +429,68 @@ class SoccerWorld:
             if g1 == ball:
                 force = -force
             name = self.geom_names[other]
-            j = self.ball_impulse.get(name)
-            self.ball_impulse[name] = force * dt if j is None else j + force * dt
+            j = self._impulse.get(name)
+            self._impulse[name] = force * dt if j is None else j + force * dt
+
+    # -- a free ball's roll in the field alone (SpeedSettings.coast) -------------------------------
+
+    def ball_is_free(self) -> bool:
+        """True when nothing of the robot can touch the ball any more unless the robot moves a lot:
+        no robot contact force on it during the last tick (``ball_impulse``, the probe must be on),
+        its center more than ``FREE_DISTANCE`` from the trunk center (farther than any robot geom
+        reaches) and moving away, and the trunk nearly still (``STILL_LINEAR``, ``STILL_ANGULAR``)."""
+        if not self._probe_ball or self.ball_impulse:
+            return False
+        b, (rx, ry, _) = self._ball, self._pose
+        dx, dy = b[0] - rx, b[1] - ry
+        if dx * dx + dy * dy < FREE_DISTANCE * FREE_DISTANCE:
+            return False
+        q, a, v = self.data.qvel, self.ball_qvel, self.root_qvel
+        if q[a] * dx + q[a + 1] * dy <= 0.0:
+            return False
+        lin = math.sqrt(q[v] ** 2 + q[v + 1] ** 2 + q[v + 2] ** 2)
+        ang = math.sqrt(q[v + 3] ** 2 + q[v + 4] ** 2 + q[v + 5] ** 2)
+        return lin < STILL_LINEAR and ang < STILL_ANGULAR
+
+    def coast_ball(self, after_tick, max_ticks: int) -> int:
+        """Roll the ball on in a model of the field and ball alone (no robot), tick by tick (4 steps
+        of the same timestep), until ``after_tick(time, position (3,), velocity (3,))`` returns True
+        or ``max_ticks`` ticks have passed; then put the ball's state and the clock into this world
+        (the robot keeps the state it had: it is not simulated meanwhile). Every coasted tick's ball
+        pose goes to ``coast_track`` (for recordings). Returns the ticks coasted."""
+        if self._coast is None:
+            bm = compiled_model(self.options, robot=False)
+            self._coast = (bm, mujoco.MjData(bm))
+            name = lambda n: mujoco.mj_name2id(bm, mujoco.mjtObj.mjOBJ_GEOM, n)  # noqa: E731
+            self._coast_geoms = ((name("floor"), self.floor_geom), (name("ball"), self.ball_geom))
+        bm, bd = self._coast
+        for gb, gw in self._coast_geoms:  # this experiment's friction scale
+            bm.geom_friction[gb] = self.model.geom_friction[gw]
+        m, d = self.model, self.data
+        qa, va = self.ball_qpos, self.ball_qvel
+        mujoco.mj_resetData(bm, bd)
+        bd.qpos[:7] = d.qpos[qa : qa + 7]
+        bd.qvel[:6] = d.qvel[va : va + 6]
+        bd.qacc_warmstart[:6] = d.qacc_warmstart[va : va + 6]
+        bd.time = d.time
+        pos, vel = bd.qpos[:3], bd.qvel[:3]
+        ticks = 0
+        while ticks < max_ticks:
+            mujoco.mj_step(bm, bd, nstep=4)
+            ticks += 1
+            self.coast_track.append((bd.time, bd.qpos[:3].copy(), bd.qpos[3:7].copy()))
+            if after_tick(bd.time, pos, vel):
+                break
+        d.qpos[qa : qa + 7] = bd.qpos[:7]
+        d.qvel[va : va + 6] = bd.qvel[:6]
+        d.qacc_warmstart[va : va + 6] = bd.qacc_warmstart[:6]
+        d.time = bd.time
+        self._impulse = {}
+        if self.speed.probe == "sensor":
+            self._force_sum[:] = 0.0
+        mujoco.mj_forward(m, d)
+        self.refresh()
+        return ticks
 
     def _next_noise(self) -> np.ndarray:
         if self._noise_row >= len(self._noise):
