@@ -189,8 +189,19 @@ class TrotGait:
         self._turn_dir = [(-float(y) / r_max, float(x) / r_max) for x, y in xy]
         self.reset()
 
+    def _leg_constants(self) -> tuple:
+        """Per leg, what ``step`` needs of ``leg_ik`` and ``_paw`` (the same floats they use)."""
+        kin, out = self.kin, []
+        for i in range(4):
+            sx, sy, _ = kin.sign_list[i]
+            ox, oy, _ = kin.shoulder_list[i]
+            l1, l2 = kin.thigh, kin.shin_list[i]
+            out.append((sx, sy, ox, oy, l2, l1 * l1, l2 * l2, 2.0 * l1 * l2, self._neutral[i], self._lift[i]))
+        return tuple(out)
+
     def reset(self) -> None:
         """Paws at the neutral stance, pair (FL, RR) at the start of stance, (FR, RL) half a cycle on."""
+        self._legs = self._leg_constants()
         self.phase = [0.0, 0.5, 0.5, 0.0]
         self._offset = [[0.0, 0.0] for _ in range(4)]  # paw xy relative to neutral
         self._liftoff = [[0.0, 0.0] for _ in range(4)]
@@ -234,16 +245,47 @@ class TrotGait:
         return n[0] + off[0], n[1] + off[1], n[2] + self._lift[i] * _sin(_pi * sigma)
 
     def step(self, dt: float) -> list[float]:
-        """Advance the cycle by dt; the 12 joint targets (a list reused between calls)."""
-        inc, q, ph, kin = dt / self.period, self.q, self.phase, self.kin
+        """Advance the cycle by dt; the 12 joint targets (a list reused between calls).
+
+        ``_paw`` then ``leg_ik`` per leg, inlined with the same float operations in the same order
+        (bit for bit the same targets, ``tests/test_soccer_world.py``): this runs every tick."""
+        inc, q, ph = dt / self.period, self.q, self.phase
+        beta = self.beta
+        k = dt / (beta * self.period)
+        offsets, strides, liftoffs = self._offset, self._stride, self._liftoff
         for i in range(4):
+            sx, sy, ox, oy, l2, l1sq, l2sq, l12, n, h = self._legs[i]
             old = ph[i]
             new = old + inc
             if new >= 1.0:
                 new -= 1.0
             ph[i] = new
-            x, y, z = self._paw(i, old, new, dt)
-            q[3 * i], q[3 * i + 1], q[3 * i + 2] = leg_ik(kin, i, x, y, z)
+            off, stride = offsets[i], strides[i]
+            if new < beta:  # stance: slide against the stride
+                off[0] -= stride[0] * k
+                off[1] -= stride[1] * k
+                z = n[2]
+            else:
+                lift = liftoffs[i]
+                if old < beta:  # lift-off this tick
+                    lift[0], lift[1] = off[0], off[1]
+                sigma = (new - beta) / (1.0 - beta)
+                b = 0.5 - 0.5 * _cos(_pi * sigma)
+                off[0] = lift[0] + (0.5 * stride[0] - lift[0]) * b
+                off[1] = lift[1] + (0.5 * stride[1] - lift[1]) * b
+                z = n[2] + h * _sin(_pi * sigma)
+            # leg_ik(kin, i, n[0] + off[0], n[1] + off[1], z)
+            xc, yc = sx * (n[0] + off[0] - ox), sy * (n[1] + off[1] - oy)
+            xz2 = xc * xc + z * z
+            c3 = (xz2 + yc * yc - l1sq - l2sq) / l12
+            c3 = 1.0 if c3 > 1.0 else (-1.0 if c3 < -1.0 else c3)
+            vx = l2 * _sqrt(1.0 - c3 * c3)
+            w = xz2 - vx * vx
+            w = -_sqrt(w if w > 1e-12 else 1e-12)
+            j = 3 * i
+            q[j] = _atan2(z, xc) - _atan2(w, vx)
+            q[j + 1] = _atan2(yc, -w)
+            q[j + 2] = _acos(c3)
         return q
 
     def paw_targets(self) -> np.ndarray:

@@ -157,6 +157,12 @@ class SoccerWorld:
             self._sensor_force = self.data.sensordata[adr[0] : adr[0] + 3 * n].reshape(n, 3)  # a view
             self._force_sum = np.zeros((n, 3))
         self.chin_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "chin_tip")
+        d = self.data  # views into MjData read every tick (cheaper than indexing each time)
+        self._trunk_xmat, self._trunk_xpos = d.xmat[self.trunk_id], d.xpos[self.trunk_id]
+        self._ball_xpos = d.xpos[self.ball_id]
+        self._warnings = d.warning.number
+        self._no_warnings = [0] * len(self._warnings)
+        self._ctrl = d.ctrl
 
     def _servo_arrays(self) -> None:
         n = len(JOINT_NAMES)
@@ -356,7 +362,7 @@ class SoccerWorld:
         np.minimum(delta, self._max_delta, out=delta)
         np.maximum(delta, self._min_delta, out=delta)
         self._cmd += delta
-        ctrl = self.data.ctrl
+        ctrl = self._ctrl
         np.add(self._cmd, self._bias, out=ctrl)
         if self._noise_std > 0.0:
             ctrl += self._next_noise()
@@ -502,33 +508,40 @@ class SoccerWorld:
 
     def refresh(self) -> None:
         """Cache the trunk pose and ball position as floats (accessors read them many times a tick)."""
-        d = self.data
-        self._R = R = d.xmat[self.trunk_id].tolist()
-        x, y, self._z = d.xpos[self.trunk_id].tolist()
+        self._R = R = self._trunk_xmat.tolist()
+        x, y, self._z = self._trunk_xpos.tolist()
         self._pose = (x, y, math.atan2(R[3], R[0]))
-        self._ball = d.xpos[self.ball_id].tolist()
+        self._ball = self._ball_xpos.tolist()
 
     def _observe(self) -> None:
         """Refresh the cache; update the trunk statistics, the fall flag and the fault reason."""
         self.refresh()
         R, z = self._R, self._z
         roll = math.atan2(R[7], R[8])
-        pitch = -math.asin(max(-1.0, min(1.0, R[6])))
-        self.stats.add(roll, pitch, z)
+        r6 = R[6]
+        pitch = -math.asin(-1.0 if r6 < -1.0 else (1.0 if r6 > 1.0 else r6))
+        st = self.stats  # TrunkStats.add, inlined
+        st.n += 1
+        st.roll += roll
+        st.roll2 += roll * roll
+        st.pitch += pitch
+        st.pitch2 += pitch * pitch
+        if z < st.min_height:
+            st.min_height = z
         if z < FALL_HEIGHT or R[8] < FALL_UP_Z:
             self.fallen = True
         self._check_divergence()
 
     def _check_divergence(self) -> None:
         """MuJoCo flags NaN/inf/huge qpos, qvel, qacc, ctrl (and resets); we also bound |qvel|."""
-        d = self.data
         self._ticks += 1
-        if d.warning.number.any():
-            counts = d.warning.number
+        if self._warnings.tolist() != self._no_warnings:
+            counts = self._warnings
             self.fault = "MuJoCo warning: " + ", ".join(n for n, c in zip(WARNING_NAMES, counts) if c)
             return
         if self._ticks % 4:
             return
+        d = self.data
         speed = float(np.abs(d.qvel).max())
         if not math.isfinite(speed + float(d.qpos.sum())):
             self.fault = "simulation diverged: NaN/inf in the state"
