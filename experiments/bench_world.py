@@ -167,13 +167,13 @@ class StepLog:
                     d.ctrl[:] = ctrl
                     if probe:  # the probe's four single steps (sensors on for the sensor probe)
                         m.opt.disableflags &= ~bit
-                        for _ in range(4):
+                        for _ in range(w.substeps):
                             mujoco.mj_step(m, d)
                         m.opt.disableflags |= bit
                     else:
-                        mujoco.mj_step(m, d, nstep=4)
+                        mujoco.mj_step(m, d, nstep=w.substeps)
                 wall += time.process_time() - t
-                steps += 4 * len(a)
+                steps += w.substeps * len(a)
             else:
                 bm, bd = w._coast
                 qpos, qvel, warm, t0 = start
@@ -181,7 +181,7 @@ class StepLog:
                 bd.qpos[:7], bd.qvel[:6], bd.qacc_warmstart[:6], bd.time = qpos, qvel, warm, t0
                 t = time.process_time()
                 for _ in range(a):
-                    mujoco.mj_step(bm, bd, nstep=4)
+                    mujoco.mj_step(bm, bd, nstep=w.substeps)
                 wall += time.process_time() - t
         return wall, steps
 

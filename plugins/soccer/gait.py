@@ -215,7 +215,11 @@ class TrotGait:
         L = self.max_stride
         fx, fy, wl = L * vx, L * LATERAL_STRIDE_SCALE * vy, w * L
         strides = [[fx + wl * tx, fy + wl * ty] for tx, ty in self._turn_dir]
-        peak2 = max(sx * sx + sy * sy for sx, sy in strides)
+        peak2 = 0.0
+        for sx, sy in strides:
+            r2 = sx * sx + sy * sy
+            if r2 > peak2:
+                peak2 = r2
         if peak2 > L * L:
             k = L / _sqrt(peak2)
             strides = [[sx * k, sy * k] for sx, sy in strides]

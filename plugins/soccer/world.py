@@ -14,7 +14,7 @@ opponent goal centered at (0.5, 1.5) m):
 
 Accessors read a cache refreshed after every tick (and at reset): a behavior that moves bodies
 itself through ``data`` must call ``mujoco.mj_forward`` and ``refresh()``. The scenario calls
-``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms). ``fallen``
+``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms by default). ``fallen``
 and ``fault`` tell it when to stop: a fall (trunk center lower than ``FALL_HEIGHT`` or its up axis
 tilted more than 60°) ends the chain; a fault (MuJoCo warning, NaN/inf or absurd velocity) fails
 the experiment.
@@ -118,6 +118,9 @@ class SoccerWorld:
         self.options = options
         self.speed = options.speed
         self.model = compiled_model(options)
+        self.substeps = int(round(CONTROL_DT / options.timestep))  # physics steps per control tick
+        if self.substeps < 1 or abs(self.substeps * options.timestep - CONTROL_DT) > 1e-9:
+            raise ValueError(f"SceneOptions.timestep={options.timestep} must divide the control tick {CONTROL_DT} s")
         self.data = mujoco.MjData(self.model)
         self.gait = TrotGait(options.robot)
         self.goal_center = options.field.goal_center
@@ -326,12 +329,10 @@ class SoccerWorld:
 
     def set_head(self, tilt1: float, pan: float, tilt2: float) -> None:
         """Head servo targets (rad), clipped to the joint ranges."""
-        lo, hi = self._head_low, self._head_high
-        self._desired[12:] = (
-            min(hi[0], max(lo[0], tilt1)),
-            min(hi[1], max(lo[1], pan)),
-            min(hi[2], max(lo[2], tilt2)),
-        )
+        lo, hi, d = self._head_low, self._head_high, self._desired
+        d[12] = min(hi[0], max(lo[0], tilt1))
+        d[13] = min(hi[1], max(lo[1], pan))
+        d[14] = min(hi[2], max(lo[2], tilt2))
 
     def set_joint_targets(self, targets: dict[str, float]) -> None:
         """Hold the named joints of ``JOINT_NAMES`` at these angles (rad) until ``release_joints``."""
@@ -350,7 +351,8 @@ class SoccerWorld:
     # -- the control tick ---------------------------------------------------------------------
 
     def tick(self) -> None:
-        """One 8 ms control tick: gait → speed-limited servo targets (+ noise) → 4 physics steps."""
+        """One 8 ms control tick: gait → speed-limited servo targets (+ noise) → the physics steps
+        of 8 ms (``substeps``: 4 of 2 ms by default)."""
         if self._walking:
             q = self.gait.step(CONTROL_DT)
             if self._any_held:
@@ -369,22 +371,22 @@ class SoccerWorld:
         if self._probe_ball:
             self._probe_steps()
         else:
-            mujoco.mj_step(self.model, self.data, nstep=4)
+            mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         self._observe()
 
     def _probe_steps(self) -> None:
-        """The tick's 4 physics steps one by one, summing the robot's contact forces on the ball."""
+        """The tick's physics steps one by one, summing the robot's contact forces on the ball."""
         m, d = self.model, self.data
         if self.speed.probe == "sensor":
             total, force = self._force_sum, self._sensor_force
             mujoco.mj_step(m, d)
             np.copyto(total, force)
-            for _ in range(3):
+            for _ in range(self.substeps - 1):
                 mujoco.mj_step(m, d)
                 total += force
             return
         self._impulse = {}
-        for _ in range(4):
+        for _ in range(self.substeps):
             mujoco.mj_step(m, d)
             self._collect_ball_impulse()
 
@@ -459,8 +461,8 @@ class SoccerWorld:
         return lin < STILL_LINEAR and ang < STILL_ANGULAR
 
     def coast_ball(self, after_tick, max_ticks: int) -> int:
-        """Roll the ball on in a model of the field and ball alone (no robot), tick by tick (4 steps
-        of the same timestep), until ``after_tick(time, position (3,), velocity (3,))`` returns True
+        """Roll the ball on in a model of the field and ball alone (no robot), tick by tick (``substeps``
+        steps of the same timestep), until ``after_tick(time, position (3,), velocity (3,))`` returns True
         or ``max_ticks`` ticks have passed; then put the ball's state and the clock into this world
         (the robot keeps the state it had: it is not simulated meanwhile). Every coasted tick's ball
         pose goes to ``coast_track`` (for recordings). Returns the ticks coasted."""
@@ -482,7 +484,7 @@ class SoccerWorld:
         pos, vel = bd.qpos[:3], bd.qvel[:3]
         ticks = 0
         while ticks < max_ticks:
-            mujoco.mj_step(bm, bd, nstep=4)
+            mujoco.mj_step(bm, bd, nstep=self.substeps)
             ticks += 1
             self.coast_track.append((bd.time, bd.qpos[:3].copy(), bd.qpos[3:7].copy()))
             if after_tick(bd.time, pos, vel):
