@@ -342,13 +342,14 @@ def main() -> None:
     ap.add_argument("--experiments", type=int, default=20, help="full chains per setting for the speed figures")
     ap.add_argument("--strategy", default="S4", help="the chain of the speed figures (default S4)")
     ap.add_argument("--seeds", type=int, default=20, help="seeds per behavior figure")
+    ap.add_argument("--first-seed", type=int, default=0, help="first seed of the behavior figures (default 0)")
     ap.add_argument("--seconds", type=float, default=4.0, help="walking time per gait command (s)")
     ap.add_argument("--workers", type=int, default=40, help="evaluations for the 1- and 2-worker rates (0: skip)")
-    ap.add_argument("--tiny", action="store_true", help="smoke test: 2 experiments, 2 seeds, 1 s walks, 4 pool evaluations")
+    ap.add_argument("--tiny", action="store_true", help="smoke test: 1 experiment, 2 seeds, 1 s walks, 2 pool evaluations")
     ap.add_argument("--out", type=Path, default=None, help=f"JSON output (default {RESULTS.relative_to(Path.cwd()) if RESULTS.is_relative_to(Path.cwd()) else RESULTS}; --tiny: none)")
     args = ap.parse_args()
     if args.tiny:
-        args.experiments, args.seeds, args.seconds, args.workers = 2, 2, 1.0, 4
+        args.experiments, args.seeds, args.seconds, args.workers = 1, 2, 1.0, 2
     out_path = args.out if args.out is not None else (None if args.tiny else RESULTS)
     settings = {"new": parse_setting(args.new)}
     if args.compare is not None:
@@ -404,11 +405,11 @@ def main() -> None:
         print(f"{label:34s}" + "".join(f"{fmt.format(v):>12s}" for v in vals) + ratio)
 
     if "old" in settings:
-        seeds = range(args.seeds)
+        seeds = range(args.first_seed, args.first_seed + args.seeds)
         figures = {k: behavior(sc, params, seeds, args.seconds) for k, sc in scenarios.items()}
         table = {key: check(figures["old"][key], figures["new"][key]) for key in figures["old"]}
-        report["behavior"] = {"seeds": args.seeds, "figures": table}
-        print(f"\nbehavior check: {args.seeds} seeds, pass when |new − old| ≤ max(5 %, 2·SE)")
+        report["behavior"] = {"seeds": args.seeds, "first_seed": args.first_seed, "figures": table}
+        print(f"\nbehavior check: {args.seeds} seeds from {args.first_seed}, pass when |new − old| ≤ max(5 %, 2·SE)")
         print(f"{'':26s}{'old':>9s}{'± σ':>8s}{'new':>9s}{'± σ':>8s}{'tol':>8s}")
         for key, r in table.items():
             print(f"{key:26s}{r['old']:9.3f}{r['old_std']:8.3f}{r['new']:9.3f}{r['new_std']:8.3f}{r['tolerance']:8.3f}  {'ok' if r['ok'] else 'FAIL'}")

@@ -1,0 +1,82 @@
+"""Wall time of a whole ``pgrc`` run, before and after a change, back to back on the same machine.
+
+    python experiments/bench_protocol.py --before /path/to/old/venv/bin/pgrc --after pgrc
+    python experiments/bench_protocol.py --before OLD --after NEW --repeats 2 experiment=paper
+    python experiments/bench_protocol.py --tiny --before pgrc --after pgrc     # smoke test
+
+Each of ``--before`` and ``--after`` is a ``pgrc`` executable (e.g. two venvs, one per checkout).
+Both run the same overrides (default: the paper's protocol with 2 workers and Rerun off,
+``experiment=paper evaluator=process evaluator.workers=2 rerun=off``), alternately, ``--repeats``
+times each; the script prints each run's process wall time, the learner's own ``wall_time``
+(results.json), the evaluations, the load average before the run (other processes on the
+machine make every figure an upper bound) and the median speedup, and writes them to
+``--out`` (default experiments/results/bench_protocol.json; ``--tiny``: none).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+PAPER = ["experiment=paper", "evaluator=process", "evaluator.workers=2", "rerun=off"]
+TINY = ["scenario=synthetic", "budget.factor=0.2", "final.repeats=1", "rerun=off"]
+RESULTS = Path(__file__).resolve().parent / "results" / "bench_protocol.json"
+
+
+def run_once(exe: str, overrides: list[str], run_dir: Path, env: dict[str, str]) -> dict:
+    cmd = [exe, f"hydra.run.dir={run_dir}", "progress=false", *overrides]
+    load = os.getloadavg()[0]
+    start = time.perf_counter()
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} failed:\n{done.stderr[-3000:]}")
+    results = json.loads((run_dir / "results.json").read_text())
+    evaluations = results.get("evaluations", None)
+    return {"wall_s": wall, "learner_s": float(results.get("wall_time", float("nan"))), "load_before": load,
+            "evaluations": evaluations}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    ap.add_argument("--before", required=True, help="the pgrc executable before the change")
+    ap.add_argument("--after", required=True, help="the pgrc executable after the change")
+    ap.add_argument("--repeats", type=int, default=1, help="runs of each (default 1)")
+    ap.add_argument("--tiny", action="store_true", help="smoke test: a tiny demo budget")
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("overrides", nargs="*", help="Hydra overrides for both (default: the paper's protocol, 2 workers, rerun=off)")
+    args = ap.parse_args()
+    overrides = args.overrides or (TINY if args.tiny else PAPER)
+    out_path = args.out if args.out is not None else (None if args.tiny else RESULTS)
+    runs: dict[str, list[dict]] = {"before": [], "after": []}
+    with tempfile.TemporaryDirectory(prefix="pgrc-bench-protocol-") as tmp:
+        env = dict(os.environ, XDG_CONFIG_HOME=f"{tmp}/config", XDG_DATA_HOME=f"{tmp}/data", MUJOCO_GL="egl")
+        for i in range(args.repeats):
+            order = ("before", "after") if i % 2 == 0 else ("after", "before")  # alternate against drift
+            for which in order:
+                exe = args.before if which == "before" else args.after
+                r = run_once(exe, overrides, Path(tmp) / f"{which}-{i}", env)
+                runs[which].append(r)
+                print(f"{which:6s} run {i}: {r['wall_s']:7.1f} s wall, learner {r['learner_s']:7.1f} s, "
+                      f"load before {r['load_before']:.2f}", flush=True)
+    med = {k: statistics.median(r["wall_s"] for r in v) for k, v in runs.items()}
+    print(f"pgrc {' '.join(overrides)}: median wall before {med['before']:.1f} s, after {med['after']:.1f} s, "
+          f"speedup {med['before'] / med['after']:.2f}× ({os.cpu_count()} cores)")
+    if out_path is not None:
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        report = {"command": " ".join(["experiments/bench_protocol.py", *sys.argv[1:]]), "overrides": overrides,
+                  "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "cpus": os.cpu_count(), "runs": runs,
+                  "median_wall_s": med, "speedup": med["before"] / med["after"]}
+        out_path.write_text(json.dumps(report, indent=2) + "\n")
+        print(f"figures written to {out_path}")
+
+
+if __name__ == "__main__":
+    main()
