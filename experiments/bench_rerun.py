@@ -2,11 +2,13 @@
 
 Runs ``pgrc`` (the demo, plus any overrides you pass) alternately with Rerun off and saving,
 ``--repeats`` times each, and prints the median run time of each (the learner's own
-``wall_time`` from results.json, and the whole process), the overhead of logging and the size of
-``pgrc.rrd``. Target: logging adds less than 10 %.
+``wall_time`` from results.json, and the whole process), the overhead of logging, the size of
+``pgrc.rrd`` and that size per 1,000 evaluations. Target (docs/speed.md): logging adds at most
+5 % at ``rerun.rollouts=centers``. ``--out`` writes the figures as JSON.
 
     python experiments/bench_rerun.py                              # the default demo
     python experiments/bench_rerun.py --repeats 5 scenario=attack_left rerun.rollouts=centers
+    python experiments/bench_rerun.py --repeats 1 scenario=synthetic   # smoke test (seconds)
 """
 
 from __future__ import annotations
@@ -32,12 +34,14 @@ def run_once(mode: str, run_dir: Path, overrides: list[str], env: dict[str, str]
     results = json.loads((run_dir / "results.json").read_text())
     rrd = run_dir / "pgrc.rrd"
     return {"learner": float(results["wall_time"]), "process": process,
-            "rrd_mb": rrd.stat().st_size / 1e6 if rrd.exists() else 0.0}
+            "rrd_mb": rrd.stat().st_size / 1e6 if rrd.exists() else 0.0,
+            "evaluations": float(results.get("evaluations", 0)), "experiments": float(results.get("experiments", 0))}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=3, help="runs per mode (default 3)")
+    parser.add_argument("--out", type=Path, default=None, help="write the figures as JSON here")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides for both modes")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="pgrc-bench-rerun-") as tmp:
@@ -52,7 +56,19 @@ def main() -> None:
     for key, label in (("learner", "learner s"), ("process", "process s")):
         off, save = med["off"][key], med["save"][key]
         print(f"{label:10}{off:12.2f}{save:12.2f}{100 * (save - off) / off:9.1f}%")
-    print(f"pgrc.rrd  {med['save']['rrd_mb']:.2f} MB")
+    evals = med["save"]["evaluations"]
+    per_1000 = 1000 * med["save"]["rrd_mb"] / evals if evals else float("nan")
+    print(f"pgrc.rrd  {med['save']['rrd_mb']:.2f} MB for {evals:.0f} evaluations ({med['save']['experiments']:.0f} experiments): "
+          f"{per_1000:.2f} MB per 1000 evaluations")
+    if args.out is not None:
+        report = {"command": " ".join(["experiments/bench_rerun.py", *sys.argv[1:]]), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                  "load_after": os.getloadavg()[0], "runs": runs, "median": med,
+                  "overhead_learner": (med["save"]["learner"] - med["off"]["learner"]) / med["off"]["learner"],
+                  "overhead_process": (med["save"]["process"] - med["off"]["process"]) / med["off"]["process"],
+                  "rrd_mb_per_1000_evaluations": per_1000}
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(report, indent=2) + "\n")
+        print(f"figures written to {args.out}")
 
 
 if __name__ == "__main__":
