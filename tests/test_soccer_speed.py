@@ -94,8 +94,9 @@ def test_a_coasting_ball_ends_where_the_whole_world_would_have_rolled_it(params)
 
 def test_a_restored_settle_gives_the_same_trace_whether_or_not_it_was_cached(params):
     world_module._SETTLED.clear()
-    first = scenario(SpeedSettings()).run(STRATEGIES["S1"][:1], params, np.random.default_rng(5))
-    again = scenario(SpeedSettings()).run(STRATEGIES["S1"][:1], params, np.random.default_rng(5))
+    restore = SpeedSettings(settle="restore")
+    first = scenario(restore).run(STRATEGIES["S1"][:1], params, np.random.default_rng(5))
+    again = scenario(restore).run(STRATEGIES["S1"][:1], params, np.random.default_rng(5))
     assert len(world_module._SETTLED) == 1
     drop = lambda data: {k: v for k, v in data.items() if k != "wall_time"}  # noqa: E731
     assert drop(first.data) == drop(again.data) and first.phases[0].data == again.phases[0].data
@@ -128,6 +129,7 @@ def test_bench_world_tiny_compares_two_settings_and_writes_its_figures(tmp_path)
     report = json.loads(out.read_text())
     assert set(report["speed"]) == {"old", "new"}
     assert report["settings"]["old"]["probe"] == "python" and report["settings"]["new"]["probe"] == "sensor"
+    assert report["settings"]["new"]["coast"] == "ball" and report["settings"]["new"]["settle"] == "simulate"
     for figures in report["speed"].values():
         assert 0.0 < figures["throughput_vs_replay"] and figures["real_time_factor"] > 1.0
     assert {"gait forward (m/s)", "B2 time to ball (s)", "S4 F", "S5 kick angle (deg)"} <= set(report["behavior"]["figures"])

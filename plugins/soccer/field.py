@@ -147,23 +147,26 @@ COASTS = ("ball", "world")
 
 @dataclass(frozen=True)
 class SpeedSettings:
-    """How ``SoccerWorld`` computes an experiment: each choice has the fast way (the default) and
-    the way it was done before (``REFERENCE_SPEED``), kept selectable so that
+    """How ``SoccerWorld`` computes an experiment: each choice has a fast way and the way it was
+    done before (``REFERENCE_SPEED``), kept selectable so that
     ``experiments/bench_world.py --compare reference`` measures both in one run (docs/speed.md).
 
     - ``probe``: the kick's ball-contact probe (``SoccerWorld.probe_ball_contacts``): ``sensor``
       sums MuJoCo contact sensors (one per robot geom, ``robot.BALL_CONTACT_GEOMS``) after each
       physics step; ``python`` walks ``data.contact`` in Python after each step.
-    - ``settle``: the 0.2 s stand before the first behavior: ``restore`` simulates it once per
-      gait and then restores that settled state, moved to each experiment's start pose;
-      ``simulate`` simulates it in every experiment.
+    - ``settle``: the 0.2 s stand before the first behavior: ``simulate`` simulates it in every
+      experiment (with its servo bias, noise and friction); ``restore`` simulates it once per gait
+      from the nominal start and restores that state, moved to each experiment's start pose. Not
+      the default: it fails the behavior check (B7's kick travel on S3, −14 % on seeds 0-19 and
+      −25 % on seeds 20-39: the lateral kick is sensitive to where B4 leaves the ball, and B4 to
+      the stance the bias gives) for 0.2 s of the 7.6 s of a full chain (docs/speed.md).
     - ``coast``: once a kick's ball rolls free of a still robot (``kick_motion.BallWatch``),
       ``ball`` finishes its roll in a model of the field and ball alone; ``world`` keeps stepping
       the whole world until the ball rests.
     """
 
     probe: str = "sensor"
-    settle: str = "restore"
+    settle: str = "simulate"
     coast: str = "ball"
 
     def __post_init__(self) -> None:
