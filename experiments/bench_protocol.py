@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 PAPER = ["experiment=paper", "evaluator=process", "evaluator.workers=2", "rerun=off"]
-TINY = ["scenario=synthetic", "budget.factor=1", "final.repeats=1", "rerun=off"]
+TINY = ["scenario=synthetic", "budget.factor=2", "final.repeats=1", "rerun=off"]
 RESULTS = Path(__file__).resolve().parent / "results" / "bench_protocol.json"
 
 
