@@ -7,9 +7,10 @@
 Each of ``--before`` and ``--after`` is a ``pgrc`` executable (e.g. two venvs, one per checkout).
 Both run the same overrides (default: the paper's protocol with 2 workers and Rerun off,
 ``experiment=paper evaluator=process evaluator.workers=2 rerun=off``), alternately, ``--repeats``
-times each; the script prints each run's process wall time, the learner's own ``wall_time``
-(results.json), the evaluations, the load average before the run (other processes on the
-machine make every figure an upper bound) and the median speedup, and writes them to
+times each; the script prints each run's process wall time, its CPU time (all its processes,
+workers included: on a loaded machine, CPU s / cores is the better estimate of the wall time on
+idle cores), the learner's own ``wall_time`` (results.json), the experiments, the load average
+before the run (other processes make every wall figure an upper bound) and the median speedups, and writes them to
 ``--out`` (default experiments/results/bench_protocol.json; ``--tiny``: none).
 """
 
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -33,15 +35,18 @@ RESULTS = Path(__file__).resolve().parent / "results" / "bench_protocol.json"
 def run_once(exe: str, overrides: list[str], run_dir: Path, env: dict[str, str]) -> dict:
     cmd = [exe, f"hydra.run.dir={run_dir}", "progress=false", *overrides]
     load = os.getloadavg()[0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if done.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed:\n{done.stderr[-3000:]}")
     results = json.loads((run_dir / "results.json").read_text())
     evaluations = results.get("evaluations", None)
-    return {"wall_s": wall, "learner_s": float(results.get("wall_time", float("nan"))), "load_before": load,
-            "evaluations": evaluations}
+    return {"wall_s": wall, "cpu_s": cpu, "learner_s": float(results.get("wall_time", float("nan"))), "load_before": load,
+            "evaluations": evaluations, "experiments": results.get("experiments")}
 
 
 def main() -> None:
@@ -64,16 +69,19 @@ def main() -> None:
                 exe = args.before if which == "before" else args.after
                 r = run_once(exe, overrides, Path(tmp) / f"{which}-{i}", env)
                 runs[which].append(r)
-                print(f"{which:6s} run {i}: {r['wall_s']:7.1f} s wall, learner {r['learner_s']:7.1f} s, "
-                      f"load before {r['load_before']:.2f}", flush=True)
+                print(f"{which:6s} run {i}: {r['wall_s']:7.1f} s wall, {r['cpu_s']:7.1f} CPU s (all processes), "
+                      f"learner {r['learner_s']:7.1f} s, {r['experiments']} experiments, load before {r['load_before']:.2f}", flush=True)
     med = {k: statistics.median(r["wall_s"] for r in v) for k, v in runs.items()}
+    cpu = {k: statistics.median(r["cpu_s"] for r in v) for k, v in runs.items()}
     print(f"pgrc {' '.join(overrides)}: median wall before {med['before']:.1f} s, after {med['after']:.1f} s, "
-          f"speedup {med['before'] / med['after']:.2f}× ({os.cpu_count()} cores)")
+          f"speedup {med['before'] / med['after']:.2f}×; CPU s before {cpu['before']:.1f}, after {cpu['after']:.1f}, "
+          f"ratio {cpu['before'] / cpu['after']:.2f}× ({os.cpu_count()} cores; CPU s / cores = the wall time on idle cores)")
     if out_path is not None:
         out_path.parent.mkdir(parents=True, exist_ok=True)
         report = {"command": " ".join(["experiments/bench_protocol.py", *sys.argv[1:]]), "overrides": overrides,
                   "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "cpus": os.cpu_count(), "runs": runs,
-                  "median_wall_s": med, "speedup": med["before"] / med["after"]}
+                  "median_wall_s": med, "median_cpu_s": cpu, "speedup": med["before"] / med["after"],
+                  "cpu_ratio": cpu["before"] / cpu["after"]}
         out_path.write_text(json.dumps(report, indent=2) + "\n")
         print(f"figures written to {out_path}")
 
