@@ -514,6 +514,7 @@ class SoccerWorld:
         x, y, self._z = self._trunk_xpos.tolist()
         self._pose = (x, y, math.atan2(R[3], R[0]))
         self._ball = self._ball_xpos.tolist()
+        self._ball_in_robot = self._goal_heading = None  # computed on first use in this tick
 
     def _observe(self) -> None:
         """Refresh the cache; update the trunk statistics, the fall flag and the fault reason."""
@@ -578,8 +579,11 @@ class SoccerWorld:
 
     def ball_in_robot(self) -> tuple[float, float]:
         """Ball center (x forward, y left) in the robot frame."""
-        b = self._ball
-        return self.to_robot(b[0], b[1])
+        out = self._ball_in_robot
+        if out is None:
+            b = self._ball
+            out = self._ball_in_robot = self.to_robot(b[0], b[1])
+        return out
 
     def goal_in_robot(self) -> tuple[float, float]:
         return self.to_robot(*self.goal_center)
@@ -596,8 +600,11 @@ class SoccerWorld:
 
     def goal_heading(self) -> float:
         """Direction (rad, field frame) from the ball to the opponent goal center."""
-        b = self._ball
-        return math.atan2(self.goal_center[1] - b[1], self.goal_center[0] - b[0])
+        out = self._goal_heading
+        if out is None:
+            b = self._ball
+            out = self._goal_heading = math.atan2(self.goal_center[1] - b[1], self.goal_center[0] - b[0])
+        return out
 
     def heading_error_to_goal(self) -> float:
         """Goal direction (from the ball) minus the robot heading, wrapped to (−π, π]."""
