@@ -3,7 +3,8 @@
 Runs ``pgrc`` (the demo, plus any overrides you pass) alternately with Rerun off and saving,
 ``--repeats`` times each, and prints the median run time of each (the learner's own
 ``wall_time`` from results.json, and the whole process), the overhead of logging, the size of
-``pgrc.rrd`` and that size per 1,000 evaluations. Target (docs/speed.md): logging adds at most
+``pgrc.rrd`` and that size per 1,000 evaluations; also the CPU time of all of each run's processes
+(workers and the Rerun server included), the figure to trust on a loaded machine. Target (docs/speed.md): logging adds at most
 5 % at ``rerun.rollouts=centers``. ``--out`` writes the figures as JSON.
 
     python experiments/bench_rerun.py                              # the default demo
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -26,14 +28,17 @@ from pathlib import Path
 
 def run_once(mode: str, run_dir: Path, overrides: list[str], env: dict[str, str]) -> dict[str, float]:
     cmd = ["pgrc", f"rerun={mode}", f"hydra.run.dir={run_dir}", "progress=false", *overrides]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
     process = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if done.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
     results = json.loads((run_dir / "results.json").read_text())
     rrd = run_dir / "pgrc.rrd"
-    return {"learner": float(results["wall_time"]), "process": process,
+    return {"learner": float(results["wall_time"]), "process": process, "cpu": cpu,
             "rrd_mb": rrd.stat().st_size / 1e6 if rrd.exists() else 0.0,
             "evaluations": float(results.get("evaluations", 0)), "experiments": float(results.get("experiments", 0))}
 
@@ -53,7 +58,7 @@ def main() -> None:
     med = {m: {k: statistics.median(r[k] for r in rs) for k in rs[0]} for m, rs in runs.items()}
     print(f"pgrc {' '.join(args.overrides) or '(demo)'}: median of {args.repeats} runs per mode")
     print(f"{'':10}{'rerun=off':>12}{'rerun=save':>12}{'overhead':>10}")
-    for key, label in (("learner", "learner s"), ("process", "process s")):
+    for key, label in (("learner", "learner s"), ("process", "process s"), ("cpu", "CPU s")):
         off, save = med["off"][key], med["save"][key]
         print(f"{label:10}{off:12.2f}{save:12.2f}{100 * (save - off) / off:9.1f}%")
     evals = med["save"]["evaluations"]
@@ -65,6 +70,7 @@ def main() -> None:
                   "load_after": os.getloadavg()[0], "runs": runs, "median": med,
                   "overhead_learner": (med["save"]["learner"] - med["off"]["learner"]) / med["off"]["learner"],
                   "overhead_process": (med["save"]["process"] - med["off"]["process"]) / med["off"]["process"],
+                  "overhead_cpu": (med["save"]["cpu"] - med["off"]["cpu"]) / med["off"]["cpu"],
                   "rrd_mb_per_1000_evaluations": per_1000}
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(report, indent=2) + "\n")
