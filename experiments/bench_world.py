@@ -54,10 +54,10 @@ import numpy as np
 
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
-from pgrc_plugins.behaviors.approach import AligningApproach, FastApproach
-from pgrc_plugins.fitness.approach import ApproachTerm
-from pgrc_plugins.fitness.control import ControlTerm
-from pgrc_plugins.fitness.kick import KickTerm
+from pgrc_plugins.behaviors.soccer.approach import AligningApproach, FastApproach
+from pgrc_plugins.fitness.soccer.approach import ApproachTerm
+from pgrc_plugins.fitness.soccer.control import ControlTerm
+from pgrc_plugins.fitness.soccer.kick import KickTerm
 from pgrc_plugins.soccer.field import REFERENCE_SPEED, SceneOptions, SpeedSettings
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
@@ -207,7 +207,7 @@ def experiment_speed(scenarios: dict[str, AttackLeft], chain, params, seeds) -> 
             a = acc[k]
             a["cpu"] += time.process_time() - c
             a["wall"] += time.perf_counter() - t
-            a["sim"] += trace.sim_time + sc.options["settle"]
+            a["sim"] += trace.sim_time + sc.options.settle
             a["mj_step"] += step_time(sc._world)
             log = StepLog(sc._world)
             sc.run(chain, params, np.random.default_rng(seed))  # the same experiment, recorded
