@@ -153,7 +153,9 @@ def _check_overrides(argv: list[str], overrides: list[str], compose: Any) -> Non
             if base is None:
                 others = [o for o in overrides if not o.startswith("+")]
                 base = compose("config", overrides=others)
-            if OmegaConf.select(base, name, default=None) is not None:
+            existing = OmegaConf.select(base, name, default=None)
+            empty = hasattr(existing, "__len__") and not isinstance(existing, str) and len(existing) == 0
+            if existing is not None and not empty:
                 raise ConfigError(f"{name} already exists (from the defaults); '+{name}=...' would replace it "
                                   f"silently: write '{name}=...' to change it, or choose another name to add one")
 

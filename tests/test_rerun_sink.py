@@ -279,8 +279,9 @@ def test_plugin_registers_the_rerun_sink_factory(tmp_path):
 
     registered = {}
     plugin.pgrc_register_sinks(lambda name, factory: registered.setdefault(name, factory))
-    sink = registered["rerun"](tmp_path, rollouts="none")
+    sink = registered["rerun"](tmp_path, mode="save", rollouts="none")
     assert isinstance(sink, RerunSink) and not sink.record_rollouts("center")
+    assert registered["rerun"](tmp_path) is None  # rerun=off (the options' default): no sink
 
 
 def test_final_reevaluations_follow_the_last_evaluation_and_hide_the_previous_rollout(tmp_path, monkeypatch):
