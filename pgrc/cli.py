@@ -132,15 +132,23 @@ def _app(cfg: DictConfig) -> float | None:
             raise
         fail(str(exc))
     except KeyboardInterrupt:
-        print(f"pgrc: interrupted; what was evaluated is in {run_dir}", file=sys.stderr)
-        raise SystemExit(130)
+        from .interrupt import exit_code
+
+        print(f"pgrc: interrupted; what was evaluated is in {run_dir}; continue with 'pgrc-resume {run_dir}'",
+              file=sys.stderr)
+        raise SystemExit(exit_code())
     best = results["best"]["fitness"]
     return float(best) if best is not None else None
 
 
 def main() -> None:
+    from .resume import holds_run, refusal, run_dir_of_argv
+
     register_configs()
     precheck(sys.argv[1:])
+    used = run_dir_of_argv(sys.argv[1:])
+    if used is not None and holds_run(used):
+        fail(refusal(used))  # before Hydra writes .hydra/ into it
     _app()
 
 

@@ -1,7 +1,12 @@
 """The journal sink: ``evaluations.jsonl``, ``iterations.jsonl``, ``results.json``, ``scene.xml``.
 
 Lines are appended and flushed as evaluations finish, so nothing already evaluated is lost when a
-run stops. The record fields are the contract of DESIGN §4.
+run stops (a kill -9 can leave at most one torn last line). The record fields are listed in the
+README.
+
+Resuming (docs/resume.md): the files are cut after their last whole line and opened for appending;
+the replayed records the files already hold (evaluation index below the journal's length, the
+first iterations) are not written again.
 """
 
 from __future__ import annotations
@@ -30,15 +35,28 @@ def dumps(obj: Any) -> str:
 
 
 class JournalSink(Sink):
-    def __init__(self, run_dir: str | Path) -> None:
+    """:param resume: continue the files of an earlier part of the run instead of starting them.
+    :param provenance: written into ``results.json`` under ``provenance``."""
+
+    def __init__(self, run_dir: str | Path, resume: bool = False, provenance: dict[str, Any] | None = None) -> None:
         self.run_dir = Path(run_dir)
+        self.resume = resume
+        self.provenance = provenance
         self._evals = None
         self._iters = None
+        self._held_evals = 0  # records the files already hold (resume)
+        self._held_iters = 0
 
     def open(self, info: RunInfo) -> None:
+        from .resume import truncate_to_prefix
+
         self.run_dir.mkdir(parents=True, exist_ok=True)
-        self._evals = open(self.run_dir / "evaluations.jsonl", "w", encoding="utf-8")
-        self._iters = open(self.run_dir / "iterations.jsonl", "w", encoding="utf-8")
+        ev, it = self.run_dir / "evaluations.jsonl", self.run_dir / "iterations.jsonl"
+        if self.resume:
+            self._held_evals, self._held_iters = truncate_to_prefix(ev), truncate_to_prefix(it)
+        mode = "a" if self.resume else "w"
+        self._evals = open(ev, mode, encoding="utf-8")
+        self._iters = open(it, mode, encoding="utf-8")
         xml = info.scenario.scene_xml()
         if xml:
             (self.run_dir / "scene.xml").write_text(xml, encoding="utf-8")
@@ -46,10 +64,15 @@ class JournalSink(Sink):
     def evaluation(self, record: dict[str, Any], traces: list) -> None:
         if record.get("role") == "final":
             return  # re-evaluations go to results.json, not the learning journal
+        if record.get("index") is not None and record["index"] < self._held_evals:
+            return  # replayed: the file has it
         self._evals.write(dumps(record) + "\n")
         self._evals.flush()
 
     def iteration(self, record: dict[str, Any]) -> None:
+        if self._held_iters > 0:
+            self._held_iters -= 1
+            return
         self._iters.write(dumps(record) + "\n")
         self._iters.flush()
 
@@ -57,6 +80,8 @@ class JournalSink(Sink):
         for f in (self._evals, self._iters):
             if f is not None:
                 f.close()
+        if self.provenance is not None:
+            results["provenance"] = self.provenance
         tmp = self.run_dir / "results.json.tmp"
         tmp.write_text(json.dumps(_clean(results), indent=2, allow_nan=False), encoding="utf-8")
         tmp.replace(self.run_dir / "results.json")

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from . import interrupt
 from .config import RunConfig, validate
 from .errors import ConfigError, TooManyFailures
 from .experiment import Job, Outcome, RunnerSpec
@@ -196,13 +197,14 @@ class Learner:
                 jobs.append(Job(s.plan.prefix, params, s.weights, seed, record))
         outcomes = self.evaluator.run(jobs)
         records = []
-        for n, (s, x, role, k) in enumerate(requests):
-            outs = outcomes[n * self.cfg.repeats : (n + 1) * self.cfg.repeats]
-            rec = self._record(s, x, role, outs)
-            s.used += 1
-            records.append(rec)
-            self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
-            self._count_failures(outs)
+        with interrupt.deferred():  # a signal waits until the batch is counted and journaled
+            for n, (s, x, role, k) in enumerate(requests):
+                outs = outcomes[n * self.cfg.repeats : (n + 1) * self.cfg.repeats]
+                rec = self._record(s, x, role, outs)
+                s.used += 1
+                records.append(rec)
+                self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
+                self._count_failures(outs)
         return records
 
     def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome]) -> dict[str, Any]:
@@ -265,8 +267,9 @@ class Learner:
             status, error, finals = "interrupted", "interrupted by the user", {}
         finally:
             self.evaluator.close()
-        results = self._results(finals, status, error, time.perf_counter() - t0)
-        self._emit("close", results)  # results.json is written whatever happened
+        with interrupt.final_write():  # a first signal now lets the write finish
+            results = self._results(finals, status, error, time.perf_counter() - t0)
+            self._emit("close", results)  # results.json is written whatever happened
         if status == "interrupted":
             raise KeyboardInterrupt
         if status != "ok":

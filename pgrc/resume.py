@@ -1,0 +1,367 @@
+"""Resuming a run in its own directory: replay of the journal (docs/resume.md).
+
+The learner is deterministic for a config and a seed: every experiment's seed derives from its
+coordinates and every optimizer draws from a generator seeded from the run seed. So a run is
+continued by running it again from the start, with an evaluator that answers each experiment
+already in ``evaluations.jsonl`` with its recorded outcome (keyed by the experiment's seed and
+parameters) and runs only the new ones. The journal sink then appends only the records beyond
+those the files already hold. Nothing else is kept: no optimizer state to save or to get wrong.
+
+Files: ``run.json`` (written when a run starts) holds the config, the provenance and one entry
+per resume; ``pgrc-resume RUN_DIR`` reads it back (or ``.hydra/config.yaml`` for runs that
+predate it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from .errors import ConfigError, PgrcError
+from .experiment import Job, Outcome
+
+SNAPSHOT = "run.json"
+JOURNAL = "evaluations.jsonl"
+ITERATIONS = "iterations.jsonl"
+RESULTS = "results.json"
+#: files whose presence means a directory holds a run
+RUN_FILES = (SNAPSHOT, JOURNAL, ITERATIONS, RESULTS)
+#: keys a resume may change: they change how, not what, is computed
+RESUME_KEYS = ("evaluator.", "rerun.", "progress")
+
+
+class ResumeError(PgrcError):
+    """A run that cannot be resumed: no snapshot, or its replay no longer matches its journal."""
+
+
+# -- the journal -------------------------------------------------------------------------------
+
+
+def read_prefix(path: str | Path) -> tuple[list[dict[str, Any]], int]:
+    """The records of a JSON-lines file up to its first torn or unreadable line, and their size
+    in bytes (a kill -9 can leave a last line half written)."""
+    path = Path(path)
+    if not path.exists():
+        return [], 0
+    records, size = [], 0
+    with open(path, "rb") as f:
+        for raw in f:
+            if not raw.endswith(b"\n"):
+                break
+            try:
+                rec = json.loads(raw)
+            except ValueError:
+                break
+            records.append(rec)
+            size += len(raw)
+    return records, size
+
+
+def truncate_to_prefix(path: str | Path) -> int:
+    """Cut a JSON-lines file after its last whole record; return the number of records kept."""
+    records, size = read_prefix(path)
+    path = Path(path)
+    if path.exists() and path.stat().st_size != size:
+        with open(path, "r+b") as f:
+            f.truncate(size)
+    return len(records)
+
+
+def holds_run(run_dir: str | Path) -> bool:
+    run_dir = Path(run_dir)
+    return any((run_dir / f).exists() for f in RUN_FILES)
+
+
+def refusal(run_dir: str | Path) -> str:
+    return (f"run directory {run_dir} already holds a run; continue it with 'pgrc-resume {run_dir}', "
+            f"or give a fresh directory (hydra.run.dir=...)")
+
+
+def refuse_used_dir(run_dir: str | Path) -> None:
+    if holds_run(run_dir):
+        raise ConfigError(refusal(run_dir))
+
+
+def run_dir_of_argv(argv: Sequence[str]) -> str | None:
+    """The run directory a ``pgrc`` command line names with ``hydra.run.dir=`` (single runs)."""
+    if any(a in ("-m", "--multirun") for a in argv):
+        return None
+    found = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
+    return found[-1] if found and "${" not in found[-1] else None
+
+
+# -- outcomes from the journal -----------------------------------------------------------------
+
+
+@dataclass
+class CachedOutcome(Outcome):
+    """An outcome read back from the journal: its record is the journal's, byte for byte."""
+
+    stored: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def record(self) -> dict[str, Any]:
+        return dict(self.stored)
+
+
+def _key(seed: int, params: dict[str, float]) -> tuple[int, str]:
+    return int(seed), json.dumps({k: float(v) for k, v in params.items()}, sort_keys=True)
+
+
+def _outcome(e: dict[str, Any], failure_penalty: float) -> CachedOutcome:
+    fitness = e.get("fitness")
+    return CachedOutcome(int(e["seed"]), failure_penalty if fitness is None else float(fitness),
+                         dict(e.get("terms") or {}), float(e.get("sim_time") or 0.0),
+                         float(e.get("wall_time") or 0.0), str(e.get("status", "ok")), str(e.get("error", "")),
+                         None, stored=e)
+
+
+class ReplayEvaluator:
+    """Wraps a run's evaluator: experiments in the journal come back from it, the others run.
+
+    The journal is a prefix of the run (records are written in the learner's order), so the
+    replayed experiments must come first: a new experiment while journaled ones are still
+    unused means the replay diverged (the code or the plugins changed), and the resume stops
+    before writing anything.
+
+    It also numbers every experiment of the run in order (the ids the manual evaluator shows)
+    and stops the workers at once when the run is interrupted.
+    """
+
+    def __init__(self, inner: Any, records: list[dict[str, Any]] = (), failure_penalty: float = 0.0,
+                 context: dict[str, Any] | None = None) -> None:
+        self.inner = inner
+        self.cache: dict[tuple[int, str], list[CachedOutcome]] = {}
+        self.left = 0
+        for rec in records:
+            for e in rec.get("experiments") or []:
+                self.cache.setdefault(_key(e["seed"], rec["params"]), []).append(_outcome(e, failure_penalty))
+                self.left += 1
+        self.replayed = 0
+        self.ran = 0
+        self.number = 0  # experiments asked so far
+        if context is not None and hasattr(inner, "attach"):
+            inner.attach(context)
+
+    def run(self, jobs: Sequence[Job]) -> list[Outcome]:
+        out: list[Outcome | None] = [None] * len(jobs)
+        fresh, numbers = [], []
+        for i, job in enumerate(jobs):
+            hit = self.cache.get(_key(job.seed, job.params))
+            if hit:
+                if fresh:
+                    self._diverged(job)
+                out[i] = hit.pop(0)
+                self.left -= 1
+                self.replayed += 1
+            else:
+                if self.left > 0:
+                    self._diverged(job)
+                fresh.append(i)
+                numbers.append(self.number + i)
+        self.number += len(jobs)
+        if fresh:
+            batch = [jobs[i] for i in fresh]
+            if hasattr(self.inner, "run_numbered"):
+                results = self.inner.run_numbered(batch, numbers)
+            else:
+                results = self.inner.run(batch)
+            for i, o in zip(fresh, results):
+                out[i] = o
+            self.ran += len(fresh)
+        return out  # type: ignore[return-value]
+
+    def _diverged(self, job: Job) -> None:
+        raise ResumeError(
+            f"the replay diverged from the journal at experiment {self.number + 1} (seed {job.seed}, "
+            f"{' › '.join(job.chain)}): the code, the plugins or the config changed since the run started; "
+            f"{self.left} journaled experiments were not asked again. Start a fresh run instead")
+
+    def close(self) -> None:
+        from . import interrupt
+
+        if interrupt.received():
+            interrupt.stop_workers()
+        self.inner.close()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+
+# -- the run's snapshot ------------------------------------------------------------------------
+
+
+@dataclass
+class RunState:
+    """What ``pgrc.api.run`` needs to start or to continue a run in ``run_dir``."""
+
+    run_dir: Path
+    resume: bool = False
+    records: list[dict[str, Any]] = field(default_factory=list)  # evaluations.jsonl, whole lines
+    iterations: int = 0  # whole lines of iterations.jsonl
+    provenance: dict[str, Any] = field(default_factory=dict)
+    resumes: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.records)
+
+    def rerun_file(self) -> str:
+        """The Rerun file of this part: pgrc.rrd, then pgrc.part2.rrd, pgrc.part3.rrd, ..."""
+        if not self.resume:
+            return "pgrc.rrd"
+        n = 2
+        while (self.run_dir / f"pgrc.part{n}.rrd").exists():
+            n += 1
+        return f"pgrc.part{n}.rrd" if (self.run_dir / "pgrc.rrd").exists() else "pgrc.rrd"
+
+    def results_provenance(self) -> dict[str, Any]:
+        return {**self.provenance, "resumes": list(self.resumes)}
+
+
+def prepare(cfg: Any, run_dir: str | Path, resume: bool = False) -> RunState:
+    """Refuse a used directory (unless resuming); read what a resume needs. Writes nothing."""
+    from . import provenance
+
+    run_dir = Path(run_dir)
+    if not resume:
+        refuse_used_dir(run_dir)
+        return RunState(run_dir, False, provenance=provenance.collect())
+    snap = read_snapshot(run_dir)
+    state = RunState(run_dir, True)
+    state.records, _ = read_prefix(run_dir / JOURNAL)
+    state.iterations = len(read_prefix(run_dir / ITERATIONS)[0])
+    state.provenance = snap.get("provenance") or {}
+    state.resumes = list(snap.get("resumes") or [])
+    me = provenance.collect()
+    state.resumes.append({"command": me["command"], "started": me["started"], "evaluations_in_journal":
+                          state.evaluations, "versions": me["versions"], "git": me["git"]})
+    return state
+
+
+def write_snapshot(cfg: Any, state: RunState) -> None:
+    """run.json: the config, the provenance, the resumes (written atomically)."""
+    state.run_dir.mkdir(parents=True, exist_ok=True)
+    body = {"format": 1, "config": dataclasses.asdict(cfg), "provenance": state.provenance, "resumes": state.resumes}
+    tmp = state.run_dir / (SNAPSHOT + ".tmp")
+    from .journal import dumps
+
+    tmp.write_text(dumps(body) + "\n", encoding="utf-8")
+    os.replace(tmp, state.run_dir / SNAPSHOT)
+
+
+def read_snapshot(run_dir: str | Path) -> dict[str, Any]:
+    run_dir = Path(run_dir)
+    path = run_dir / SNAPSHOT
+    if path.exists():
+        try:
+            return json.loads(path.read_text(encoding="utf-8"))
+        except ValueError as exc:
+            raise ResumeError(f"{path}: unreadable ({exc})") from None
+    hydra_cfg = run_dir / ".hydra" / "config.yaml"
+    if hydra_cfg.exists():
+        from omegaconf import OmegaConf
+
+        raw = OmegaConf.to_container(OmegaConf.load(hydra_cfg), resolve=True)
+        raw.pop("hydra", None)
+        return {"config": raw}
+    raise ResumeError(f"{run_dir} holds no pgrc run to resume (no {SNAPSHOT}, no .hydra/config.yaml)")
+
+
+def load_config(run_dir: str | Path, overrides: Sequence[str] = ()) -> Any:
+    """The ``RunConfig`` a run was started with, with the allowed ``overrides`` (evaluator.*,
+    rerun.*, progress: they change how the rest is computed, not what)."""
+    from omegaconf import OmegaConf
+
+    from .config import RunConfig
+
+    raw = read_snapshot(run_dir)["config"]
+    bad = [o for o in overrides if "=" not in o or not o.split("=", 1)[0].startswith(RESUME_KEYS)]
+    if bad:
+        raise ConfigError(f"pgrc-resume: override {bad[0]!r} is not allowed; a resume may change only "
+                          f"evaluator.*, rerun.* and progress (anything else would change the results)")
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(RunConfig), raw, OmegaConf.from_dotlist(list(overrides)))
+        return OmegaConf.to_object(merged)
+    except Exception as exc:
+        raise ResumeError(f"{run_dir}: its config no longer composes ({str(exc).splitlines()[0]})") from None
+
+
+def status_of(run_dir: Path) -> str:
+    """ok | interrupted | stopped | unfinished (no results.json yet)."""
+    path = run_dir / RESULTS
+    if not path.exists():
+        return "unfinished"
+    try:
+        return str(json.loads(path.read_text(encoding="utf-8")).get("status", "unfinished"))
+    except ValueError:
+        return "unfinished"
+
+
+def run_dirs(root: Path) -> list[Path]:
+    """``root`` if it holds a run; else the runs of a multirun directory below it, in order."""
+    if (root / SNAPSHOT).exists() or (root / ".hydra" / "config.yaml").exists():
+        return [root]
+    found = sorted({p.parent for pat in (f"*/{SNAPSHOT}", f"*/*/{SNAPSHOT}", "*/.hydra/config.yaml")
+                    for p in root.glob(pat)} - {root})
+    return [d if d.name != ".hydra" else d.parent for d in found]
+
+
+# -- pgrc-resume -------------------------------------------------------------------------------
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    from . import interrupt
+    from .api import run
+
+    parser = argparse.ArgumentParser(
+        prog="pgrc-resume",
+        description="Continue an interrupted, killed or stopped pgrc run in its own directory: the journal is "
+                    "replayed (no experiment runs twice) and the run goes on; the final results.json is the one "
+                    "an uninterrupted run writes. A multirun directory: every unfinished run in it.")
+    parser.add_argument("run_dir", help="the run directory (or a multirun directory)")
+    parser.add_argument("overrides", nargs="*", help="evaluator.*, rerun.* or progress=... (e.g. evaluator.workers=4)")
+    args = parser.parse_args(argv)
+    root = Path(args.run_dir)
+    if not root.is_dir():
+        _fail(f"{root}: no such directory")
+    dirs = run_dirs(root)
+    if not dirs:
+        _fail(f"{root} holds no pgrc run (no {SNAPSHOT} in it or in its subdirectories)")
+    code = 0
+    for d in dirs:
+        status = status_of(d)
+        if status == "ok":
+            print(f"pgrc-resume: {d}: finished already (results.json status ok)", file=sys.stderr)
+            continue
+        try:
+            cfg = load_config(d, args.overrides)
+            n = len(read_prefix(d / JOURNAL)[0])
+            print(f"pgrc-resume: {d}: {status}, {n} evaluations in the journal; replaying them, then going on",
+                  file=sys.stderr)
+            run(cfg, d, resume=True)
+        except PgrcError as exc:
+            if os.environ.get("HYDRA_FULL_ERROR") == "1":
+                raise
+            print(f"pgrc-resume: error: {exc}", file=sys.stderr)
+            code = code or 2
+            if len(dirs) == 1:
+                break
+        except KeyboardInterrupt:
+            print(f"pgrc-resume: {d}: interrupted again; resume it with 'pgrc-resume {d}'", file=sys.stderr)
+            raise SystemExit(interrupt.exit_code())
+    raise SystemExit(code)
+
+
+def _fail(message: str) -> None:
+    print(f"pgrc-resume: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+if __name__ == "__main__":
+    main()
