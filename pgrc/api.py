@@ -31,7 +31,8 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = 
     else:
         sinks = [journal(run_dir)]
     sinks.append(registry.sinks.get("plots")(run_dir))
-    sinks.append(registry.sinks.get("progress")(run_dir, enabled=cfg.progress))
+    replayed = {"replayed": state.evaluations} if state is not None and state.resume else {}
+    sinks.append(registry.sinks.get("progress")(run_dir, enabled=cfg.progress, **replayed))
     if cfg.rerun.mode != "off":
         factory = registry.sinks.get("rerun", hint=" (install the rerun sink plugin)")
         extra = {"file": state.rerun_file()} if state is not None and state.resume else {}

@@ -48,6 +48,10 @@ def open_recording(
 
     if mode not in MODES:
         raise PgrcError(f"rerun.mode: unknown mode {mode!r}; known: {', '.join(MODES)}")
+    if mode == "connect":
+        check_viewer(url)
+    elif mode == "spawn":
+        check_display()
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=rec_id, send_properties=False)
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
@@ -57,15 +61,62 @@ def open_recording(
         rec.spawn(port=port, default_blueprint=blueprint)
     else:
         rec.connect_grpc(url, default_blueprint=blueprint)
+    if mode == "spawn":
+        check_viewer(f"rerun+http://127.0.0.1:{port}/proxy", timeout=CONNECT_TIMEOUT, what="the spawned viewer")
     if name:
         rec.send_recording_name(name)
     return rec
 
 
-def close_recording(rec: Any) -> None:
-    """Flush everything and close the file or connection (writes the .rrd footer)."""
-    rec.flush()
+#: seconds to wait for a viewer's port (connect, spawn) and for the last flush
+CONNECT_TIMEOUT = 3.0
+FLUSH_TIMEOUT = 10.0
+DEFAULT_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+def check_viewer(url: str | None, timeout: float = CONNECT_TIMEOUT, what: str = "a Rerun viewer") -> None:
+    """Raise PgrcError unless something listens at the viewer's host and port within ``timeout`` s
+    (``connect_grpc`` itself returns at once and then blocks logging calls while it retries)."""
+    import socket
+    import time
+    from urllib.parse import urlparse
+
+    u = urlparse((url or DEFAULT_URL).replace("rerun+http", "http").replace("rerun+https", "https").replace("rerun://", "http://"))
+    host, port = u.hostname or "127.0.0.1", u.port or 9876
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            socket.create_connection((host, port), timeout=min(1.0, timeout)).close()
+            return
+        except OSError as exc:
+            if time.monotonic() >= deadline:
+                raise PgrcError(f"rerun: no viewer answers at {url or DEFAULT_URL} ({what}, {exc.strerror or exc} "
+                                f"after {timeout:.0f} s); start one with 'rerun', or use rerun=save and open "
+                                f"pgrc.rrd later") from None
+            time.sleep(0.2)
+
+
+def check_display() -> None:
+    """``spawn`` opens a window: without a display the viewer exits and the run would wait for it."""
+    import os
+    import sys
+
+    if sys.platform.startswith("linux") and not any(os.environ.get(v) for v in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")):
+        raise PgrcError("rerun=spawn: no display (DISPLAY and WAYLAND_DISPLAY are unset), the viewer cannot open; "
+                        "use rerun=save and open pgrc.rrd later, or rerun=connect to a viewer elsewhere")
+
+
+def close_recording(rec: Any, timeout: float = FLUSH_TIMEOUT) -> None:
+    """Flush everything (at most ``timeout`` s) and close the file or connection (writes the .rrd
+    footer). A flush that times out raises PgrcError after the stream is closed."""
+    error = None
+    try:
+        rec.flush(timeout_sec=timeout)
+    except Exception as exc:  # a viewer that went away: the data cannot be delivered
+        error = exc
     rec.disconnect()
+    if error is not None:
+        raise PgrcError(f"rerun: could not deliver the recording within {timeout:.0f} s ({error})")
 
 
 class RerunSink(Sink):
