@@ -19,9 +19,11 @@ def pgrc_register_optimizers(register):
 @hookimpl
 def pgrc_register_evaluators(register):
     from .evaluators import ProcessEvaluator, SerialEvaluator
+    from .manual import ManualEvaluator
 
     register("serial", SerialEvaluator)
     register("process", ProcessEvaluator)
+    register("manual", ManualEvaluator)
 
 
 @hookimpl

@@ -91,6 +91,7 @@ class RunConfig:
     extra_parameters: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     plugins: list[str] = field(default_factory=list)  # extra plugin modules to import and register
     progress: bool = True  # show the progress display
+    start: Optional[str] = None  # results.json (or run directory) of an earlier run: its learned params are the start
 
 
 def _need(cond: bool, key: str, value: Any, valid: str) -> None:

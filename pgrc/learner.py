@@ -172,6 +172,14 @@ class Learner:
             return np.zeros(len(self.space), bool)
         return np.array([n.split(".", 1)[0] in plan.learn_groups for n in self.space.names])
 
+    def _start(self, plan: SessionPlan) -> np.ndarray:
+        """A first layer's start: the parameters' initial values, or ``start``'s learned ones."""
+        if not self.cfg.start:
+            return self.space.init_unit()
+        from .manual import start_point
+
+        return start_point(self.cfg.start, self.space, plan.strategies)
+
     def _budget(self, plan: SessionPlan) -> int:
         """budget.factor · k_layer evaluations (paper 10·k), at least the start point's one."""
         return max(1, int(round(self.cfg.budget.factor * int(self._mask(plan).sum()))))
@@ -179,7 +187,7 @@ class Learner:
     def _session(self, plan: SessionPlan) -> Session:
         mask = self._mask(plan)
         parent = self.sessions.get(plan.parent) if plan.parent else None
-        x0 = parent.best_x if parent is not None and parent.best_x is not None else self.space.init_unit()
+        x0 = parent.best_x if parent is not None and parent.best_x is not None else self._start(plan)
         rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(plan.layer, plan.index, 1 << 20)))
         return Session(plan, mask, self._budget(plan), self._optimizer(x0, mask, rng), self.layer_terms[plan.layer],
                        keep=self.cfg.final.candidates)

@@ -15,17 +15,32 @@ that stop early (every parameter frozen) make it an upper bound.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
 import textwrap
 import threading
 import time
-from typing import Any
+from typing import Any, Iterator
 
 from .sinks import RunInfo, Sink
 
 DEFAULT_EVERY = 30.0
+_LIVE: list[Any] = []  # the live terminal displays of this process (paused while a prompt waits)
+
+
+@contextlib.contextmanager
+def paused() -> Iterator[None]:
+    """Stop the live bars while something reads the terminal (the manual evaluator's prompt)."""
+    live = [p for p in _LIVE if p.live.is_started]
+    for p in live:
+        p.stop()
+    try:
+        yield
+    finally:
+        for p in live:
+            p.start()
 
 
 def _clock(seconds: float | None) -> str:
@@ -96,6 +111,7 @@ class ProgressSink(Sink):
                 transient=False,
             )
             self.progress.start()
+            _LIVE.append(self.progress)
             self.overall = self.progress.add_task("", total=self.total or None, session="run", chain="all sessions",
                                                   best="–", eta="ETA –")
         else:
@@ -147,6 +163,8 @@ class ProgressSink(Sink):
                 self.progress.update(task, total=self.progress.tasks[task].completed)
             self.progress.update(self.overall, total=self.done, completed=self.done, eta="")
             self.progress.stop()
+            if self.progress in _LIVE:
+                _LIVE.remove(self.progress)
             self._table(results)
         else:
             self._plain_summary(results)

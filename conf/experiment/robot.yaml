@@ -1,0 +1,26 @@
+# @package _global_
+# The paper's real-robot protocol (§5): layer L3 of the best simulated strategy, S4, learned on
+# the robot from the simulator's result, 120 evaluations, every parameter set tried twice, each
+# experiment scored outside pgrc (a supervisor at the terminal, or a bridge: pgrc-ask / pgrc-tell).
+#   pgrc experiment=robot start=outputs/DATE/TIME            (the simulated run's directory)
+#   pgrc experiment=robot algorithm=pg start=...              (the paper's PG arm)
+# Layers 1 and 2 are not learned: their sessions evaluate the start point once each (4 experiments)
+# before layer 3's 120 evaluations (10·k/2 with k = 24: the 23 kick parameters and the 24th, unused one).
+# A run stopped or killed goes on with pgrc-resume RUN_DIR, answers already given are kept.
+defaults:
+  - override /strategies: null
+  - override /scenario: attack_left   # the soccer world's terms score the supervisor's measurements
+  - override /evaluator: manual
+  - override /rerun: "off"
+strategies:
+  S4: [aligning_approach, gradual_reach, head_straight_kick]
+layers: [3]
+repeats: 2          # every parameter set evaluated twice, the fitness averaged (paper §5)
+budget:
+  factor: 5         # 5·24 = 120 evaluations at layer 3
+final:
+  repeats: 0        # no re-evaluation on the robot: the result is the best center learned
+extra_parameters:
+  kick:
+    - {name: unused, low: 0.0, high: 1.0, init: 0.5}
+start: null         # the simulated run (results.json or its directory) whose S4 parameters start learning
