@@ -1,0 +1,173 @@
+"""evaluator=manual: scores from a person at the terminal or a bridge through pgrc-ask / pgrc-tell.
+
+The end-to-end test drives the paper's robot protocol (experiment=robot) on the synthetic world
+with a scripted supervisor (tests/supervisor.py) that runs each pending experiment in the world
+itself and tells its terms through ``pgrc-tell``; the run is killed with SIGKILL in the middle,
+resumed, and must end as the same run with ``evaluator=serial``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import command
+
+from pgrc.experiment import Job
+from pgrc.manual import Scorer, parse_pairs, terms_from
+from pgrc.world import Phase, Trace
+
+HERE = Path(__file__).resolve().parent
+ROBOT = ["experiment=robot", "scenario=synthetic", "progress=false"]
+
+
+def env(**extra: str) -> dict[str, str]:
+    return {**os.environ, **extra}
+
+
+def scrub(obj, drop=("wall_time", "provenance", "summary", "sim_time", "evaluator")):
+    if isinstance(obj, dict):
+        return {k: scrub(v, drop) for k, v in obj.items() if k not in drop}
+    if isinstance(obj, list):
+        return [scrub(v, drop) for v in obj]
+    return obj
+
+
+# -- scoring -----------------------------------------------------------------------------------
+
+
+def test_measurements_are_scored_by_the_worlds_own_term(registry):
+    from pgrc_plugins.fitness.kick import KickTerm
+
+    scorer = Scorer(registry, "soccer")
+    chain = ("aligning_approach", "gradual_reach", "head_straight_kick")
+    assert set(scorer.needs("kick", chain)) == {"kick_progress", "kick_goal_distance", "kick_angle_error",
+                                                 "kick_travel", "goal"}
+    data = {"kick_progress": 0.6, "kick_goal_distance": 1.2, "kick_angle_error": 0.1, "kick_travel": 0.6, "goal": False}
+    answer = terms_from(parse_pairs([f"{k}={v}" for k, v in data.items()] + ["approach=0.5", "control=0.25"]),
+                        ["approach", "control", "kick"])
+    job = Job(chain, {}, {"approach": 1.0, "control": 1.0, "kick": 2.0}, seed=11)
+    out = scorer.outcome(job, answer)
+    expected = KickTerm().score(Trace([Phase("head_straight_kick", "kick", 0, 1, "done", data)]))
+    assert out.status == "ok" and out.terms["kick"] == pytest.approx(expected) and expected > 0
+    assert out.fitness == pytest.approx(0.5 + 0.25 + 2 * expected)
+    fell = scorer.outcome(job, {**answer, "measurements": {**answer["measurements"], "kick.outcome": "fell"}})
+    assert fell.terms["kick"] == 0.0  # a kick that fell scores 0, as in the simulator
+
+
+def test_an_answer_missing_a_measurement_names_it(registry):
+    scorer = Scorer(registry, "soccer")
+    chain = ["aligning_approach", "gradual_reach", "head_straight_kick"]
+    entry = {"terms": {"kick": 1.0}, "roles": ["approach", "control", "kick"],
+             "measurements": {"kick": scorer.needs("kick", chain)}}
+    assert "missing kick_angle_error" in scorer.check(entry, {"measurements": {"kick_progress": 1, "kick_goal_distance": 1}}) \
+        or "missing" in scorer.check(entry, {"measurements": {"kick_progress": 1}})
+    assert "unknown key 'speed'" in scorer.check(entry, {"terms": {"kick": 0.3}, "measurements": {"speed": 2}})
+    assert scorer.check(entry, {"terms": {"kick": 0.3}}) == ""
+    with pytest.raises(ValueError, match="not a number"):
+        parse_pairs(["kick=lots"])
+
+
+# -- the terminal --------------------------------------------------------------------------------
+
+
+def test_terminal_answers_with_undo_later_and_failed(tmp_path):
+    d = tmp_path / "run"
+    script = "\n".join([
+        "?", "approach=0.5", "u", "approach=0.6", "bogus=1", "approach=0.7", "",       # layer 1: ids 1, 2
+        "l", "f slipped on the carpet", "approach=0.8 control=0.4", "",              # layer 2: ids 3, 4
+        "approach=0.1 control=0.2 kick=0.3", "approach=0.1 control=0.2 kick=0.4",    # layer 3: ids 5, 6
+        "u", "approach=0.1 control=0.2 kick=0.5", "",
+    ]) + "\n"
+    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", f"hydra.run.dir={d}"], input=script, text=True,
+                       capture_output=True, env=env(PGRC_MANUAL_ASK="terminal"), timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "unknown key 'bogus'" in r.stderr and "strategy S4" in r.stderr
+    records = [json.loads(l) for l in (d / "evaluations.jsonl").read_text().splitlines()]
+    assert [r_["fitness"] for r_ in records] == pytest.approx([0.65, 0.6, 0.7])
+    assert [e["status"] for e in records[1]["experiments"]] == ["ok", "failed"]
+    assert "slipped on the carpet" in records[1]["experiments"][1]["error"]
+    answers = [json.loads(l) for l in (d / "answers.jsonl").read_text().splitlines()]
+    assert sum(1 for a in answers if a.get("undo")) == 2  # both undos journaled before anything was used
+    assert json.loads((d / "pending.json").read_text())["experiments"] == []
+
+
+def test_end_of_input_stops_the_run_to_be_resumed(tmp_path):
+    d = tmp_path / "run"
+    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", f"hydra.run.dir={d}"], input="approach=0.5\n",
+                       text=True, capture_output=True, env=env(PGRC_MANUAL_ASK="terminal"), timeout=120)
+    assert r.returncode == 75, r.stderr
+    assert json.loads((d / "results.json").read_text())["status"] == "interrupted"
+    r = subprocess.run(command("pgrc-resume") + [str(d)], input="approach=0.7\n\napproach=0.8 control=0.4\n"
+                       "approach=0.8 control=0.4\n\n" + "approach=0.1 control=0.2 kick=0.3\n" * 2 + "\n",
+                       text=True, capture_output=True, env=env(PGRC_MANUAL_ASK="terminal"), timeout=120)
+    assert r.returncode == 0, r.stderr
+    records = [json.loads(l) for l in (d / "evaluations.jsonl").read_text().splitlines()]
+    assert [r_["fitness"] for r_ in records] == pytest.approx([0.6, 1.2, 0.6])  # id 1's first answer was kept
+
+
+# -- pgrc-ask / pgrc-tell and the robot protocol, end to end --------------------------------------
+
+
+def test_pgrc_tell_refuses_what_is_not_pending(tmp_path):
+    d = tmp_path / "run"
+    d.mkdir()
+    (d / "run.json").write_text("{}")
+    r = subprocess.run(command("pgrc-tell") + [str(d), "3", "kick=0.5"], capture_output=True, text=True)
+    assert r.returncode == 2 and "experiment 3 is not pending" in r.stderr
+    r = subprocess.run(command("pgrc-ask") + [str(d)], capture_output=True, text=True)
+    assert r.returncode == 0 and json.loads(r.stdout) == []
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    """A simulator-learned start for the robot protocol: a tiny synthetic run."""
+    d = tmp_path_factory.mktemp("sim") / "run"
+    r = subprocess.run(command("pgrc") + ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=1",
+                                          "final.repeats=1", "progress=false", f"hydra.run.dir={d}"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def test_robot_protocol_driven_by_a_supervisor_killed_and_resumed(tmp_path, simulated):
+    args = ROBOT + ["budget.factor=1", f"start={simulated}"]
+    ref = tmp_path / "serial"
+    r = subprocess.run(command("pgrc") + args + ["evaluator=serial", f"hydra.run.dir={ref}"], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+
+    d = tmp_path / "robot"
+    bridge = env(PGRC_MANUAL_ASK="bridge")
+    p = subprocess.Popen(command("pgrc") + args + [f"hydra.run.dir={d}"], env=bridge, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    sup = [sys.executable, str(HERE / "supervisor.py"), str(d)]
+    s = subprocess.run(sup + ["--max", "20"], capture_output=True, text=True, timeout=300)
+    assert s.returncode == 0, s.stderr
+    deadline = time.monotonic() + 60  # the run takes the answers in, then waits for more: kill it there
+    while not (d / "evaluations.jsonl").exists() or (d / "evaluations.jsonl").read_bytes().count(b"\n") < 3:
+        assert p.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    assert not (d / "results.json").exists()
+
+    q = subprocess.Popen(command("pgrc-resume") + [str(d)], env=bridge, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    s = subprocess.run(sup, capture_output=True, text=True, timeout=600)
+    assert q.wait(timeout=120) == 0, q.stderr.read()
+    a, b = json.loads((ref / "results.json").read_text()), json.loads((d / "results.json").read_text())
+    assert scrub(a) == scrub(b)
+    assert b["config"]["evaluator"]["name"] == "manual" and b["strategies"]["S4"]["layers"]["3"]["budget"] == 24
+    ja = [json.loads(l) for l in (ref / "evaluations.jsonl").read_text().splitlines()]
+    jb = [json.loads(l) for l in (d / "evaluations.jsonl").read_text().splitlines()]
+    assert scrub(ja) == scrub(jb)
+    answers = [json.loads(l) for l in (d / "answers.jsonl").read_text().splitlines()]
+    assert len({a_["id"] for a_ in answers}) == b["experiments"]  # every experiment answered once, none again
