@@ -4,6 +4,8 @@
     python experiments/check_resume.py --points 3 --args "experiment=paper scenario=attack_left seed=5 \\
         rerun=off evaluator=process evaluator.workers=2 budget.factor=2"
     python experiments/check_resume.py --tiny                            # smoke test: 2 points, seconds
+    python experiments/check_resume.py --multirun --points 1 --args "experiment=paper scenario=synthetic \
+        rerun=off seed=1,2 hydra/launcher=joblib"                         # a kill inside a (joblib) multirun
 
 For every point: the run is started in a fresh directory, killed with SIGKILL (its whole process
 group, workers included) once its journal holds k records (k drawn uniformly over the reference
@@ -59,9 +61,32 @@ def script(name: str) -> str:
     return str(beside) if beside.exists() else name
 
 
+MULTIRUN = False
+
+
 def pgrc(args: list[str], run_dir: Path, **kw) -> subprocess.Popen:
-    return subprocess.Popen([script("pgrc"), *args, f"hydra.run.dir={run_dir}", "progress=false"],
+    first, where = (["-m"], [f"hydra.sweep.dir={run_dir}"]) if MULTIRUN else ([], [f"hydra.run.dir={run_dir}"])
+    return subprocess.Popen([script("pgrc"), *first, *args, *where, "progress=false"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True, **kw)
+
+
+def jobs(run: Path) -> list[Path]:
+    """The run directories: ``run`` itself, or the jobs of a multirun."""
+    return sorted(p.parent.relative_to(run) for p in run.glob("*/run.json")) if MULTIRUN else [Path(".")]
+
+
+def journal_lines(run: Path) -> int:
+    if MULTIRUN:
+        return sum(lines(p) for p in run.glob("*/evaluations.jsonl"))
+    return lines(run / "evaluations.jsonl")
+
+
+def compare_all(ref: Path, run: Path) -> tuple[bool, bool, str]:
+    names = jobs(ref)
+    if jobs(run) != names:
+        return False, False, f"jobs {jobs(run)} vs {names}"
+    out = [compare(ref / n, run / n) for n in names]
+    return all(o[0] for o in out), all(o[1] for o in out), "; ".join(o[2] for o in out if o[2])
 
 
 def compare(ref: Path, run: Path) -> tuple[bool, bool, str]:
@@ -94,7 +119,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="seed of the kill points")
     ap.add_argument("--out", default=None, help="keep the run directories here (default: a temporary directory)")
     ap.add_argument("--tiny", action="store_true", help="smoke test: 2 points of a tiny synthetic run")
+    ap.add_argument("--multirun", action="store_true", help="the args are a multirun (pgrc -m): kill the sweep, "
+                    "resume its directory, compare job by job")
     a = ap.parse_args(argv)
+    global MULTIRUN
+    MULTIRUN = a.multirun
     args = shlex.split(a.args)
     if a.tiny:
         args = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2",
@@ -113,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     if p.returncode != 0:
         print(f"reference run failed ({p.returncode}): {err.strip().splitlines()[-1:]}")
         return 1
-    n = lines(ref / "evaluations.jsonl")
+    n = journal_lines(ref)
     print(f"pgrc {' '.join(args)}")
     print(f"reference: {n} evaluations in the journal, {ref_wall:.1f} s (wall, shared machine)")
     print(f"{'point':>5} {'k asked':>8} {'journal at kill':>16} {'torn bytes':>10} {'resume s':>9} "
@@ -124,20 +153,22 @@ def main(argv: list[str] | None = None) -> int:
         run = out / f"point{i}"
         shutil.rmtree(run, ignore_errors=True)
         p = pgrc(args, run)
-        ev = run / "evaluations.jsonl"
-        while p.poll() is None and lines(ev) < k:
+        while p.poll() is None and journal_lines(run) < k:
             time.sleep(0.002)
         finished = p.poll() is not None
         if not finished:
             os.killpg(p.pid, signal.SIGKILL)
         p.wait()
-        raw = ev.read_bytes() if ev.exists() else b""
-        held = raw.count(b"\n")
-        torn = len(raw) - (raw.rfind(b"\n") + 1)
+        held, torn = 0, 0
+        for j in jobs(run):
+            ev = run / j / "evaluations.jsonl"
+            raw = ev.read_bytes() if ev.exists() else b""
+            held += raw.count(b"\n")
+            torn += len(raw) - (raw.rfind(b"\n") + 1)
         t = time.perf_counter()
         r = subprocess.run([script("pgrc-resume"), str(run), "progress=false"], capture_output=True, text=True)
         resume_wall = time.perf_counter() - t
-        same_r, same_j, why = compare(ref, run)
+        same_r, same_j, why = compare_all(ref, run)
         if r.returncode != 0:
             why = f"pgrc-resume exit {r.returncode}: {r.stderr.strip().splitlines()[-1:]} " + why
         if finished:

@@ -360,6 +360,8 @@ class ManualEvaluator:
         for t, w in e["terms"].items():
             need = e["measurements"].get(t) or []
             lines.append(f"   term {t} (weight {w:g}): {t}=<0..1>" + (f"  or  {' '.join(k + '=' for k in need)}" if need else ""))
+        roles = ", ".join(f"{r}.outcome=done|timeout|fell {r}.duration=<s>" for r in e.get("roles", []))
+        lines.append(f"   optional: {roles}; u undo, l later, f [reason] failed, ? help")
         print("\n".join(lines), file=sys.stderr, flush=True)
 
     def _terminal(self, entries: list[dict[str, Any]]) -> dict[int, dict[str, Any]]:
