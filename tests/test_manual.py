@@ -171,3 +171,25 @@ def test_robot_protocol_driven_by_a_supervisor_killed_and_resumed(tmp_path, simu
     assert scrub(ja) == scrub(jb)
     answers = [json.loads(l) for l in (d / "answers.jsonl").read_text().splitlines()]
     assert len({a_["id"] for a_ in answers}) == b["experiments"]  # every experiment answered once, none again
+
+
+def test_a_bridge_run_stops_after_waiting_and_resumes_with_the_answers_given_meanwhile(tmp_path):
+    d = tmp_path / "run"
+    bridge = env(PGRC_MANUAL_ASK="bridge", PGRC_MANUAL_WAIT="1")
+    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", f"hydra.run.dir={d}"], capture_output=True,
+                       text=True, env=bridge, timeout=120)
+    assert r.returncode == 75, r.stderr
+    assert "pgrc-resume" in r.stderr and json.loads((d / "results.json").read_text())["status"] == "interrupted"
+    pending = json.loads(subprocess.run(command("pgrc-ask") + [str(d)], capture_output=True, text=True).stdout)
+    assert [e["id"] for e in pending] == [1, 2] and pending[0]["strategies"] == ["S4"]
+    assert pending[0]["terms"] == {"approach": 1.0} and pending[0]["params"]
+    for words in (["1", "approach=0.5"], ["next", "approach=0.6"]):
+        t = subprocess.run(command("pgrc-tell") + [str(d), *words], capture_output=True, text=True)
+        assert t.returncode == 0 and "journaled" in t.stdout, t.stderr
+    bad = subprocess.run(command("pgrc-tell") + [str(d), "2", "kick=0.5"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "unknown key 'kick'" in bad.stderr
+    r = subprocess.run(command("pgrc-resume") + [str(d)], capture_output=True, text=True, env=bridge, timeout=120)
+    assert r.returncode == 75, r.stderr  # layer 1 answered; it waits for layer 2 now
+    records = [json.loads(l) for l in (d / "evaluations.jsonl").read_text().splitlines()]
+    assert [x["fitness"] for x in records] == pytest.approx([0.55])
+    assert [e["id"] for e in json.loads((d / "pending.json").read_text())["experiments"]] == [3, 4]
