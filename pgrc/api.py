@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from .config import RunConfig, validate
+from .errors import ConfigError
 from .experiment import import_plugins
 from .learner import Learner
 from .plugins import Registry, load_registry
@@ -22,21 +23,38 @@ from .sinks import Sink
 
 
 def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = None) -> list[Sink]:
-    """The journal and the learning-curve plot always; the progress display if ``cfg.progress``;
-    Rerun unless ``rerun.mode=off``. ``state`` (``pgrc.resume.RunState``): a resumed run's journal
-    appends, its Rerun recording is a further part."""
-    journal = registry.sinks.get("journal")
-    if state is not None:
-        sinks: list[Sink] = [journal(run_dir, resume=state.resume, provenance=state.results_provenance())]
-    else:
-        sinks = [journal(run_dir)]
-    sinks.append(registry.sinks.get("plots")(run_dir))
-    replayed = {"replayed": state.evaluations} if state is not None and state.resume else {}
-    sinks.append(registry.sinks.get("progress")(run_dir, enabled=cfg.progress, **replayed))
-    if cfg.rerun.mode != "off":
-        factory = registry.sinks.get("rerun", hint=" (install the rerun sink plugin)")
-        extra = {"file": state.rerun_file()} if state is not None and state.resume else {}
-        sinks.append(factory(run_dir, mode=cfg.rerun.mode, rollouts=cfg.rerun.rollouts, url=cfg.rerun.url, **extra))
+    """The sinks named in ``cfg.sinks``, in order, each built as ``factory(run_dir, **options)``.
+
+    Options: ``rerun`` for the rerun sink (``rerun.mode=off`` builds none), ``progress`` for the
+    progress display's ``enabled``, ``sink_options.<name>`` for any sink (checked against the
+    factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.resume.RunState``): the
+    journal appends to a resumed run's files, Rerun writes a further part (docs/resume.md)."""
+    from .resume import sink_extras
+
+    from .config import section
+    from .options import build, options_of
+
+    sinks: list[Sink] = []
+    for name in cfg.sinks:
+        factory = registry.sinks.get(name, hint=" (is its plugin installed?)")
+        values = dict(cfg.sink_options.get(name) or {})
+        if name == "rerun":
+            values = {**section(cfg.rerun, "rerun"), **values}
+        if name == "progress":
+            values.setdefault("enabled", cfg.progress)
+        opts = options_of(factory)
+        key = "rerun" if name == "rerun" else f"sink_options.{name}"
+        if opts is not None:
+            import dataclasses
+
+            values = dataclasses.asdict(build(key, opts, values))
+        values.update(sink_extras(name, state))
+        try:
+            sink = factory(run_dir, **values)
+        except TypeError as exc:
+            raise ConfigError(f"{key}: sink '{name}' does not take these options ({exc})") from None
+        if sink is not None:
+            sinks.append(sink)
     return sinks
 
 
@@ -57,7 +75,7 @@ def run(cfg: RunConfig, run_dir: str | Path, registry: Registry | None = None,
     learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir, state) + list(extra_sinks))
     learner.evaluator = resuming.ReplayEvaluator(
         learner.evaluator, state.records, cfg.faults.failure_penalty,
-        {"run_dir": run_dir, "strategies": dict(cfg.strategies), "registry": registry})
+        {"run_dir": run_dir, "strategies": dict(learner.strategies), "registry": registry})
     resuming.write_snapshot(cfg, state)
     with interrupt.handlers():
         return learner.run()
@@ -67,7 +85,14 @@ def run_from_config(cfg: Any, run_dir: str | Path) -> dict[str, Any]:
     """Run from a composed Hydra/OmegaConf config (``conf/``)."""
     from omegaconf import OmegaConf
 
+    return run(to_run_config(cfg), run_dir)
+
+
+def to_run_config(cfg: Any) -> RunConfig:
+    """A composed Hydra/OmegaConf config (``conf/``) as a ``RunConfig``."""
+    from omegaconf import OmegaConf
+
     obj = OmegaConf.to_object(cfg)
     if not isinstance(obj, RunConfig):
         obj = RunConfig(**obj)
-    return run(obj, run_dir)
+    return obj

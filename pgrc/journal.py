@@ -1,8 +1,8 @@
 """The journal sink: ``evaluations.jsonl``, ``iterations.jsonl``, ``results.json``, ``scene.xml``.
 
 Lines are appended and flushed as evaluations finish, so nothing already evaluated is lost when a
-run stops (a kill -9 can leave at most one torn last line). The record fields are listed in the
-README.
+run stops (a kill -9 can leave at most one torn last line). The record fields are ``pgrc.records``;
+the README lists them.
 
 Resuming (docs/resume.md): the files are cut after their last whole line and opened for appending;
 the replayed records the files already hold (evaluation index below the journal's length, the

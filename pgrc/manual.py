@@ -8,12 +8,12 @@ from which the world's own fitness term computes it as in the simulator.
 
 Two ways to answer, usable together:
 
-- at the terminal (``ask=terminal``, the default when stdin is a terminal): one prompt per
+- at the terminal (``evaluator.ask=terminal``, the default when stdin is a terminal): one prompt per
   experiment, with ``u`` (undo the last answer), ``l`` (later: ask again at the end of the
   batch) and ``f [reason]`` (failed: the experiment counts as failed, with the failure penalty);
-- from anywhere (``ask=bridge``): ``pgrc-ask RUN_DIR`` prints the pending experiments as JSON,
+- from anywhere (``evaluator.ask=bridge``): ``pgrc-ask RUN_DIR`` prints the pending experiments as JSON,
   ``pgrc-tell RUN_DIR ID key=value ...`` answers one. ``pgrc`` waits for the answers (at most
-  ``wait_s`` seconds, then it stops with status ``interrupted`` and exit code 75; ``pgrc-resume``
+  ``evaluator.wait_s`` seconds, then it stops with status ``interrupted`` and exit code 75; ``pgrc-resume``
   goes on once answers are in).
 
 Every answer is appended to ``RUN_DIR/answers.jsonl`` (and synced to disk) before it is used; the
@@ -251,10 +251,6 @@ class ManualEvaluator:
                 raise ConfigError(f"evaluator.poll_s={self.poll_s} is invalid; seconds > 0")
 
     def __init__(self, spec: RunnerSpec, registry: Any = None, workers: int = 1, **options: Any) -> None:
-        env = {"ask": os.environ.get("PGRC_MANUAL_ASK"), "wait_s": os.environ.get("PGRC_MANUAL_WAIT")}
-        for k, v in env.items():  # until the engine passes evaluator options from the config
-            if v is not None and k not in options:
-                options[k] = v if k == "ask" else float(v)
         self.options = self.Options(**options)
         self.spec = spec
         self.registry = registry

@@ -224,6 +224,22 @@ class RunState:
         return {**self.provenance, "resumes": list(self.resumes)}
 
 
+def sink_extras(name: str, state: RunState | None) -> dict[str, Any]:
+    """What the built-in sinks take from the run's state: the journal its resume mode and the
+    provenance, the progress display the replayed count, Rerun the file of this part."""
+    if state is None:
+        return {}
+    if name == "journal":
+        return {"resume": state.resume, "provenance": state.results_provenance()}
+    if not state.resume:
+        return {}
+    if name == "progress":
+        return {"replayed": state.evaluations}
+    if name == "rerun":
+        return {"file": state.rerun_file()}
+    return {}
+
+
 def prepare(cfg: Any, run_dir: str | Path, resume: bool = False) -> RunState:
     """Refuse a used directory (unless resuming); read what a resume needs. Writes nothing."""
     from . import provenance
@@ -249,9 +265,8 @@ def write_snapshot(cfg: Any, state: RunState) -> None:
     state.run_dir.mkdir(parents=True, exist_ok=True)
     body = {"format": 1, "config": dataclasses.asdict(cfg), "provenance": state.provenance, "resumes": state.resumes}
     tmp = state.run_dir / (SNAPSHOT + ".tmp")
-    from .journal import dumps
-
-    tmp.write_text(dumps(body) + "\n", encoding="utf-8")
+    # infinities stay (Python's json writes and reads them; e.g. evaluator.wait_s=inf)
+    tmp.write_text(json.dumps(body, allow_nan=True, default=str) + "\n", encoding="utf-8")
     os.replace(tmp, state.run_dir / SNAPSHOT)
 
 

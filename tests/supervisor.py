@@ -4,7 +4,10 @@ The "robot" is the run's own world: each pending experiment (chain, raw paramete
 with the world's scenario and its fitness terms are told back, so a manual run answered this way
 must give the results of the same run with ``evaluator=serial``.
 
-    python tests/supervisor.py RUN_DIR [--max N] [--measurements] [--until-done]
+pgrc-ask and pgrc-tell are called through their entry points (``pgrc.manual.ask_main``,
+``tell_main``) in this process, or as the installed console scripts with ``--subprocess``.
+
+    python tests/supervisor.py RUN_DIR [--max N] [--subprocess]     (ends when the run has finished)
 """
 
 from __future__ import annotations
@@ -22,12 +25,39 @@ def script(name: str) -> str:
     return str(beside) if beside.exists() else name
 
 
+def finished(d: Path) -> bool:
+    """The run wrote its final results (not an interrupted part)."""
+    try:
+        return json.loads((d / "results.json").read_text())["status"] in ("ok", "stopped")
+    except (OSError, ValueError, KeyError):
+        return False
+
+
+def call(name: str, argv: list[str], as_subprocess: bool) -> tuple[int, str]:
+    """(exit code, stdout) of pgrc-ask / pgrc-tell."""
+    if as_subprocess:
+        r = subprocess.run([script(name), *argv], capture_output=True, text=True)
+        return r.returncode, r.stdout + r.stderr * (r.returncode != 0)
+    import contextlib
+    import io
+
+    from pgrc.manual import ask_main, tell_main
+
+    out = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+            (ask_main if name == "pgrc-ask" else tell_main)(argv)
+    except SystemExit as exc:
+        return int(exc.code or 0), out.getvalue()
+    return 0, out.getvalue()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("run_dir")
     ap.add_argument("--max", type=int, default=10**9, help="answer at most this many, then exit")
     ap.add_argument("--timeout", type=float, default=120.0, help="give up after this many seconds without work")
-    ap.add_argument("--stop-file", default=None, help="exit once this file exists")
+    ap.add_argument("--subprocess", action="store_true", help="call the pgrc-ask / pgrc-tell console scripts")
     args = ap.parse_args(argv)
     from pgrc.experiment import ExperimentRunner, Job, RunnerSpec
 
@@ -35,15 +65,14 @@ def main(argv=None) -> int:
     runner = None
     told, idle_since = 0, time.monotonic()
     while told < args.max:
-        if args.stop_file and Path(args.stop_file).exists():
+        if finished(d):
             break
         if not (d / "run.json").exists() or not (d / "pending.json").exists():
             time.sleep(0.1)
             if time.monotonic() - idle_since > args.timeout:
                 return 1
             continue
-        out = subprocess.run([script("pgrc-ask"), str(d), "--unanswered"], capture_output=True, text=True)
-        pending = json.loads(out.stdout or "[]")
+        pending = json.loads(call("pgrc-ask", [str(d), "--unanswered"], args.subprocess)[1] or "[]")
         if not pending:
             time.sleep(0.1)
             if time.monotonic() - idle_since > args.timeout:
@@ -60,9 +89,9 @@ def main(argv=None) -> int:
                 words = ["--failed", o.error]
             else:
                 words = [f"{k}={v!r}" for k, v in o.terms.items()]
-            r = subprocess.run([script("pgrc-tell"), str(d), str(e["id"]), *words], capture_output=True, text=True)
-            if r.returncode != 0:
-                print(r.stderr, file=sys.stderr)
+            code, out = call("pgrc-tell", [str(d), str(e["id"]), *words], args.subprocess)
+            if code != 0:
+                print(out, file=sys.stderr)
                 return 2
             told += 1
             idle_since = time.monotonic()

@@ -86,8 +86,9 @@ def test_terminal_answers_with_undo_later_and_failed(tmp_path):
         "approach=0.1 control=0.2 kick=0.3", "approach=0.1 control=0.2 kick=0.4",    # layer 3: ids 5, 6
         "u", "approach=0.1 control=0.2 kick=0.5", "",
     ]) + "\n"
-    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", f"hydra.run.dir={d}"], input=script, text=True,
-                       capture_output=True, env=env(PGRC_MANUAL_ASK="terminal"), timeout=120)
+    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", "evaluator.ask=terminal", f"hydra.run.dir={d}"],
+                       input=script, text=True,
+                       capture_output=True, env=env(), timeout=120)
     assert r.returncode == 0, r.stderr
     assert "unknown key 'bogus'" in r.stderr and "strategy S4" in r.stderr
     records = [json.loads(l) for l in (d / "evaluations.jsonl").read_text().splitlines()]
@@ -101,13 +102,14 @@ def test_terminal_answers_with_undo_later_and_failed(tmp_path):
 
 def test_end_of_input_stops_the_run_to_be_resumed(tmp_path):
     d = tmp_path / "run"
-    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", f"hydra.run.dir={d}"], input="approach=0.5\n",
-                       text=True, capture_output=True, env=env(PGRC_MANUAL_ASK="terminal"), timeout=120)
+    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", "evaluator.ask=terminal", f"hydra.run.dir={d}"],
+                       input="approach=0.5\n",
+                       text=True, capture_output=True, env=env(), timeout=120)
     assert r.returncode == 75, r.stderr
     assert json.loads((d / "results.json").read_text())["status"] == "interrupted"
     r = subprocess.run(command("pgrc-resume") + [str(d)], input="approach=0.7\n\napproach=0.8 control=0.4\n"
                        "approach=0.8 control=0.4\n\n" + "approach=0.1 control=0.2 kick=0.3\n" * 2 + "\n",
-                       text=True, capture_output=True, env=env(PGRC_MANUAL_ASK="terminal"), timeout=120)
+                       text=True, capture_output=True, env=env(), timeout=120)
     assert r.returncode == 0, r.stderr
     records = [json.loads(l) for l in (d / "evaluations.jsonl").read_text().splitlines()]
     assert [r_["fitness"] for r_ in records] == pytest.approx([0.6, 1.2, 0.6])  # id 1's first answer was kept
@@ -130,7 +132,7 @@ def test_pgrc_tell_refuses_what_is_not_pending(tmp_path):
 def simulated(tmp_path_factory):
     """A simulator-learned start for the robot protocol: a tiny synthetic run."""
     d = tmp_path_factory.mktemp("sim") / "run"
-    r = subprocess.run(command("pgrc") + ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=1",
+    r = subprocess.run(command("pgrc") + ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2",
                                           "final.repeats=1", "progress=false", f"hydra.run.dir={d}"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
@@ -145,8 +147,8 @@ def test_robot_protocol_driven_by_a_supervisor_killed_and_resumed(tmp_path, simu
     assert r.returncode == 0, r.stderr
 
     d = tmp_path / "robot"
-    bridge = env(PGRC_MANUAL_ASK="bridge")
-    p = subprocess.Popen(command("pgrc") + args + [f"hydra.run.dir={d}"], env=bridge, stdout=subprocess.DEVNULL,
+    bridge = env()
+    p = subprocess.Popen(command("pgrc") + args + ["evaluator.ask=bridge", f"hydra.run.dir={d}"], env=bridge, stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, text=True, start_new_session=True)
     sup = [sys.executable, str(HERE / "supervisor.py"), str(d)]
     s = subprocess.run(sup + ["--max", "20"], capture_output=True, text=True, timeout=300)
@@ -175,8 +177,9 @@ def test_robot_protocol_driven_by_a_supervisor_killed_and_resumed(tmp_path, simu
 
 def test_a_bridge_run_stops_after_waiting_and_resumes_with_the_answers_given_meanwhile(tmp_path):
     d = tmp_path / "run"
-    bridge = env(PGRC_MANUAL_ASK="bridge", PGRC_MANUAL_WAIT="1")
-    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", f"hydra.run.dir={d}"], capture_output=True,
+    bridge = env()
+    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", "evaluator.ask=bridge", "evaluator.wait_s=1",
+                                                  f"hydra.run.dir={d}"], capture_output=True,
                        text=True, env=bridge, timeout=120)
     assert r.returncode == 75, r.stderr
     assert "pgrc-resume" in r.stderr and json.loads((d / "results.json").read_text())["status"] == "interrupted"

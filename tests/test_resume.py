@@ -130,7 +130,7 @@ def test_run_json_holds_config_and_provenance(reference):
 
 def test_a_resume_may_change_the_evaluator_but_not_what_is_computed(reference):
     ref, _ = reference
-    assert load_config(ref, ["evaluator.workers=3"]).evaluator.workers == 3
+    assert load_config(ref, ["evaluator.workers=3"]).evaluator["workers"] == 3
     with pytest.raises(ConfigError, match="only evaluator"):
         load_config(ref, ["seed=9"])
 
@@ -138,7 +138,7 @@ def test_a_resume_may_change_the_evaluator_but_not_what_is_computed(reference):
 def test_rerun_recording_continues_in_a_second_part_with_the_same_recording_id(tmp_path):
     from rerun.chunk import RrdReader
 
-    cfg = small(rerun=RerunConfig(mode="save", rollouts="none"), budget=BudgetConfig(factor=1), final=FinalConfig(repeats=1))
+    cfg = small(rerun=RerunConfig(mode="save", rollouts="none"), budget=BudgetConfig(factor=2), final=FinalConfig(repeats=1))
     ref = tmp_path / "ref"
     run(cfg, ref)
     d = tmp_path / "run"

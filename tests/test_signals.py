@@ -19,8 +19,8 @@ from conftest import command
 
 PAPER_SYN = ["experiment=paper", "scenario=synthetic", "evaluator=serial", "rerun=off", "final.repeats=2",
              "progress=false"]
-SOCCER = ["scenario=attack_left", "evaluator=process", "evaluator.workers=2", "rerun=off", "budget.factor=1",
-          "final.repeats=1", "progress=false", "+strategies.S1=[fast_approach,rotational_carry,head_straight_kick]"]
+SOCCER = ["scenario=attack_left", "evaluator=process", "evaluator.workers=2", "rerun=off", "budget.factor=2",
+          "final.repeats=1", "progress=false"]
 
 
 def journal_lines(path: Path) -> int:
@@ -146,7 +146,7 @@ def test_a_rerun_sink_without_a_viewer_is_dropped_in_one_line_and_the_run_ends(t
     d = tmp_path / "run"
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET")}
     args = ["scenario=synthetic", "evaluator=serial", f"rerun={mode}", "rerun.url=rerun+http://127.0.0.1:1/proxy",
-            "budget.factor=1", "final.repeats=1", "progress=false", f"hydra.run.dir={d}"]
+            "budget.factor=2", "final.repeats=1", "progress=false", f"hydra.run.dir={d}"]
     t = time.monotonic()
     r = subprocess.run(command("pgrc") + args, capture_output=True, text=True, env=env, timeout=120)
     wall = time.monotonic() - t
