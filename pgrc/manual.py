@@ -112,20 +112,20 @@ class Scorer:
         return Trace(phases, sim_time=t, data={"summary": {"scored_by": "manual", **summary}})
 
     def needs(self, term: str, chain: Sequence[str]) -> list[str]:
-        """The measurements ``term`` reads (found by scoring a probe trace until no key is missing)."""
+        """The measurements ``term`` reads: its score is taken once on a probe record whose phase
+        data answers every key (with 0) and notes the keys asked for (``d[k]``, ``k in d``);
+        keys read with ``d.get`` are optional and not listed."""
         key = (term, tuple(chain))
         if key not in self._needs:
-            found: dict[str, Any] = {}
-            scorer = self.registry.term(term, self.world)()
-            for _ in range(64):
-                try:
-                    scorer.score(self.trace(chain, found))
-                    break
-                except KeyError as exc:
-                    found[str(exc.args[0])] = 0.0
-                except Exception:
-                    break
-            self._needs[key] = list(found)
+            trace = self.trace(chain, {})
+            asked: list[str] = []
+            for ph in trace.phases:
+                ph.data = _Probe(ph.data, asked)
+            try:
+                self.registry.term(term, self.world)().score(trace)
+            except Exception:  # a term that cannot score a probe: whatever it asked so far
+                pass
+            self._needs[key] = list(dict.fromkeys(asked))
         return self._needs[key]
 
     def check(self, entry: dict[str, Any], answer: dict[str, Any]) -> str:
@@ -167,6 +167,23 @@ class Scorer:
         trace.data["summary"].update({f"answer_{k}": float(v) for k, v in given.items()})
         fitness = sum(job.weights[n] * v for n, v in terms.items())
         return Outcome(job.seed, fitness, terms, trace.sim_time, wall, "ok", "", trace)
+
+
+class _Probe(dict):
+    """Phase data for ``Scorer.needs``: every missing key reads as 0 and is noted."""
+
+    def __init__(self, data: dict[str, Any], asked: list[str]) -> None:
+        super().__init__(data)
+        self.asked = asked
+
+    def __missing__(self, key: str) -> int:
+        self.asked.append(key)
+        return 0
+
+    def __contains__(self, key: object) -> bool:
+        if not dict.__contains__(self, key):
+            self.asked.append(str(key))
+        return True
 
 
 def terms_from(words: dict[str, Any], terms: Sequence[str]) -> dict[str, Any]:
