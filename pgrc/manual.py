@@ -33,9 +33,13 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 from .errors import ConfigError, PgrcError
+
+if TYPE_CHECKING:
+    from .experiment import Job, Outcome, RunnerSpec
+    from .world import Trace
 
 # pgrc-ask and pgrc-tell import no numpy (a bridge calls them once per experiment); the engine's
 # types are imported where they are used.

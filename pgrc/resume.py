@@ -88,14 +88,6 @@ def refuse_used_dir(run_dir: str | Path) -> None:
         raise ConfigError(refusal(run_dir))
 
 
-def run_dir_of_argv(argv: Sequence[str]) -> str | None:
-    """The run directory a ``pgrc`` command line names with ``hydra.run.dir=`` (single runs)."""
-    if any(a in ("-m", "--multirun") for a in argv):
-        return None
-    found = [a.split("=", 1)[1] for a in argv if a.startswith("hydra.run.dir=")]
-    return found[-1] if found and "${" not in found[-1] else None
-
-
 # -- outcomes from the journal -----------------------------------------------------------------
 
 
