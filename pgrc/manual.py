@@ -255,7 +255,8 @@ def read_pending(run_dir: Path) -> dict[str, Any]:
 
 
 class ManualEvaluator:
-    """Experiments scored by a person or a robot bridge (see the module doc)."""
+    """Experiments scored outside pgrc: a person at the terminal, or a robot bridge through pgrc-ask and
+    pgrc-tell (docs/robot-in-the-loop.md)."""
 
     @dataclass
     class Options:
