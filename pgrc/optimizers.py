@@ -23,6 +23,7 @@ from typing import Any, ClassVar, Optional
 
 import numpy as np
 
+from . import relevance
 from .errors import ConfigError
 
 
@@ -274,6 +275,9 @@ class PG(Optimizer):
         return np.full(self.x.size, np.nan), []
 
 
+RELEVANCE_MAX_WINDOW = 8  # evidence rule: the most iterations a window may pool
+
+
 class PGRC(PG):
     """PG with parameter relevance (Fig. 1, lines 16–18).
 
@@ -281,32 +285,47 @@ class PGRC(PG):
     t ≤ i in which j was active, on the unit direction g. After ``relevance_warmup`` iterations,
     a parameter with R_j ≤ T_r leaves the active set for good.
 
-    ``relevance_rule="evidence"`` (pgrc's own, beyond the paper): the paper's R_j cannot tell a
-    parameter with no effect from one whose g_j was zeroed this iteration by noise, by the
-    "0-group wins" rule or by the interference of the other perturbed parameters. The evidence
-    rule asks instead whether the policies' fitness depends on θ_j at all. Per iteration, with s
-    the standard deviation of the p policy fitnesses (which includes the other parameters'
-    effects and the noise):
+    ``relevance_rule="evidence"`` (pgrc's own, beyond the paper; ``pgrc.relevance`` has the math
+    and docs/algorithm.md, "Relevance: pgrc's rule", the reasons and the measurements):
 
-        z_lin  = (F̄+ − F̄−) / (s·√(1/n+ + 1/n−))                      slope
-        z_curv = (F̄0 − (F̄+ + F̄−)/2) / (s·√(1/n0 + 1/4n+ + 1/4n−))   curvature (an optimum)
+    - the policies' fitnesses of the last ``relevance_window`` iterations (more when they are too
+      few) are regressed on the perturbation signs of every perturbed parameter at once, one
+      intercept per iteration: pooled slopes b_j ± se_j, with the other parameters' interference
+      removed, and a curvature t per parameter;
+    - ``relevance_decision="relative"`` (default): an active j is frozen when
+      |b_j| + se_j < κ·max_i(|b_i| − se_i) (κ = ``relevance_ratio``, 0.3) and its curvature shows no
+      optimum; a frozen j is re-admitted when |b_j| − se_j ≥ κ·max_i(|b_i| − se_i).
+      ``"chi2"``: freeze on the absolute level R_j = (t_lin² + t_curv²)/2 ≤ ``evidence_threshold``,
+      keep for good at ≥ ``evidence_keep``, re-admit at ≥ ``evidence_readmit``;
+    - ``relevance_probe``: frozen parameters are still perturbed by the policies (not stepped; no
+      extra evaluation), so their evidence keeps coming and re-admission is possible;
+    - ``relevance_policies="all"``: p stays max(2, round(Λ·k)) for the session's k, so the policies
+      freed by freezing are spent on repeats ("active": the paper's Λ·|J|);
+    - ``relevance_step="parameter"``: the step length is η·ε·√(|J|/k), so each active parameter
+      moves as far per step as before any freezing ("paper": η·ε whatever |J|).
 
-    Under "no effect" each z is about N(0, 1), so e_j = (z_lin² + z_curv²)/df has mean 1. R_j is
-    the λ-weighted mean of e_j, and j is frozen when R_j ≤ ``evidence_threshold`` after
-    ``relevance_warmup`` iterations (default for this rule: 3). A parameter at its optimum keeps
-    a curvature signal, and a noisy iteration is averaged out, instead of freezing the parameter.
+    R_j in the step records is (t_lin² + t_curv²)/2, about 1 for a parameter with no effect.
     Contiguity is the learner's business (it spans sessions).
     """
 
     name = "pgrc"
+    MAX_WINDOW = RELEVANCE_MAX_WINDOW
 
     @dataclass
     class Options(PG.Options):
         relevance_threshold: float = 0.03  # T_r on the unit gradient (paper 0.03): the paper rule's threshold
         forgetting: float = 0.8  # λ, relevance forgetting factor (paper 0.8)
-        relevance_warmup: Optional[int] = None  # iterations before relevance may freeze (None: 0 paper, 3 evidence)
-        relevance_rule: str = "evidence"  # evidence (pgrc's: is there any effect?) | paper (T_r on the unit gradient)
-        evidence_threshold: float = 0.5  # evidence rule: freeze when R_j ≤ this (1 = the no-effect level)
+        relevance_warmup: Optional[int] = None  # iterations before relevance may freeze (None: 0)
+        relevance_rule: str = "evidence"  # evidence (pgrc's, docs/algorithm.md) | paper (T_r on the unit gradient)
+        relevance_decision: str = "relative"  # evidence rule: relative (κ of the largest effect) | chi2 (absolute)
+        relevance_ratio: float = 0.3  # κ: freeze what is surely below κ of the largest vouched-for slope
+        relevance_window: int = 3  # iterations pooled by the evidence regression (more when too few policies)
+        relevance_probe: bool = True  # frozen parameters are still perturbed (not stepped): re-admission
+        relevance_policies: str = "all"  # p from all k (freed policies spent on repeats) | active (paper's Λ·|J|)
+        relevance_step: str = "parameter"  # step η·ε·√(|J|/k): per-parameter length kept | paper (η·ε)
+        evidence_threshold: float = 0.5  # chi2 decision: freeze when R_j ≤ this (1 = the no-effect level)
+        evidence_keep: float = 4.6  # chi2 decision: keep for good when R_j ≥ this
+        evidence_readmit: float = 6.9  # chi2 decision: re-admit a frozen parameter when R_j ≥ this
         # T_c on C = 1/(1 + d), d in normalized units; null = contiguity off. The paper's 0.002 was in raw
         # units; C > 0.75 ⇔ d < 1/3 ≈ one step (η·ε = 0.3): sessions within one step are contiguous.
         contiguity_threshold: Optional[float] = 0.75
@@ -321,9 +340,26 @@ class PGRC(PG):
                   "must be in (0, 1) (λ; paper 0.8)")
             w = self.relevance_warmup
             check(w is None or (finite(w) and int(w) == w and 0 <= w <= 1000), "relevance_warmup", w,
-                  "must be an integer in [0, 1000], or null (0 for the paper's rule, 3 for evidence)")
+                  "must be an integer in [0, 1000], or null (0)")
+            check(self.relevance_decision in ("relative", "chi2"), "relevance_decision", self.relevance_decision,
+                  "valid: relative, chi2")
+            check(finite(self.relevance_ratio) and 0 < self.relevance_ratio < 1, "relevance_ratio",
+                  self.relevance_ratio, "must be in (0, 1) (κ; default 0.3)")
+            check(finite(self.relevance_window) and int(self.relevance_window) == self.relevance_window
+                  and 1 <= self.relevance_window <= RELEVANCE_MAX_WINDOW, "relevance_window", self.relevance_window,
+                  f"must be an integer in [1, {RELEVANCE_MAX_WINDOW}] (iterations; default 3)")
+            check(isinstance(self.relevance_probe, bool), "relevance_probe", self.relevance_probe,
+                  "must be true or false")
+            check(self.relevance_policies in ("all", "active"), "relevance_policies", self.relevance_policies,
+                  "valid: all, active")
+            check(self.relevance_step in ("parameter", "paper"), "relevance_step", self.relevance_step,
+                  "valid: parameter, paper")
             check(finite(self.evidence_threshold) and 0 < self.evidence_threshold <= 10, "evidence_threshold",
                   self.evidence_threshold, "must be in (0, 10] (1 = the no-effect level; default 0.5)")
+            check(finite(self.evidence_keep) and self.evidence_keep > self.evidence_threshold, "evidence_keep",
+                  self.evidence_keep, f"must be > evidence_threshold={self.evidence_threshold}")
+            check(finite(self.evidence_readmit) and self.evidence_readmit > self.evidence_threshold,
+                  "evidence_readmit", self.evidence_readmit, f"must be > evidence_threshold={self.evidence_threshold}")
             c = self.contiguity_threshold
             check(c is None or (finite(c) and 0 < c <= 1), "contiguity_threshold", c,
                   "must be in (0, 1] (T_c on C = 1/(1+d)) or null to switch contiguity off")
@@ -332,50 +368,86 @@ class PGRC(PG):
                  options: Any = None, **kwargs: Any) -> None:
         super().__init__(x0, eps, learn, rng, options, **kwargs)
         o = self.options
-        warmup = o.relevance_warmup
-        if warmup is None:
-            warmup = 0 if o.relevance_rule == "paper" else 3
         self.relevance_threshold = float(o.relevance_threshold)  # T_r
         self.forgetting = float(o.forgetting)  # λ
-        self.relevance_warmup = int(warmup)
+        self.relevance_warmup = int(o.relevance_warmup or 0)
         self.relevance_rule = o.relevance_rule
-        self.evidence_threshold = float(o.evidence_threshold)
         self.contiguity_threshold = o.contiguity_threshold
-        self._num = np.zeros(self.x.size)  # Σ λ^(i−t) g_j^t  (or e_j^t for the evidence rule)
+        self._num = np.zeros(self.x.size)  # Σ λ^(i−t) g_j^t (paper rule)
         self._den = np.zeros(self.x.size)  # Σ λ^(i−t)
+        # evidence rule (pgrc.relevance)
+        self._thresholds = relevance.Thresholds(2 * float(o.evidence_threshold), 2 * float(o.evidence_keep),
+                                                2 * float(o.evidence_readmit))
+        self._kept = np.zeros(self.x.size, bool)  # chi2 decision: shown relevant, never frozen again
+        self._history: list[tuple[np.ndarray, np.ndarray]] = []  # (signs, fitness) of recent iterations
+        self.readmitted: list[int] = []  # the parameters the last tell() re-admitted
+
+    @property
+    def _evidence_rule(self) -> bool:
+        return self.relevance_rule == "evidence"
+
+    def num_policies(self) -> int:
+        """p = max(2, round(Λ·|J|)); with the evidence rule's ``relevance_policies="all"``, |J| is
+        the session's learned count: the policies freed by freezing are spent on repeats."""
+        if self._evidence_rule and self.options.relevance_policies == "all" and self.active.any():
+            return max(2, int(round(self.policies_factor * int(self.learn.sum()))))
+        return super().num_policies()
+
+    def ask(self) -> list[np.ndarray]:
+        """PG's policies; with the evidence rule's probe, frozen parameters are perturbed too."""
+        points = super().ask()
+        shadow = self.learn & ~self.active
+        if self._evidence_rule and self.options.relevance_probe and shadow.any() and points:
+            idx = np.flatnonzero(shadow)
+            self._pending[:, idx] = self.rng.integers(-1, 2, size=(self._pending.shape[0], idx.size))
+            points = [np.clip(self.x + s * self.eps, 0.0, 1.0) for s in self._pending]
+        return points
+
+    def _step(self, A: np.ndarray) -> np.ndarray:
+        """PG's step; with the evidence rule's ``relevance_step="parameter"`` its length is scaled
+        by √(|J|/k), so each active parameter moves as far per step as when none was frozen."""
+        if not self._evidence_rule or self.options.relevance_step != "parameter":
+            return super()._step(A)
+        eta = self.eta
+        self.eta = eta * math.sqrt(self.active.sum() / max(1, int(self.learn.sum())))
+        try:
+            return super()._step(A)
+        finally:
+            self.eta = eta
 
     def _update_relevance(self, g: np.ndarray, signs: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, list[int]]:
+        if self._evidence_rule:
+            return self._update_evidence(signs, f)
         act = self.active
-        value = g if self.relevance_rule == "paper" else self._evidence(signs, f)
-        self._num[act] = self.forgetting * self._num[act] + value[act]
+        self._num[act] = self.forgetting * self._num[act] + g[act]
         self._den[act] = self.forgetting * self._den[act] + 1.0
         with np.errstate(invalid="ignore", divide="ignore"):
             R = np.where(self._den > 0, np.abs(self._num / self._den), np.nan)
-        threshold = self.relevance_threshold if self.relevance_rule == "paper" else self.evidence_threshold
         frozen: list[int] = []
         if self.iteration > self.relevance_warmup:
-            drop = act & (R <= threshold)
+            drop = act & (R <= self.relevance_threshold)
             frozen = [int(j) for j in np.flatnonzero(drop)]
             self.active = act & ~drop
         return R, frozen
 
-    def _evidence(self, signs: np.ndarray, f: np.ndarray) -> np.ndarray:
-        """e_j = (z_lin² + z_curv²)/df: about 1 when θ_j has no effect on the fitness."""
-        e = np.zeros(self.x.size)
-        s = float(np.std(f, ddof=1)) if f.size > 1 else 0.0
-        if s == 0.0:
-            return e  # every policy scored the same: no evidence of any effect
-        for j in np.flatnonzero(self.active):
-            col = signs[:, j]
-            plus, zero, minus = f[col == 1], f[col == 0], f[col == -1]
-            if plus.size == 0 or minus.size == 0:
-                e[j] = 1.0  # no information this iteration: count it as the no-effect level
-                continue
-            z2 = ((plus.mean() - minus.mean()) / (s * np.sqrt(1 / plus.size + 1 / minus.size))) ** 2
-            df = 1
-            if zero.size:
-                curv = zero.mean() - 0.5 * (plus.mean() + minus.mean())
-                z2 += (curv / (s * np.sqrt(1 / zero.size + 0.25 / plus.size + 0.25 / minus.size))) ** 2
-                df = 2
-            e[j] = z2 / df
-        return e
+    def _update_evidence(self, signs: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, list[int]]:
+        """pgrc's rule (``pgrc.relevance``): pooled evidence over a window, then the decision."""
+        self.readmitted = []
+        self._history.append((signs.copy(), f.copy()))
+        del self._history[:-self.MAX_WINDOW]
+        ev = None
+        for w in range(min(int(self.options.relevance_window), len(self._history)), len(self._history) + 1):
+            ev = relevance.pooled_evidence([s for s, _ in self._history[-w:]], [v for _, v in self._history[-w:]])
+            if ev is not None:
+                break
+        if ev is None:
+            return np.full(self.x.size, np.nan), []
+        frozen: list[int] = []
+        if self.iteration > self.relevance_warmup and self.options.relevance_decision == "relative":
+            self.active, frozen, self.readmitted = relevance.decide_relative(
+                ev, self.active, self.learn, float(self.options.relevance_ratio))
+        elif self.iteration > self.relevance_warmup:
+            self.active, self._kept, frozen, self.readmitted = relevance.decide(
+                ev.E, self.active, self.learn, self._kept, self._thresholds)
+        return ev.level, frozen
+

@@ -88,7 +88,7 @@ def test_relevance_is_the_forgetting_weighted_mean_of_the_unit_gradient():
 
 def test_relevance_warmup_delays_freezing():
     opt = PGRC(np.full(1, 0.5), np.full(1, 0.1), np.ones(1, bool), np.random.default_rng(7),
-               policies_factor=20, relevance_threshold=0.5, relevance_warmup=2)
+               policies_factor=20, relevance_threshold=0.5, relevance_warmup=2, relevance_rule="paper")
     flat = lambda x: 1.0
     run_iteration(opt, flat)
     run_iteration(opt, flat)
