@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,8 @@ class JournalSink(Sink):
         self._iters = None
         self._held_evals = 0  # records the files already hold (resume)
         self._held_iters = 0
+        self._held: dict[str, list[bytes]] = {}  # their lines, to check the replay against
+        self._warned: set[str] = set()
 
     def open(self, info: RunInfo) -> None:
         from .resume import truncate_to_prefix
@@ -54,6 +57,8 @@ class JournalSink(Sink):
         ev, it = self.run_dir / "evaluations.jsonl", self.run_dir / "iterations.jsonl"
         if self.resume:
             self._held_evals, self._held_iters = truncate_to_prefix(ev), truncate_to_prefix(it)
+            self._held = {"evaluations.jsonl": ev.read_bytes().splitlines(), "iterations.jsonl": it.read_bytes().splitlines()}
+            self._iter_seen = 0
         mode = "a" if self.resume else "w"
         self._evals = open(ev, mode, encoding="utf-8")
         self._iters = open(it, mode, encoding="utf-8")
@@ -65,6 +70,7 @@ class JournalSink(Sink):
         if record.get("role") == "final":
             return  # re-evaluations go to results.json, not the learning journal
         if record.get("index") is not None and record["index"] < self._held_evals:
+            self._check("evaluations.jsonl", record["index"], record)
             return  # replayed: the file has it
         self._evals.write(dumps(record) + "\n")
         self._evals.flush()
@@ -72,9 +78,22 @@ class JournalSink(Sink):
     def iteration(self, record: dict[str, Any]) -> None:
         if self._held_iters > 0:
             self._held_iters -= 1
+            self._check("iterations.jsonl", self._iter_seen, record)
+            self._iter_seen += 1
             return
         self._iters.write(dumps(record) + "\n")
         self._iters.flush()
+
+    def _check(self, name: str, n: int, record: dict[str, Any]) -> None:
+        """A replayed record should be the file's line; say once per file if it is not (the code
+        changed between the parts of the run: their versions are in run.json's resumes)."""
+        held = self._held.get(name, [])
+        if name in self._warned or n >= len(held) or held[n] == dumps(record).encode():
+            return
+        self._warned.add(name)
+        print(f"pgrc: warning: {name} line {n + 1} differs from its replay (the code changed since that part of "
+              f"the run was written; see provenance.resumes in run.json); the file keeps the first part's line",
+              file=sys.stderr, flush=True)
 
     def close(self, results: dict[str, Any]) -> None:
         for f in (self._evals, self._iters):
