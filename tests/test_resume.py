@@ -206,3 +206,17 @@ def test_check_resume_kills_a_real_run_and_resumes_it(tmp_path):
                         "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "1/1 resumed runs identical" in r.stdout
+
+
+def test_a_replayed_iteration_that_differs_from_the_file_is_reported_once(reference, tmp_path, capsys):
+    ref, _ = reference
+    d = tmp_path / "run"
+    cut(ref, d, 80, 4)
+    it = lines(d / "iterations.jsonl")
+    rec = json.loads(it[1])
+    rec["center_fitness"] = -1.0  # as if another version of the code had written it
+    (d / "iterations.jsonl").write_bytes(it[0] + (json.dumps(rec) + "\n").encode() + b"".join(it[2:]))
+    run(small(), d, resume=True)
+    err = capsys.readouterr().err
+    assert err.count("iterations.jsonl line 2 differs from its replay") == 1
+    assert json.loads(lines(d / "iterations.jsonl")[1])["center_fitness"] == -1.0  # the file keeps its line
