@@ -4,7 +4,9 @@
     from pgrc.config import RunConfig
     results = run(RunConfig(strategies={"S1": ["fast_approach", "rotational_carry", "head_straight_kick"]}), "out")
 
-``results`` is the content of ``results.json``; the run directory also holds the journal.
+``results`` is the content of ``results.json``; the run directory also holds the journal and
+``run.json`` (the config and provenance). A directory that already holds a run is refused;
+``run(..., resume=True)`` continues it instead (docs/resume.md).
 """
 
 from __future__ import annotations
@@ -20,12 +22,15 @@ from .plugins import Registry, load_registry
 from .sinks import Sink
 
 
-def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path) -> list[Sink]:
+def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = None) -> list[Sink]:
     """The sinks named in ``cfg.sinks``, in order, each built as ``factory(run_dir, **options)``.
 
     Options: ``rerun`` for the rerun sink (``rerun.mode=off`` builds none), ``progress`` for the
     progress display's ``enabled``, ``sink_options.<name>`` for any sink (checked against the
-    factory's ``Options`` dataclass when it has one)."""
+    factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.resume.RunState``): the
+    journal appends to a resumed run's files, Rerun writes a further part (docs/resume.md)."""
+    from .resume import sink_extras
+
     from .config import section
     from .options import build, options_of
 
@@ -43,6 +48,7 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path) -> list[Sink]
             import dataclasses
 
             values = dataclasses.asdict(build(key, opts, values))
+        values.update(sink_extras(name, state))
         try:
             sink = factory(run_dir, **values)
         except TypeError as exc:
@@ -53,14 +59,26 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path) -> list[Sink]
 
 
 def run(cfg: RunConfig, run_dir: str | Path, registry: Registry | None = None,
-        extra_sinks: Iterable[Sink] = (), extra_plugins: Iterable[object] = ()) -> dict[str, Any]:
-    """Validate ``cfg``, discover plugins, learn, write the run directory; return the results."""
+        extra_sinks: Iterable[Sink] = (), extra_plugins: Iterable[object] = (), resume: bool = False) -> dict[str, Any]:
+    """Validate ``cfg``, discover plugins, learn, write the run directory; return the results.
+
+    ``resume=True`` continues the run ``run_dir`` holds (its journal is replayed, docs/resume.md).
+    SIGINT and SIGTERM stop the run with ``results.json`` status ``interrupted`` (raising
+    ``KeyboardInterrupt``)."""
+    from . import interrupt, resume as resuming
+
     validate(cfg)
     run_dir = Path(run_dir)
+    state = resuming.prepare(cfg, run_dir, resume)  # refuses a used directory; writes nothing
     if registry is None:
         registry = load_registry(list(import_plugins(cfg.plugins)) + list(extra_plugins))
-    learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir) + list(extra_sinks))
-    return learner.run()
+    learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir, state) + list(extra_sinks))
+    learner.evaluator = resuming.ReplayEvaluator(
+        learner.evaluator, state.records, cfg.faults.failure_penalty,
+        {"run_dir": run_dir, "strategies": dict(learner.strategies), "registry": registry})
+    resuming.write_snapshot(cfg, state)
+    with interrupt.handlers():
+        return learner.run()
 
 
 def run_from_config(cfg: Any, run_dir: str | Path) -> dict[str, Any]:

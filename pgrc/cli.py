@@ -128,7 +128,11 @@ def check_plan(run_cfg: Any) -> None:
 
 
 def check_run_dir(path: str) -> None:
-    """The run directory must be creatable and writable (nothing is written here)."""
+    """The run directory must be creatable and writable, and hold no run yet (nothing is written
+    here; a used directory is continued with pgrc-resume, docs/resume.md)."""
+    from .resume import refuse_used_dir
+
+    refuse_used_dir(path)
     p = Path(path).absolute()
     probe = p
     while not probe.exists():
@@ -146,6 +150,10 @@ def _check_overrides(argv: list[str], overrides: list[str], compose: Any) -> Non
         key, _, value = a.partition("=")
         if not key.startswith("+") and value.strip() in ("{}", "[]") and "/" not in key and not key.startswith("~"):
             node_key = key.lstrip("+")
+            if base is None:
+                base = compose("config", overrides=[o for o in overrides if not o.startswith("+")])
+            if not isinstance(OmegaConf.select(base, node_key, default=None), DictConfig):
+                continue  # a list (layers=[]) is replaced, not merged: [] means what it says
             raise ConfigError(f"{node_key}={value.strip()} merges nothing into {node_key}; to empty it and give "
                               f"your own: '~{node_key}' '+{node_key}={{NAME: [...]}}'")
         if key.startswith("+") and not key.startswith("++") and "/" not in key:
@@ -153,7 +161,9 @@ def _check_overrides(argv: list[str], overrides: list[str], compose: Any) -> Non
             if base is None:
                 others = [o for o in overrides if not o.startswith("+")]
                 base = compose("config", overrides=others)
-            if OmegaConf.select(base, name, default=None) is not None:
+            existing = OmegaConf.select(base, name, default=None)
+            empty = hasattr(existing, "__len__") and not isinstance(existing, str) and len(existing) == 0
+            if existing is not None and not empty:
                 raise ConfigError(f"{name} already exists (from the defaults); '+{name}=...' would replace it "
                                   f"silently: write '{name}=...' to change it, or choose another name to add one")
 
@@ -231,8 +241,11 @@ def _app(cfg: DictConfig) -> float | None:
             raise
         fail(str(exc))
     except KeyboardInterrupt:
-        print(f"pgrc: interrupted; what was evaluated is in {run_dir}", file=sys.stderr)
-        raise SystemExit(130)
+        from .interrupt import exit_code
+
+        print(f"pgrc: interrupted; what was evaluated is in {run_dir}; continue with 'pgrc-resume {run_dir}'",
+              file=sys.stderr)
+        raise SystemExit(exit_code())
     best = results["best"]["fitness"]
     return float(best) if best is not None else None
 
@@ -240,6 +253,8 @@ def _app(cfg: DictConfig) -> float | None:
 def main() -> None:
     register_configs(sys.argv[1:])
     precheck(sys.argv[1:])
+    if "hydra/sweeper=optuna" in sys.argv and not any(a.startswith("hydra.sweeper.direction=") for a in sys.argv):
+        sys.argv.append("hydra.sweeper.direction=maximize")  # a job returns its best fitness: higher is better
     _app()
 
 

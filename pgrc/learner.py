@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from . import contiguity, results
+from . import contiguity, interrupt, results
 from .config import RunConfig
 from .errors import ConfigError, PgrcError, PluginError, TooManyFailures
 from .experiment import Job, Outcome, RunnerSpec
@@ -76,12 +76,20 @@ class Learner:
         if parent is not None and parent.result_x is not None:
             x0 = parent.result_x
         else:
-            x0 = self.space.init_unit()
+            x0 = self._start(sp)
         rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(sp.layer, sp.index, 1 << 20)))
         s = Session(sp, mask, self.plan.budgets[sp.id], self.plan.reserves[sp.id],
                     self.plan.make_optimizer(x0, mask, rng), self.layer_terms[sp.layer], np.array(x0, float))
         self.sessions[sp.id] = s
         return s
+
+    def _start(self, sp: SessionPlan) -> np.ndarray:
+        """A first layer's start: the parameters' initial values, or ``start``'s learned ones."""
+        if not self.cfg.start:
+            return self.space.init_unit()
+        from .manual import start_point
+
+        return start_point(self.cfg.start, self.space, sp.strategies)
 
     # -- evaluation ------------------------------------------------------------------------
 
@@ -102,13 +110,14 @@ class Learner:
         outcomes = self.evaluator.run(jobs)
         records = []
         n = self.cfg.repeats
-        for i, req in enumerate(requests):
-            outs = outcomes[i * n : (i + 1) * n]
-            rec = self._record(req.session, req.x, req.role, outs)
-            req.session.used += 1
-            records.append(rec)
-            self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
-            self._count_failures(outs)
+        with interrupt.deferred():  # a signal waits until the batch is counted and journaled
+            for i, req in enumerate(requests):
+                outs = outcomes[i * n : (i + 1) * n]
+                rec = self._record(req.session, req.x, req.role, outs)
+                req.session.used += 1
+                records.append(rec)
+                self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
+                self._count_failures(outs)
         return records
 
     def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome]) -> dict[str, Any]:
@@ -169,8 +178,9 @@ class Learner:
             status, error = "interrupted", "interrupted by the user"
         finally:
             self.evaluator.close()
-        res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
-        self._emit("close", res)  # results.json is written whatever happened
+        with interrupt.final_write():  # a first signal now lets the write finish
+            res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
+            self._emit("close", res)  # results.json is written whatever happened
         if status == "interrupted":
             raise KeyboardInterrupt
         if fault is not None:
