@@ -35,6 +35,11 @@ SLOW_MODULES = {
     "test_example_plugin.py",  # pgrc and pgrc-plugins subprocesses with the example package
     "test_example_soccer_plugin.py",  # the soccer example plugin: subprocesses, MuJoCo soccer physics
     "test_experiments_smoke.py",  # every experiments/ script as a subprocess
+    "test_evaluators.py",  # process pools, Ray, launchers, killed workers
+    "test_resume.py",  # runs killed and resumed through the console scripts
+    "test_signals.py",  # signals sent to pgrc subprocesses
+    "test_manual.py",  # pgrc-ask/pgrc-tell and a supervisor as subprocesses
+    "test_soccer_speed.py",  # MuJoCo soccer physics
     "test_documented_commands.py",  # every command of README.md and docs/*.md
 }
 #: Single slow tests of otherwise fast modules (module file name -> test function names; a

@@ -78,14 +78,17 @@ CHEAP: dict[str, tuple[str, str]] = {
 }
 #: documented command -> why it fails today (a strict xfail: remove the entry once it works).
 KNOWN_BROKEN: dict[str, str] = {
-    "pgrc -m hydra/launcher=joblib algorithm=pg,pgrc seed=0,1,2":
-        "inside a joblib (loky) worker the demo's process evaluator spawns workers that die with "
-        "\"ValueError: cannot find context for 'loky'\": every experiment fails, the runs stop",
-    "pgrc-compare multirun/DATE/TIME@README.md": "compares the joblib multirun above, whose runs all stopped",
     "pgrc algorithm=one_plus_lambda algorithm.lam=6 scenario=synthetic rerun=off":
         "needs the guide's my-es package installed (the reader writes it; no examples/ package ships it)",
     "pgrc scenario=penalty scenario.options.distance=2":  # inline in docs/writing-plugins.md
         "needs the guide's Penalty scenario (the reader writes it; the guide's run() is `...`)",
+}
+
+
+#: documents whose commands are not run yet, and why (their variants are still to be written).
+NOT_RUN_YET: dict[str, str] = {
+    "docs/cluster.md": "starts and stops Ray clusters (`ray start --head`), installs extras, runs the paper's "
+                       "protocol on Ray: each needs a cheap variant (or an explicit exclusion) before CI runs it",
 }
 
 
@@ -264,6 +267,8 @@ COMMANDS = documented()
 
 @pytest.mark.parametrize("cmd", COMMANDS, ids=[c.where for c in COMMANDS])
 def test_documented_command_runs(cmd: Documented, sessions, request):
+    if str(cmd.doc.relative_to(ROOT)) in NOT_RUN_YET:
+        pytest.skip(NOT_RUN_YET[str(cmd.doc.relative_to(ROOT))])
     session = sessions[cmd.doc]
     broken = KNOWN_BROKEN.get(cmd.command) or KNOWN_BROKEN.get(cmd.key)
     if broken:
@@ -283,6 +288,8 @@ INLINE = [c for doc in DOCS for c in inline_pgrc_commands(doc)]
 @pytest.mark.parametrize("cmd", INLINE, ids=[c.where for c in INLINE])
 def test_inline_pgrc_command_composes(cmd: Documented, sessions, request):
     """In the document's session, after its blocks ran (so the plugins they install are there)."""
+    if str(cmd.doc.relative_to(ROOT)) in NOT_RUN_YET:
+        pytest.skip(NOT_RUN_YET[str(cmd.doc.relative_to(ROOT))])
     broken = KNOWN_BROKEN.get(cmd.command) or KNOWN_BROKEN.get(cmd.key)
     if broken:
         request.applymarker(pytest.mark.xfail(reason=broken, strict=True))

@@ -22,11 +22,15 @@ EXPERIMENTS = ROOT / "experiments"
 
 #: script -> (tiny arguments, text its stdout must contain). Seconds each on 2 idle cores.
 SMOKE: dict[str, tuple[list[str], str]] = {
+    # bench_evaluators.py and check_resume.py also have tests of their own (test_evaluators, test_resume)
+    "bench_evaluators.py": (["--tiny", "--no-ray"], "| serial"),
     "bench_landscapes.py": (["--seeds", "1", "--landscapes", "sep50-far", "--rows", "pg", "pgrc"], "sep50-far"),
     "bench_optimizers.py": (["--seeds", "1", "--variants", "pg"], "final/opt"),
     "bench_selection.py": (["--seeds", "1", "--budget-factor", "2", "--estimates", "2"], "optimism"),
+    "bench_protocol.py": (["--tiny", "--before", "pgrc", "--after", "pgrc"], "speedup"),
     "bench_rerun.py": (["--repeats", "1", "scenario=synthetic", "budget.factor=2", "final.repeats=1"], "overhead"),
     "bench_world.py": (["--experiments", "1"], "real-time factor"),
+    "check_resume.py": (["--tiny", "--points", "1"], "resumed runs identical"),
     "landscapes.py": ([], "heavy50-far"),  # the family's ground truth
     "layer1_learning.py": (["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], "f_WG default"),
     "measure_gait.py": (["--seeds", "1", "--seconds", "1"], "fast_approach"),
