@@ -138,8 +138,12 @@ def _app(cfg: DictConfig) -> float | None:
     return float(best) if best is not None else None
 
 
+from .start import start_overrides  # noqa: E402
+
+
 def main() -> None:
     register_configs()
+    sys.argv[1:] = start_overrides(sys.argv[1:])  # start.from=X, start.set.g.p=v (pgrc/start.py)
     precheck(sys.argv[1:])
     _app()
 

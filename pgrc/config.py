@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from .errors import ConfigError
+from .start import StartConfig
 
 
 @dataclass
@@ -84,6 +85,7 @@ class RunConfig:
     rerun: RerunConfig = field(default_factory=RerunConfig)
     final: FinalConfig = field(default_factory=FinalConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    start: StartConfig = field(default_factory=StartConfig)  # where learning starts (pgrc/start.py)
     seed: int = 0  # run seed: every experiment's seed derives from it
     repeats: int = 2  # experiments per evaluation (paper 2)
     layers: Optional[list[int]] = None  # which layers learn (1-based); None = all, [] = none (start points only)

@@ -25,6 +25,7 @@ from .layers import SessionPlan, plan_layers, space_groups
 from .params import Parameter, ParameterGroup, ParameterSpace
 from .plugins import Registry
 from .sinks import RunInfo, Sink
+from .start import resolve_start, write_best_params
 
 ROLE_CODES = {"policy": 0, "center": 1, "contiguity": 2, "final": 3}
 
@@ -106,6 +107,8 @@ class Learner:
                 raise ConfigError(f"layers: {layer} is not a layer of these strategies; valid: 1..{len(self.layers)}")
         groups = self._groups(space_groups(self.strategies, groups_of))
         self.space = ParameterSpace.from_groups(groups, cfg.algorithm.eps)
+        x0, self.start = resolve_start(cfg.start, self.space, getattr(self.scenario, "starts", None))
+        self.x0 = self.space.to_unit(x0)  # the first layer's sessions start here
         self.layer_terms = {lp.layer: self._terms_for(lp.layer) for lp in self.layers}
         self.optimizer_cls = registry.optimizers.get(cfg.algorithm.name)
         self.contiguity = cfg.algorithm.contiguity_threshold  # T_c, None = off
@@ -178,7 +181,7 @@ class Learner:
     def _session(self, plan: SessionPlan) -> Session:
         mask = self._mask(plan)
         parent = self.sessions.get(plan.parent) if plan.parent else None
-        x0 = parent.best_x if parent is not None and parent.best_x is not None else self.space.init_unit()
+        x0 = parent.best_x if parent is not None and parent.best_x is not None else self.x0.copy()
         rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(plan.layer, plan.index, 1 << 20)))
         return Session(plan, mask, self._budget(plan), self._optimizer(x0, mask, rng), self.layer_terms[plan.layer],
                        keep=self.cfg.final.candidates)
@@ -267,6 +270,7 @@ class Learner:
             self.evaluator.close()
         results = self._results(finals, status, error, time.perf_counter() - t0)
         self._emit("close", results)  # results.json is written whatever happened
+        write_best_params(self.run_dir, results)
         if status == "interrupted":
             raise KeyboardInterrupt
         if status != "ok":
@@ -481,6 +485,7 @@ class Learner:
             "experiments": self.experiments,
             "failed_experiments": self.failed_experiments,
             "wall_time": wall,
+            "start": self.start,
             "best": {
                 "strategy": best_name,
                 "fitness": strategies[best_name]["fitness"] if best_name else None,

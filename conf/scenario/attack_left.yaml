@@ -10,4 +10,4 @@ options:
   servo_bias: 0.01      # σ (rad) of each servo's calibration error, per experiment
   servo_noise: 0.005    # σ (rad) of each servo's target noise, per tick
   settle: 0.2           # s of standing before the first behavior starts
-  goal_line: 1.5        # m: y of the opponent goal line, mouth centered at x = 0.5 (the ball starts at y = 0)
+  goal_line: 0.8        # m: y of the opponent goal line, mouth centered at x = 0.5 (the ball starts at y = 0)

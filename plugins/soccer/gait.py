@@ -36,23 +36,27 @@ from pgrc.params import Parameter, ParameterGroup
 
 from .robot import LEG_SIGNS, RobotGeometry
 
-#: Paper Θ_WG: 11 gait parameters. DESIGN §3's starting values (x offsets 0.05/−0.01, lateral
-#: 0.01/0.01, heights 0.10/0.11, swing 0.015/0.02) rocked about the diagonal support line and walked
-#: only ~0.09 m/s on this model; a short random + local search (swing 0.025, x offsets 0.06/−0.025,
-#: front lateral 0.03, front height 0.115) gives ~0.21 m/s without falls (experiments/measure_gait.py),
-#: and T = 0.4 s would reach ~0.27 m/s: room for the learning to find.
+#: Paper Θ_WG: 11 gait parameters. The initial values are the hand-tuned start: DESIGN §3's
+#: starting values (x offsets 0.05/−0.01, lateral 0.01/0.01, heights 0.10/0.11, swing 0.015/0.02)
+#: rocked about the diagonal support line and walked only ~0.09 m/s on this model; a short random +
+#: local search (swing 0.025, x offsets 0.06/−0.025, front lateral 0.03, front height 0.115) gives
+#: ~0.21 m/s without falls (experiments/measure_gait.py), and T = 0.4 s would reach ~0.27 m/s: room
+#: for the learning to find. The bounds are the search windows a designer would use around them
+#: (docs/soccer-world.md, "Search windows"): ε = 0.1·Δ is 0.03 s of period, 6 mm of stride, 3 mm
+#: of swing, 5–6 mm of stance; the leg IK and the servo ranges are the physical limits, inside
+#: the world (an unreachable paw target is clamped by ``leg_ik``, a joint target by the servo).
 GAIT_PARAMETERS = (
-    Parameter("period", 0.3, 0.8, 0.5, doc="T: duration of one step cycle (s)"),
-    Parameter("ground_fraction", 0.45, 0.75, 0.55, doc="β: fraction of the cycle a paw is on the ground"),
-    Parameter("max_stride", 0.02, 0.09, 0.06, doc="L: stride at full command (m)"),
-    Parameter("swing_height_front", 0.005, 0.04, 0.025, doc="front paw lift (m)"),
-    Parameter("swing_height_rear", 0.005, 0.04, 0.025, doc="rear paw lift (m)"),
-    Parameter("front_x_offset", -0.02, 0.08, 0.06, doc="front paws ahead of the shoulders (m)"),
-    Parameter("rear_x_offset", -0.06, 0.04, -0.025, doc="rear paws ahead of the hips (m)"),
-    Parameter("front_lateral_offset", -0.01, 0.04, 0.03, doc="front paws outside the shoulders (m)"),
-    Parameter("rear_lateral_offset", -0.01, 0.04, 0.01, doc="rear paws outside the hips (m)"),
-    Parameter("front_height", 0.07, 0.125, 0.115, doc="shoulder height above the ground (m)"),
-    Parameter("rear_height", 0.07, 0.13, 0.11, doc="hip height above the ground (m)"),
+    Parameter("period", 0.35, 0.65, 0.5, doc="T: duration of one step cycle (s)"),
+    Parameter("ground_fraction", 0.45, 0.70, 0.55, doc="β: fraction of the cycle a paw is on the ground"),
+    Parameter("max_stride", 0.03, 0.09, 0.06, doc="L: stride at full command (m)"),
+    Parameter("swing_height_front", 0.01, 0.04, 0.025, doc="front paw lift (m)"),
+    Parameter("swing_height_rear", 0.01, 0.04, 0.025, doc="rear paw lift (m)"),
+    Parameter("front_x_offset", 0.03, 0.08, 0.06, doc="front paws ahead of the shoulders (m)"),
+    Parameter("rear_x_offset", -0.055, 0.005, -0.025, doc="rear paws ahead of the hips (m)"),
+    Parameter("front_lateral_offset", 0.005, 0.055, 0.03, doc="front paws outside the shoulders (m)"),
+    Parameter("rear_lateral_offset", -0.015, 0.035, 0.01, doc="rear paws outside the hips (m)"),
+    Parameter("front_height", 0.09, 0.125, 0.115, doc="shoulder height above the ground (m)"),
+    Parameter("rear_height", 0.085, 0.13, 0.11, doc="hip height above the ground (m)"),
 )
 
 GAIT_GROUP = ParameterGroup(

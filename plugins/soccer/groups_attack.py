@@ -15,8 +15,11 @@ servo targets in radians; the servos move toward them at their speed limits. The
 in the gait's stance. Each kick reads the same numbers its own way (see the kick classes): B5 keeps
 the pan at 0, B6 adds its own pan sweep around the keyframes' pan, B7 adds a lateral sweep.
 
-Defaults were hand-tuned with ``experiments/measure_strategies.py`` so that the five strategies
-start from near fitnesses (paper §5: one hand-tuned start set ⁰X for all strategies).
+Each parameter's bounds are its search window around a nominal value (a designer's range, so
+that the paper's ε = 0.1·Δ is a few degrees); the servo ranges are clip limits inside the world.
+The initial values are the hand-tuned start ⁰X (paper §5); ``named_starts()`` gives the reference
+start, the best kick known (``start.from=reference``). See docs/soccer-world.md, "Search windows"
+and "Starts".
 """
 
 from __future__ import annotations
@@ -27,11 +30,13 @@ from pgrc.params import Parameter, ParameterGroup
 
 _D = math.radians
 
+#: Θ_BC windows: a designer's range around each nominal value (docs/soccer-world.md, "Search
+#: windows"); the chin tilt's window ends at the tilt1 servo limit (−75°), which the world clips.
 CONTROL_PARAMETERS = (
-    Parameter("slow_distance", 0.05, 0.40, 0.15, doc="d_s: translation ∝ ball distance inside it (m)"),
-    Parameter("rotation_gain", 0.5, 4.0, 2.0, doc="k_ω: turn command per rad of angle error"),
-    Parameter("turn_rate", 0.2, 1.0, 0.5, doc="ω_max: largest turn command while controlling"),
-    Parameter("chin_tilt", _D(-75.0), _D(-40.0), _D(-65.0), doc="neck tilt1 holding the ball under the chin (rad)"),
+    Parameter("slow_distance", 0.05, 0.30, 0.15, doc="d_s: translation ∝ ball distance inside it (m)"),
+    Parameter("rotation_gain", 1.0, 3.0, 2.0, doc="k_ω: turn command per rad of angle error"),
+    Parameter("turn_rate", 0.3, 0.8, 0.5, doc="ω_max: largest turn command while controlling"),
+    Parameter("chin_tilt", _D(-75.0), _D(-55.0), _D(-65.0), doc="neck tilt1 holding the ball under the chin (rad)"),
 )
 
 CONTROL_GROUP = ParameterGroup(
@@ -52,8 +57,10 @@ KICK_JOINTS = (
     ("fr_j3", "FR_J3"),
 )
 
-#: Bounds (deg) per joint suffix: the servo ranges, legs narrowed to poses that keep the robot up.
-_KICK_BOUNDS_DEG = {
+#: Servo ranges (deg) per joint suffix (ERS-7, ``robot.JOINT_RANGE_DEG``; front J1 −115…130 cut at
+#: 100, beyond which the paw hits the chest). They are not the search bounds: a window is cut to
+#: them, and the world clips every target to the servo range anyway.
+SERVO_RANGE_DEG = {
     "tilt1": (-75.0, 0.0),
     "pan": (-88.0, 88.0),
     "tilt2": (-15.0, 45.0),
@@ -63,24 +70,43 @@ _KICK_BOUNDS_DEG = {
     "fr_j3": (-25.0, 122.0),
 }
 
-#: Start keyframes (deg), hand-tuned as the paper's ⁰X was, by search: a CMA-ES over a symmetric
-#: "dive" family (12 joint angles, the front legs alike, an asymmetry of k3's J1, two holds) on B5's
-#: f_BK counted only when the head strikes (``kick_motion.BallWatch``), minus 0.5 per fall, from the
-#: S1/S4 control end states (seeds 0-11); then a (1+8) evolution strategy on all 23 values for B5
-#: and B6 (seeds 0-15). The kick it found:
+#: Half-width (deg) of the search window around a keyframe's nominal angle: ±25° gives
+#: ε = 0.1·Δ = 5° per joint (a designer's "a few degrees"), where the servo ranges gave 7.5–21.5°.
+KICK_WINDOW_DEG = 25.0
+#: Half-width (s) of the window around each nominal hold time: ε = 0.03 s.
+HOLD_WINDOW_S = 0.15
+
+#: The hand-tuned start ⁰X of the kick (deg): the dive described in words — k1 crouch behind the
+#: ball with the head keeping the trap, k2 rear up with the legs reaching forward, k3 drop with the
+#: neck fully down on the ball — written down as a designer would: round 5–10° values, left and
+#: right legs alike, pan 0 (B6 sweeps around it), both holds 0.4 s. No search: it is where learning
+#: starts (paper §5: one hand-tuned ⁰X for all strategies), well below the reference kick.
+KICK_NOMINAL_DEG = {
+    1: {"tilt1": -65.0, "pan": 0.0, "tilt2": 30.0, "fl_j1": -60.0, "fl_j3": 100.0, "fr_j1": -60.0, "fr_j3": 100.0},
+    2: {"tilt1": -20.0, "pan": 0.0, "tilt2": 40.0, "fl_j1": 80.0, "fl_j3": -10.0, "fr_j1": 80.0, "fr_j3": -10.0},
+    3: {"tilt1": -75.0, "pan": 0.0, "tilt2": 0.0, "fl_j1": 80.0, "fl_j3": 110.0, "fr_j1": 80.0, "fr_j3": 110.0},
+}
+KICK_NOMINAL_HOLDS = {"hold_1": 0.4, "hold_2": 0.4}  # s
+
+#: The reference kick (deg), ``start.from=reference``: the best kick known in this world, searched
+#: (not hand-tuned) by a CMA-ES over a symmetric "dive" family (12 joint angles, the front legs
+#: alike, an asymmetry of k3's J1, two holds) on B5's f_BK counted only when the head strikes
+#: (``kick_motion.BallWatch``), minus 0.5 per fall, from the S1/S4 control end states (seeds 0-11);
+#: then a (1+8) evolution strategy on all 23 values for B5 and B6 (seeds 0-15). The kick it found:
 #: k1 (0.46 s) the head keeps the trap, the front legs swing back with the knees folded: the chest
 #: crouches behind the ball; k2 (0.37 s) neck up, nose up, front legs reaching forward and
 #: straight: the chest rears up; k3 neck fully down, nose level, front legs folded forward: the
 #: chest drops and the head front comes down on the ball's back (head strikes in 100 % of kicks,
-#: ≈ 0.9 m of roll). The pan column only matters to B6, which sweeps around it. Leg bounds are
-#: the servo ranges (front J1 −115…130 cut at 100).
-KICK_DEFAULTS_DEG = {
+#: ≈ 0.9 m of roll). Every value lies inside the windows around the nominal kick
+#: (``tests/test_start.py``). B6's sweep constants and B7's schedule (``behaviors/kicks.py``) were
+#: searched with these keyframes.
+KICK_REFERENCE_DEG = {
     1: {"tilt1": -65.41, "pan": 0.0, "tilt2": 37.16, "fl_j1": -69.93, "fl_j3": 104.22, "fr_j1": -64.97, "fr_j3": 108.43},
     2: {"tilt1": -18.66, "pan": 12.1, "tilt2": 41.43, "fl_j1": 90.76, "fl_j3": -13.48, "fr_j1": 94.26, "fr_j3": -20.34},
     3: {"tilt1": -75.0, "pan": 4.92, "tilt2": -2.17, "fl_j1": 100.0, "fl_j3": 112.44, "fr_j1": 61.18, "fr_j3": 113.43},
 }
-KICK_TIMING_DEFAULTS = {"hold_1": 0.4633, "hold_2": 0.3694}  # s
-_TIMING_BOUNDS = (0.05, 0.8)
+KICK_REFERENCE_HOLDS = {"hold_1": 0.4633, "hold_2": 0.3694}  # s
+_HOLD_LIMITS = (0.05, 0.8)  # s: what the kick player accepts
 
 _JOINT_DOC = {
     "tilt1": "neck tilt1",
@@ -94,17 +120,25 @@ _JOINT_DOC = {
 _STAGE = {1: "wind-up", 2: "strike", 3: "follow-through"}
 
 
+def kick_window_deg(suffix: str, nominal: float) -> tuple[float, float]:
+    """The search window (deg) of a keyframe joint: nominal ± KICK_WINDOW_DEG cut to the servo range."""
+    lo, hi = SERVO_RANGE_DEG[suffix]
+    return max(lo, nominal - KICK_WINDOW_DEG), min(hi, nominal + KICK_WINDOW_DEG)
+
+
 def _kick_parameters() -> tuple[Parameter, ...]:
     out = []
     for k in (1, 2, 3):
         for suffix, _joint in KICK_JOINTS:
-            lo, hi = _KICK_BOUNDS_DEG[suffix]
-            init = min(hi, max(lo, KICK_DEFAULTS_DEG[k][suffix]))
+            nominal = KICK_NOMINAL_DEG[k][suffix]
+            lo, hi = kick_window_deg(suffix, nominal)
             out.append(
-                Parameter(f"k{k}_{suffix}", _D(lo), _D(hi), _D(init), doc=f"keyframe {k} ({_STAGE[k]}): {_JOINT_DOC[suffix]} (rad)")
+                Parameter(f"k{k}_{suffix}", _D(lo), _D(hi), _D(nominal), doc=f"keyframe {k} ({_STAGE[k]}): {_JOINT_DOC[suffix]} (rad)")
             )
-    out.append(Parameter("hold_1", *_TIMING_BOUNDS, KICK_TIMING_DEFAULTS["hold_1"], doc="time keyframe 1 is held (s)"))
-    out.append(Parameter("hold_2", *_TIMING_BOUNDS, KICK_TIMING_DEFAULTS["hold_2"], doc="time keyframe 2 is held (s)"))
+    for name in ("hold_1", "hold_2"):
+        nominal = KICK_NOMINAL_HOLDS[name]
+        lo, hi = max(_HOLD_LIMITS[0], nominal - HOLD_WINDOW_S), min(_HOLD_LIMITS[1], nominal + HOLD_WINDOW_S)
+        out.append(Parameter(name, lo, hi, nominal, doc=f"time keyframe {name[-1]} is held (s)"))
     return tuple(out)
 
 
@@ -116,6 +150,20 @@ KICK_GROUP = ParameterGroup(
     parameters=KICK_PARAMETERS,
     doc="Θ_BK: 3 keyframes × (tilt1, pan, tilt2, front J1/J3 left and right) + 2 hold times",
 )
+
+
+def reference_kick() -> dict[str, float]:
+    """{short name: raw value} of the reference kick (rad, s)."""
+    out = {f"k{k}_{s}": _D(KICK_REFERENCE_DEG[k][s]) for k in (1, 2, 3) for s, _ in KICK_JOINTS}
+    out.update(KICK_REFERENCE_HOLDS)
+    return out
+
+
+def named_starts() -> dict[str, dict[str, float]]:
+    """The soccer world's named start points, {name: {qualified parameter: raw value}}, on top of
+    the groups' initial values (``start.from=NAME``). ``reference``: the best kick known (the gait
+    and control keep their initial values, which no search has beaten by much)."""
+    return {"reference": {f"kick.{n}": v for n, v in reference_kick().items()}}
 
 
 def default_values(group: ParameterGroup) -> dict[str, float]:

@@ -38,7 +38,7 @@ DEFAULT_OPTIONS: dict[str, float] = {
     "servo_bias": 0.01,  # σ (rad) of each servo's calibration error, per experiment
     "servo_noise": 0.005,  # σ (rad) of each servo's target noise, per tick
     "settle": 0.2,  # s of standing before the first behavior starts
-    "goal_line": 1.5,  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0)
+    "goal_line": 0.8,  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0)
 }
 
 
@@ -82,6 +82,12 @@ class AttackLeft(Scenario):
 
     def scene_xml(self) -> str:
         return scene_xml(self.scene)
+
+    def starts(self) -> dict[str, dict[str, float]]:
+        """Named start points for ``start.from=NAME`` (``groups_attack.named_starts``)."""
+        from .groups_attack import named_starts
+
+        return named_starts()
 
     # -- one experiment -----------------------------------------------------------------------
 
