@@ -18,7 +18,7 @@ from pgrc_plugins.fitness.control import ControlTerm
 from pgrc_plugins.fitness.kick import KickTerm
 from pgrc_plugins.soccer.ballcontrol import TRAP_X
 from pgrc_plugins.soccer.gait import GAIT_GROUP
-from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
+from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP, reference_kick
 from pgrc_plugins.soccer.kick_motion import HEAD_GEOMS, BallWatch
 from pgrc_plugins.soccer.scenario import AttackLeft
 
@@ -29,6 +29,14 @@ STRATEGIES = strategy_behaviors("soccer")  # conf/strategies/paper.yaml: S1..S5
 def params():
     space = ParameterSpace.from_groups([GAIT_GROUP, CONTROL_GROUP, KICK_GROUP])
     return split_groups(space.as_dict(space.init_unit()))
+
+
+@pytest.fixture(scope="module")
+def reference(params):
+    """The reference start (``start.from=reference``): the searched kick. The tests that pin what
+    the kicks are capable of (B6 stronger than B5, B7 to the left) use it: the hand-tuned start
+    ⁰X is deliberately cruder (docs/soccer-world.md, "Starts")."""
+    return {**params, "kick": reference_kick()}
 
 
 @pytest.fixture(scope="module")
@@ -66,9 +74,10 @@ def test_each_kick_moves_the_ball(params, ball_at_chin, kick):
     assert 0.0 <= KickTerm().score(trace) <= 1.0
 
 
-def test_straight_kick_goes_forward_and_lateral_kick_goes_left(params):
+def test_straight_kick_goes_forward_and_lateral_kick_goes_left(reference):
     """From the same B1 B4 end states (robot not turned, goal at its left): B5 sends the ball ahead,
     B7 (S3) forward-left — measured mean lateral push ≈ 0.6-0.8 m (seeds 0-9, 100-109), B5's ≈ 0."""
+    params = reference
     seeds = range(6)
     moves = {}
     for kick in (HeadStraightKick, LateralHeadKick):
@@ -151,12 +160,13 @@ def test_a_skipped_kick_records_no_goal(params):
     assert trace.data["summary"]["goal"] is False
 
 
-def test_spanning_kick_is_stronger_and_less_precise_than_the_straight_kick(params):
+def test_spanning_kick_is_stronger_and_less_precise_than_the_straight_kick(reference):
     """B6 (S2) vs B5 (S1) from the same control end states (seeds 0-9): the ball goes farther and
     faster, and its direction errs more (measured: travel 1.21 vs 0.89 m, peak 1.33 vs 1.01 m/s,
-    angle error 26.1° vs 8.4°)."""
+    angle error 26.1° vs 8.4°), with the reference kick and the goal line at 1.5 m (a goal nearer
+    stops the ball in its net and cuts the travel short)."""
     seeds = range(10)
-    kick = {name: [AttackLeft().run(STRATEGIES[name], params, np.random.default_rng(s)).phase("kick").data for s in seeds]
+    kick = {name: [AttackLeft(goal_line=1.5).run(STRATEGIES[name], reference, np.random.default_rng(s)).phase("kick").data for s in seeds]
             for name in ("S1", "S2")}
     mean = lambda name, key: np.mean([d[key] for d in kick[name]])  # noqa: E731
     assert mean("S2", "kick_travel") > mean("S1", "kick_travel") + 0.1

@@ -11,11 +11,13 @@ from pgrc.hookspecs import hookimpl
 
 from .gait import GAIT_GROUP
 from .scenario import AttackLeft
+from .shifted import AttackLeftShifted
 
 
 @hookimpl
 def pgrc_register_scenarios(register) -> None:
     register(AttackLeft)
+    register(AttackLeftShifted)
 
 
 @hookimpl
