@@ -1,0 +1,701 @@
+"""Reproduce §5 of Cherubini et al. (2010) in the MuJoCo soccer world: runs, figures, claims.
+
+One command runs everything and writes docs/paper-reproduction.md with its figures
+(docs/reproduction/): the starts on fresh seeds, the analogs of Fig. 3 (PG over three layers),
+Fig. 4 (PG-RC against PG at layer 3), Fig. 5 (the kick at four evaluations of layer-3 learning,
+rendered offscreen as a strip and a GIF per strategy), Fig. 6 (gradient and relevance of θ_BK,3,
+θ_BK,13, θ_BK,24), Fig. 7 (the shifted world, ``attack_left_shifted``: a start learned in the
+nominal world, learned further at layer 3 for S4 in 120 evaluations of 2 experiments), the
+learning gains over the start and the table of the paper's claims.
+
+    MUJOCO_GL=egl python experiments/reproduce_paper.py                 # 10 seeds, the paper's budgets
+    MUJOCO_GL=egl python experiments/reproduce_paper.py --seeds 3       # fewer seeds
+    MUJOCO_GL=egl python experiments/reproduce_paper.py --seeds 1 --budget-factor 0.3 --final-repeats 2 \\
+        --fresh 2 --out /tmp/repro                                      # a smoke run (about a minute)
+
+Every run directory (``--runs``, default outputs/reproduce/) is a normal pgrc run; ``--reuse``
+skips the runs whose results.json is already there, so the report can be rebuilt from them.
+θ_BK,j is the j-th parameter of the kick group (paper order: k1's tilt1, pan, tilt2, FL J1, FL J3,
+FR J1, FR J3, then k2's, k3's, hold_1, hold_2; θ_BK,24 the added unused parameter):
+θ_BK,3 = kick.k1_tilt2 (the initial head tilt), θ_BK,13 = kick.k2_fr_j1 (a mid-kick leg position).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from pgrc.api import run as run_config  # noqa: E402
+from pgrc.config import RunConfig  # noqa: E402
+from pgrc.evaluators import ProcessEvaluator, SerialEvaluator  # noqa: E402
+from pgrc.experiment import Job, RunnerSpec  # noqa: E402
+from pgrc.journal import read_jsonl  # noqa: E402
+from pgrc.learner import experiment_seed  # noqa: E402
+from pgrc.params import ParameterSpace  # noqa: E402
+from pgrc.plugins import load_registry  # noqa: E402
+from pgrc.start import StartConfig, resolve_start  # noqa: E402
+
+KICK_ORDER = [f"k{k}_{j}" for k in (1, 2, 3) for j in ("tilt1", "pan", "tilt2", "fl_j1", "fl_j3", "fr_j1", "fr_j3")] + [
+    "hold_1", "hold_2", "unused"]
+FIG6 = {"θ_BK,3": "kick.k1_tilt2", "θ_BK,13": "kick.k2_fr_j1", "θ_BK,24": "kick.unused"}
+MID_LEGS = ["kick.k2_fl_j1", "kick.k2_fl_j3", "kick.k2_fr_j1", "kick.k2_fr_j3"]
+HEAD_TILTS = [f"kick.k{k}_{j}" for k in (1, 2, 3) for j in ("tilt1", "tilt2")]
+WEIGHTS = {"approach": 1.0, "control": 1.0, "kick": 1.0}  # eq. 2, unit weights (conf/fitness/paper.yaml)
+ALG_LABEL = {"pg": "PG", "pgrc": "PG-RC", "cmaes": "CMA-ES"}
+
+
+# -- configs and runs ------------------------------------------------------------------------------
+
+
+def compose(overrides: list[str]) -> RunConfig:
+    """The RunConfig that ``pgrc <overrides>`` would run (real Hydra composition of conf/)."""
+    from hydra import compose as hydra_compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from pgrc.cli import CONFIG_MODULE, register_configs
+    from pgrc.start import start_overrides
+
+    register_configs()
+    GlobalHydra.instance().clear()
+    with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
+        cfg = hydra_compose("config", overrides=start_overrides(overrides))
+    GlobalHydra.instance().clear()
+    obj = OmegaConf.to_object(cfg)
+    assert isinstance(obj, RunConfig)
+    return obj
+
+
+def available_algorithms() -> set[str]:
+    return set(load_registry().optimizers.names())
+
+
+def run_once(name: str, overrides: list[str], runs: Path, reuse: bool, edit=None) -> tuple[Path, dict[str, Any]]:
+    run_dir = runs / name
+    res_path = run_dir / "results.json"
+    if reuse and res_path.is_file():
+        return run_dir, json.loads(res_path.read_text())
+    cfg = compose(overrides)
+    cfg.progress, cfg.rerun.mode = False, "off"
+    if edit is not None:
+        edit(cfg)
+    t0 = time.perf_counter()
+    print(f"[{time.strftime('%H:%M:%S')}] {name}: pgrc {' '.join(overrides)}", flush=True)
+    res = run_config(cfg, run_dir)
+    print(f"    {time.perf_counter() - t0:.0f} s, best {res['best']['strategy']} {res['best']['fitness']:.3f}", flush=True)
+    return run_dir, res
+
+
+# -- evaluating fixed points on fixed seeds --------------------------------------------------------
+
+
+class Evaluate:
+    """Run (chain, params, seed) experiments with pgrc's own runner, unit eq.-2 weights."""
+
+    def __init__(self, scenario: str, options: dict[str, Any], workers: int) -> None:
+        spec = RunnerSpec(scenario, dict(options))
+        self.ev = ProcessEvaluator(spec, workers=workers) if workers > 1 else SerialEvaluator(spec, load_registry())
+
+    def __call__(self, chain, params: dict[str, float], seeds) -> list[dict[str, Any]]:
+        outs = self.ev.run([Job(tuple(chain), dict(params), WEIGHTS, int(s)) for s in seeds])
+        return [o.record() for o in outs]
+
+    def close(self) -> None:
+        self.ev.close()
+
+
+def summarize(records: list[dict[str, Any]]) -> dict[str, float]:
+    f = [r["fitness"] for r in records]
+    term = lambda t: float(np.mean([(r["terms"] or {}).get(t) or 0.0 for r in records]))  # noqa: E731
+    return {"F": float(np.mean(f)), "sd": float(np.std(f, ddof=1)) if len(f) > 1 else 0.0,
+            "f_WG": term("approach"), "f_BC": term("control"), "f_BK": term("kick"),
+            "goals": sum(bool((r.get("summary") or {}).get("goal")) for r in records), "n": len(records),
+            "head": float(np.mean([bool((r.get("summary") or {}).get("head_strike")) for r in records]))}
+
+
+def start_values(cfg: RunConfig, start: str) -> dict[str, float]:
+    """The raw start point of a run of ``cfg`` with ``start.from=start`` (a learner's own resolution)."""
+    from pgrc.learner import Learner
+
+    cfg.start = StartConfig(from_=start)
+    learner = Learner(cfg, load_registry(), "/tmp/pgrc-unused-run-dir")
+    try:
+        return learner.space.as_dict(learner.x0)
+    finally:
+        learner.evaluator.close()
+
+
+# -- curves ------------------------------------------------------------------------------------------
+
+
+def session_curve(run_dir: Path, strategy: str, layers=(1, 2, 3)) -> tuple[np.ndarray, np.ndarray]:
+    """(evaluations so far, center fitness) along a strategy's sessions, layer after layer."""
+    iters = read_jsonl(run_dir / "iterations.jsonl")
+    evals = read_jsonl(run_dir / "evaluations.jsonl")
+    xs, ys, offset = [], [], 0
+    for layer in layers:
+        mine = [r for r in iters if r["layer"] == layer and strategy in r["strategies"]]
+        first = next((e for e in evals if e["layer"] == layer and strategy in e["strategies"] and e["role"] == "center"
+                      and e["iteration"] == 0), None)
+        if first is None:
+            continue
+        xs.append(offset + 1)
+        ys.append(first["fitness"])
+        for r in mine:
+            xs.append(offset + r["evaluations_used"])
+            ys.append(r["center_fitness"])
+        used = max([r["evaluations_used"] for r in mine] + [1])
+        budget = max([r["budget"] for r in mine] + [used])
+        offset += budget
+    return np.array(xs, float), np.array(ys, float)
+
+
+def on_grid(curves: list[tuple[np.ndarray, np.ndarray]], n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Step-hold each curve on a common grid of evaluation counts; rows = runs."""
+    end = int(max(c[0][-1] for c in curves)) if n is None else n
+    grid = np.arange(1, end + 1)
+    rows = []
+    for x, y in curves:
+        idx = np.searchsorted(x, grid, side="right") - 1
+        rows.append(np.where(idx >= 0, y[np.clip(idx, 0, len(y) - 1)], y[0]))
+    return grid, np.array(rows)
+
+
+#: Student t quantiles t_{0.975, df} for df = 1..30 (then the normal 1.96): no scipy needed.
+_T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
+         2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+
+
+def _band(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and the half-width of its 95 % confidence interval (Student t) across runs (rows)."""
+    mean = rows.mean(axis=0)
+    n = len(rows)
+    if n < 2:
+        return mean, np.zeros_like(mean)
+    t = _T975[n - 2] if n - 1 <= len(_T975) else 1.96
+    return mean, t * rows.std(axis=0, ddof=1) / math.sqrt(n)
+
+
+# -- figures -----------------------------------------------------------------------------------------
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def fig_curves(groups: dict[str, list[Path]], strategies: list[str], layers, path: Path, title: str) -> dict:
+    """One panel per strategy, one line (mean ± 95 %) per algorithm; returns the mean curves."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(strategies), figsize=(3.2 * len(strategies), 3.0), sharey=True, squeeze=False)
+    means = {}
+    for ax, s in zip(axes[0], strategies):
+        for alg, dirs in groups.items():
+            curves = [session_curve(d, s, layers) for d in dirs]
+            curves = [c for c in curves if len(c[0])]
+            if not curves:
+                continue
+            grid, rows = on_grid(curves)
+            m, h = _band(rows)
+            means[(alg, s)] = (grid, m)
+            ax.plot(grid, m, label=ALG_LABEL.get(alg, alg))
+            ax.fill_between(grid, m - h, m + h, alpha=0.25)
+        ax.set_title(s)
+        ax.set_xlabel("evaluations")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("center fitness")
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return means
+
+
+def fig_relevance(run_dir: Path, strategy: str, path: Path, threshold: float | None, label: str) -> dict[str, Any]:
+    """Gradient component and relevance of θ_BK,3/13/24 at layer 3, freeze points circled."""
+    plt = _plt()
+    iters = [r for r in read_jsonl(run_dir / "iterations.jsonl") if r["layer"] == 3 and strategy in r["strategies"]]
+    fig, ax = plt.subplots(figsize=(6.4, 3.4))
+    frozen_at = {}
+    for (tag, name), color in zip(FIG6.items(), ("tab:green", "tab:red", "tab:blue")):
+        x = [r["evaluations_used"] for r in iters if name in r["gradient"]]
+        g = [r["gradient"][name] for r in iters if name in r["gradient"]]
+        rel = [r["relevance"].get(name) for r in iters if name in r["gradient"]]
+        ax.plot(x, g, color=color, ls="--", alpha=0.6, lw=1)
+        ax.plot(x, [np.nan if v is None else v for v in rel], color=color, lw=1.8, label=f"{tag} ({name.split('.')[1]})")
+        f = next((r for r in iters if name in r["frozen"]), None)
+        if f is not None:
+            frozen_at[tag] = f["iteration"]
+            v = f["relevance"].get(name)
+            ax.plot([f["evaluations_used"]], [v if v is not None else 0.0], "o", mfc="none", mec=color, ms=11, mew=2)
+        else:
+            frozen_at[tag] = None
+    if threshold is not None:
+        ax.axhline(threshold, color="k", lw=1)
+    ax.set_xlabel(f"layer-3 evaluations ({strategy})")
+    ax.set_ylabel("gradient (dashed), relevance (solid)")
+    ax.set_title(f"{label}: relevance of three kick parameters; circles: frozen; line: threshold", fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return frozen_at
+
+
+def fig_bars(values: dict[str, dict[str, float]], path: Path, ylabel: str, title: str) -> None:
+    plt = _plt()
+    names = list(next(iter(values.values())).keys())
+    fig, ax = plt.subplots(figsize=(6.4, 3.0))
+    w = 0.8 / len(values)
+    for i, (label, row) in enumerate(values.items()):
+        ax.bar(np.arange(len(names)) + i * w, [row[n] for n in names], w, label=label)
+    ax.set_xticks(np.arange(len(names)) + w * (len(values) - 1) / 2, names)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# -- Fig. 5: the kick rendered -----------------------------------------------------------------------
+
+
+class _Filming:
+    """Wraps a behavior: renders the world every ``every`` ticks while it acts (reads only)."""
+
+    def __init__(self, inner, film: "_Film") -> None:
+        self.inner, self.film = inner, film
+
+    def __getattr__(self, key):
+        return getattr(self.inner, key)
+
+    def start(self, world, params, rng):
+        self.film.begin(world)
+        return self.inner.start(world, params, rng)
+
+    def act(self, world, rng):
+        self.film.maybe(world)
+        return self.inner.act(world, rng)
+
+    def done(self, world):
+        d = self.inner.done(world)
+        if d:
+            self.film.grab(world)
+        return d
+
+
+class _Film:
+    def __init__(self, width=400, height=300, every=4) -> None:
+        self.w, self.h, self.every = width, height, every
+        self.frames: list[np.ndarray] = []
+        self.times: list[float] = []
+        self.renderer = None
+        self.n = 0
+
+    def begin(self, world) -> None:
+        import mujoco
+
+        if self.renderer is None:
+            self.renderer = mujoco.Renderer(world.model, self.h, self.w)
+        x, y, heading = world.robot_pose()
+        self.cam = mujoco.MjvCamera()
+        self.cam.lookat[:] = (x + 0.35 * math.cos(heading), y + 0.35 * math.sin(heading), 0.08)
+        self.cam.distance, self.cam.elevation = 1.1, -22.0
+        self.cam.azimuth = math.degrees(heading) + 110.0  # from the robot's front left
+        self.n = 0
+        self.grab(world)
+
+    def maybe(self, world) -> None:
+        self.n += 1
+        if self.n % self.every == 0:
+            self.grab(world)
+
+    def grab(self, world) -> None:
+        self.renderer.update_scene(world.data, self.cam)
+        self.frames.append(self.renderer.render().copy())
+        self.times.append(world.time)
+
+    def close(self) -> None:
+        if self.renderer is not None:
+            self.renderer.close()
+
+
+def film_kick(scenario, registry, chain: list[str], params: dict[str, float], seed: int) -> tuple[list[np.ndarray], dict]:
+    """Re-run one recorded experiment (same seed, same params) filming its kick phase."""
+    from pgrc.params import split_groups
+
+    world_name = scenario.world
+    behaviors = [registry.behavior(b, world_name)() for b in chain]
+    film = _Film()
+    behaviors[-1] = _Filming(behaviors[-1], film)
+    trace = scenario.run(behaviors, split_groups(params), np.random.default_rng(seed))
+    film.close()
+    terms = {t: float(registry.term(t, world_name)().score(trace)) for t in WEIGHTS}
+    return film.frames, {"fitness": sum(terms.values()), "terms": terms, "summary": trace.data.get("summary", {})}
+
+
+def _label(img: np.ndarray, text: str) -> np.ndarray:
+    from PIL import Image, ImageDraw
+
+    im = Image.fromarray(img)
+    d = ImageDraw.Draw(im)
+    d.rectangle([0, 0, im.width, 18], fill=(0, 0, 0))
+    d.text((4, 3), text, fill=(255, 255, 255))
+    return np.asarray(im)
+
+
+def fig_kicks(run_dir: Path, res: dict, strategy: str, out: Path, registry) -> dict[str, Any]:
+    """Four layer-3 center evaluations (first, two between, best) re-run and filmed: strip + GIF."""
+    from PIL import Image
+
+    evals = [e for e in read_jsonl(run_dir / "evaluations.jsonl")
+             if e["layer"] == 3 and e["role"] == "center" and strategy in e["strategies"] and e["status"] == "ok"]
+    if not evals:
+        return {}
+    best = max(range(len(evals)), key=lambda i: evals[i]["fitness"])
+    picks = sorted({0, best // 3, (2 * best) // 3, best}) if best >= 3 else sorted({0, len(evals) // 3, 2 * len(evals) // 3, len(evals) - 1})
+    scen_cfg = res["config"]["scenario"]
+    scenario = registry.scenario(scen_cfg["name"])(**scen_cfg.get("options", {}))
+    chain = res["strategies"][strategy]["behaviors"]
+    rows, gif, info = [], [], []
+    for i in picks:
+        e = evals[i]
+        frames, got = film_kick(scenario, registry, chain, e["params"], e["experiments"][0]["seed"])
+        want = e["experiments"][0]["fitness"]
+        info.append({"index": e["index"], "iteration": e["iteration"], "fitness": e["fitness"], "replayed": got["fitness"],
+                     "recorded": want, "goal": bool(got["summary"].get("goal")), "travel": got["summary"].get("ball_travel")})
+        tag = f"{strategy} eval {e['index']} (it {e['iteration']}) F={want:.2f}"
+        sel = [frames[int(round(k * (len(frames) - 1) / 3))] for k in range(4)]
+        rows.append(np.concatenate([_label(f, tag) if j == 0 else f for j, f in enumerate(sel)], axis=1))
+        gif += [_label(f, tag) for f in frames[::2]]
+    strip = np.concatenate(rows, axis=0)
+    out.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(strip).save(out / f"fig5_{strategy}.png", optimize=True)
+    ims = [Image.fromarray(f).resize((f.shape[1] // 2 * 2 // 2, f.shape[0] // 2)) for f in gif]
+    ims[0].save(out / f"fig5_{strategy}.gif", save_all=True, append_images=ims[1:], duration=60, loop=0)
+    return {"picks": info, "strip": f"fig5_{strategy}.png", "gif": f"fig5_{strategy}.gif"}
+
+
+# -- the report --------------------------------------------------------------------------------------
+
+
+def first_center(run_dir: Path, strategy: str) -> float:
+    e = next(e for e in read_jsonl(run_dir / "evaluations.jsonl")
+             if e["layer"] == 3 and e["role"] == "center" and e["iteration"] == 0 and strategy in e["strategies"])
+    return float(e["fitness"])
+
+
+def layer3_frozen(res: dict, strategy: str) -> list[str]:
+    return list(res["strategies"][strategy]["layers"].get("3", {}).get("frozen", []))
+
+
+def frozen_iteration(run_dir: Path, strategy: str, name: str) -> int | None:
+    for r in read_jsonl(run_dir / "iterations.jsonl"):
+        if r["layer"] == 3 and strategy in r["strategies"] and name in r["frozen"]:
+            return int(r["iteration"])
+    return None
+
+
+def contiguity_pairs(run_dir: Path) -> dict[int, set[tuple[str, str]]]:
+    """Per layer, the pairs of sessions (by their strategies) whose points were tried on each other."""
+    out: dict[int, set] = {}
+    names = {}
+    for r in read_jsonl(run_dir / "iterations.jsonl"):
+        names[r["session"]] = "+".join(r["strategies"])
+    for r in read_jsonl(run_dir / "iterations.jsonl"):
+        for w in r.get("cluster") or []:
+            out.setdefault(r["layer"], set()).add(tuple(sorted((names[r["session"]], names.get(w, w)))))
+    return out
+
+
+def adopted_contiguity(run_dir: Path) -> int:
+    """Contiguity trials that beat the session's center (the point was adopted)."""
+    evals = read_jsonl(run_dir / "evaluations.jsonl")
+    centers = {(e["session"], e["iteration"]): e["fitness"] for e in evals if e["role"] == "center"}
+    return sum(1 for e in evals if e["role"] == "contiguity" and e["fitness"] > centers.get((e["session"], e["iteration"]), math.inf))
+
+
+def evaluations_earlier(means: dict, strategies: list[str], a: str = "pgrc", b: str = "pg") -> dict[str, float | None]:
+    """Per strategy, how many layer-3 evaluations sooner ``a``'s mean curve reaches ``b``'s final value."""
+    out = {}
+    for s in strategies:
+        if (a, s) not in means or (b, s) not in means:
+            continue
+        ga, ma = means[(a, s)]
+        gb, mb = means[(b, s)]
+        target = mb[-1]
+        hit_a = next((int(g) for g, v in zip(ga, ma) if v >= target), None)
+        hit_b = next((int(g) for g, v in zip(gb, mb) if v >= target), None)
+        out[s] = None if hit_a is None or hit_b is None else hit_b - hit_a
+    return out
+
+
+def verdict(ok: bool | None, part: bool = False) -> str:
+    if ok is None:
+        return "not measured"
+    return "holds" if ok else ("holds in part" if part else "does not hold")
+
+
+def fmt(x, nd=3):
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}f}"
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10, help="run seeds per algorithm (paper protocol runs)")
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--budget-factor", type=float, default=10.0, help="evaluations per learned parameter (paper 10)")
+    ap.add_argument("--final-repeats", type=int, default=10, help="fresh seeds re-evaluating each strategy's best")
+    ap.add_argument("--fresh", type=int, default=20, help="fresh seeds for the starts' table")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--algorithms", default="pg,pgrc,cmaes", help="those registered are run (cmaes if present)")
+    ap.add_argument("--shifted-seeds", type=int, default=None, help="seeds of the shifted-world runs (default --seeds)")
+    ap.add_argument("--film", default="S1,S2,S3,S4,S5", help="strategies whose layer-3 kicks are filmed (Fig. 5)")
+    ap.add_argument("--runs", type=Path, default=Path("outputs/reproduce"))
+    ap.add_argument("--out", type=Path, default=Path("docs"), help="where paper-reproduction.md and reproduction/ go")
+    ap.add_argument("--reuse", action="store_true", help="reuse finished run directories")
+    args = ap.parse_args(argv)
+    wall0 = time.perf_counter()
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    known = available_algorithms()
+    algs = [a for a in args.algorithms.split(",") if a in known]
+    skipped = [a for a in args.algorithms.split(",") if a not in known]
+    figdir = args.out / "reproduction"
+    figdir.mkdir(parents=True, exist_ok=True)
+    bf = args.budget_factor
+    common = ["experiment=paper", f"budget.factor={bf}", f"final.repeats={args.final_repeats}", "evaluator=process",
+              f"evaluator.workers={args.workers}"]
+    registry = load_registry()
+    strategies = list(compose(["experiment=paper"]).strategies)
+
+    # 1. the starts on the same fresh seeds
+    base = compose(common)
+    goal_line = (base.scenario.options or {}).get("goal_line")
+    fresh = [10_000 + i for i in range(args.fresh)]
+    ev = Evaluate(base.scenario.name, base.scenario.options, args.workers)
+    starts = {}
+    for start in ("default", "reference"):
+        values = start_values(compose(common), start)
+        starts[start] = {s: summarize(ev(base.strategies[s], values, fresh)) for s in strategies}
+    default_values = start_values(compose(common), "default")
+
+    # 2. the paper protocol, every algorithm, every seed
+    runs: dict[str, list[tuple[Path, dict]]] = {a: [] for a in algs}
+    for seed in seeds:  # seed by seed: an interrupted study still pairs the algorithms (rerun with --reuse)
+        for alg in algs:
+            runs[alg].append(run_once(f"{alg}-s{seed}", common + [f"algorithm={alg}", f"seed={seed}"], args.runs, args.reuse))
+
+    # 3. gains over the start on each run's own final seeds (paired), goals
+    gains: dict[str, dict[str, list[float]]] = {}
+    goals: dict[str, dict[str, list[tuple[int, int, int]]]] = {}
+    for alg in algs:
+        gains[alg], goals[alg] = {s: [] for s in strategies}, {s: [] for s in strategies}
+        for run_dir, res in runs[alg]:
+            n = args.final_repeats
+            for si, s in enumerate(strategies):
+                e = res["strategies"][s]
+                if e.get("reevaluation") is None:
+                    continue
+                fs = [experiment_seed(res["seed"], 0, si, 0, "final", 0, r) for r in range(n)]
+                st = summarize(ev(base.strategies[s], default_values, fs))
+                learned = summarize(e["reevaluation"]["experiments"])
+                gains[alg][s].append(learned["F"] / st["F"] - 1.0)
+                goals[alg][s].append((learned["goals"], st["goals"], n))
+    ev.close()
+
+    # 4. the shifted world: a nominal PG-RC S4 result learned further at layer 3, PG against PG-RC
+    shifted_seeds = seeds[: args.shifted_seeds] if args.shifted_seeds is not None else seeds
+    shifted: dict[str, list[tuple[Path, dict]]] = {}
+    src_alg = "pgrc" if "pgrc" in runs else algs[0]
+    s4 = compose(["experiment=paper"]).strategies["S4"]
+
+    def only_s4(cfg: RunConfig) -> None:
+        cfg.strategies = {"S4": list(s4)}
+        cfg.scenario.name = "attack_left_shifted"
+        cfg.scenario.options = {"goal_line": goal_line} if goal_line is not None else {}
+
+    for alg in [a for a in ("pg", "pgrc") if a in algs]:
+        shifted[alg] = []
+        for i, seed in enumerate(shifted_seeds):
+            src = runs[src_alg][i % len(runs[src_alg])][0]
+            ov = common[:1] + [f"budget.factor={5.0 * bf / 10.0}", f"final.repeats={args.final_repeats}", "evaluator=process",
+                               f"evaluator.workers={args.workers}", f"algorithm={alg}", f"seed={seed}", "layers=[3]",
+                               f"start.from={src}:S4"]
+            shifted[alg].append(run_once(f"shifted-{alg}-s{seed}", ov, args.runs, args.reuse, edit=only_s4))
+
+    # 5. figures
+    dirs = {a: [d for d, _ in runs[a]] for a in algs}
+    fig3 = fig_curves({a: dirs[a] for a in algs if a == "pg"}, strategies, (1, 2, 3), figdir / "fig3_pg_three_layers.png",
+                      f"Fig. 3 analog: PG over layers 1-3, mean and 95 % band over {len(seeds)} seeds")
+    means4 = fig_curves(dirs, strategies, (3,), figdir / "fig4_layer3.png",
+                        f"Fig. 4 analog: layer 3, {', '.join(ALG_LABEL.get(a, a) for a in algs)} ({len(seeds)} seeds)")
+    means7 = fig_curves({a: [d for d, _ in shifted[a]] for a in shifted}, ["S4"], (3,), figdir / "fig7_shifted.png",
+                        f"Fig. 7 analog: S4 layer 3 in the shifted world from the nominal PG-RC result ({len(shifted_seeds)} seeds)")
+    fig6 = {}
+    rel_src = runs["pgrc"][0] if "pgrc" in runs else None
+    if rel_src is not None:
+        acfg = rel_src[1]["config"]["algorithm"]
+        thr = acfg["evidence_threshold"] if acfg.get("relevance_rule") == "evidence" else acfg.get("relevance_threshold")
+        fig6 = fig_relevance(rel_src[0], "S2", figdir / "fig6_relevance.png", thr, f"PG-RC seed {rel_src[1]['seed']}, S2")
+    film_src = rel_src if rel_src is not None else runs[algs[0]][0]
+    films = {s: fig_kicks(film_src[0], film_src[1], s, figdir, registry) for s in args.film.split(",") if s}
+
+    # 6. claims
+    final = {a: {s: [r["strategies"][s]["fitness"] for _, r in runs[a] if r["strategies"][s]["fitness"] is not None]
+                 for s in strategies} for a in algs}
+    mean_final = {a: {s: float(np.mean(v)) if v else math.nan for s, v in final[a].items()} for a in algs}
+    rank = {a: sorted(strategies, key=lambda s: -mean_final[a][s]) for a in algs}
+    claims = []
+    if "pg" in algs:
+        top2 = set(rank["pg"][:2])
+        claims.append(("S1 and S4 best under PG", "S1, S4", f"best two: {', '.join(rank['pg'][:2])}",
+                       verdict(top2 == {"S1", "S4"}, part=bool(top2 & {"S1", "S4"}))))
+    if "pg" in algs and "pgrc" in algs:
+        rel = {s: mean_final["pgrc"][s] / mean_final["pg"][s] - 1 for s in strategies}
+        wins = [s for s in strategies if rel[s] > 0]
+        claims.append(("PG-RC beats PG on all five strategies (S3 +35 %, S5 +21 %)", "5/5; S3 +35 %, S5 +21 %",
+                       f"{len(wins)}/5; " + ", ".join(f"{s} {rel[s]:+.0%}" for s in strategies),
+                       verdict(len(wins) == 5, part=len(wins) > 0)))
+        claims.append(("S4 best under PG-RC", "S4", f"best: {rank['pgrc'][0]}", verdict(rank["pgrc"][0] == "S4")))
+        nfro = {s: [len(layer3_frozen(r, s)) for _, r in runs["pgrc"]] for s in strategies}
+        share = float(np.mean([np.mean(v) for v in nfro.values()])) / 24
+        claims.append(("about 50 % of the kick parameters frozen (11 for S1, 13 for S4)", "≈ 50 %; S1 11, S4 13 of 24",
+                       f"{share:.0%}; S1 {np.mean(nfro['S1']):.1f}, S4 {np.mean(nfro['S4']):.1f} of 24 (mean)",
+                       verdict(0.35 <= share <= 0.65, part=share > 0.2)))
+        early = [frozen_iteration(d, "S2", "kick.unused") for d, _ in runs["pgrc"]]
+        n_early = sum(1 for it in early if it is not None and it <= 5)
+        claims.append(("θ_BK,24 frozen early", "at the beginning", f"within 5 iterations in {n_early}/{len(early)} runs "
+                       f"(S2; iterations {early})", verdict(n_early == len(early), part=n_early > 0)))
+        fr = lambda names: float(np.mean([np.mean([n in layer3_frozen(r, s) for n in names]) for _, r in runs["pgrc"]  # noqa: E731
+                                          for s in ("S1", "S2", "S4", "S5")]))
+        mid, tilt = fr(MID_LEGS), fr(HEAD_TILTS)
+        claims.append(("mid-kick leg positions irrelevant, head tilts relevant", "legs at k2 frozen, tilts kept",
+                       f"k2 legs frozen {mid:.0%}, head tilts frozen {tilt:.0%} (S1, S2, S4, S5)",
+                       verdict(mid > 0.5 and tilt < 0.5, part=mid > tilt)))
+        pairs = {}
+        for d, _ in runs["pgrc"]:
+            for layer, ps in contiguity_pairs(d).items():
+                pairs.setdefault(layer, set()).update(ps)
+        adopted = sum(adopted_contiguity(d) for d, _ in runs["pgrc"])
+        used = sorted(f"L{l}: " + "; ".join(sorted(f"{a}~{b}" for a, b in ps)) for l, ps in pairs.items())
+        claims.append(("contiguity used between S1, S2, S3 and between S1, S4, S5", "yes",
+                       (" | ".join(used) or "no contiguous sessions") + f"; {adopted} points adopted",
+                       verdict(bool(pairs) and adopted > 0, part=bool(pairs))))
+        ahead = evaluations_earlier(means4, strategies)
+        vals = [v for v in ahead.values() if v is not None]
+        claims.append(("the same fitness reached 145 evaluations earlier", "145 evaluations",
+                       ", ".join(f"{s} {v if v is not None else 'never'}" for s, v in ahead.items()),
+                       verdict(bool(vals) and statistics.median(vals) > 0 and len(vals) == len(ahead),
+                               part=bool(vals) and max(vals) > 0)))
+    if "pg" in shifted and "pgrc" in shifted:
+        fpg = [r["strategies"]["S4"]["fitness"] for _, r in shifted["pg"]]
+        frc = [r["strategies"]["S4"]["fitness"] for _, r in shifted["pgrc"]]
+        kept = [24 - len(layer3_frozen(r, "S4")) for _, r in shifted["pgrc"]]
+        claims.append(("on the 'real' robot PG-RC beats PG, 13 of 24 parameters kept", "PG-RC > PG; 13 of 24",
+                       f"PG-RC {np.mean(frc):.3f} vs PG {np.mean(fpg):.3f}; {np.mean(kept):.1f} of 24 kept",
+                       verdict(np.mean(frc) > np.mean(fpg), part=False)))
+
+    # 7. write
+    wall = time.perf_counter() - wall0
+    md = report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, claims, fig6, films, shifted,
+                goal_line, wall, shifted_seeds)
+    (args.out / "paper-reproduction.md").write_text(md)
+    print(md)
+    print(f"wrote {args.out / 'paper-reproduction.md'} in {wall:.0f} s")
+
+
+def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, claims, fig6, films, shifted,
+           goal_line, wall, shifted_seeds) -> str:
+    cmd = "python experiments/reproduce_paper.py " + " ".join(sys.argv[1:])
+    L = ["# The paper's §5 reproduced in the MuJoCo soccer world", "",
+         f"Made by `MUJOCO_GL=egl {cmd.strip()}` in **{wall / 60:.1f} min** of wall time "
+         f"({len(seeds)} seed(s): {seeds[0]}–{seeds[-1]}; budget.factor {args.budget_factor:g}; {args.workers} worker(s) on a "
+         f"shared 2-core machine: timings are upper bounds). Algorithms: {', '.join(ALG_LABEL.get(a, a) for a in algs)}"
+         + (f" (not registered, skipped: {', '.join(skipped)})" if skipped else "") + f". Goal line at y = {goal_line} m "
+         "(docs/soccer-world.md, \"Goal distance\"). F = f_WG + f_BC + f_BK (paper eq. 2, unit weights).", ""]
+    L += ["## The starts on the same fresh seeds", "",
+          f"Each strategy's hand-tuned start ⁰X (`start.from=default`) and the reference start (`start.from=reference`, "
+          f"the best kick known) on the same {args.fresh} fresh seeds (10000…):", "",
+          "| strategy | start | F | f_WG | f_BC | f_BK | goals | head strikes |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for s in starts["default"]:
+        for st in ("default", "reference"):
+            r = starts[st][s]
+            L.append(f"| {s} | {st} | {r['F']:.3f} ± {r['sd']:.3f} | {r['f_WG']:.3f} | {r['f_BC']:.3f} | {r['f_BK']:.3f} | "
+                     f"{r['goals']}/{r['n']} | {r['head']:.0%} |")
+    L += ["", "## Learning gains over the start (paper protocol)", "",
+          f"Each run's strategy result is its best point re-evaluated on {args.final_repeats} fresh seeds "
+          "(`final.repeats`); the start is evaluated on the same seeds (paired). Gain = F_learned / F_start − 1; "
+          "goals = learned vs start on those seeds, summed over runs.", "",
+          "| algorithm | strategy | runs | median gain | gains | goals learned | goals start |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for a in algs:
+        for s, g in gains[a].items():
+            if not g:
+                continue
+            gl = goals[a][s]
+            L.append(f"| {ALG_LABEL.get(a, a)} | {s} | {len(g)} | {statistics.median(g):+.1%} | "
+                     f"{', '.join(f'{x:+.0%}' for x in g)} | {sum(x[0] for x in gl)}/{sum(x[2] for x in gl)} | "
+                     f"{sum(x[1] for x in gl)}/{sum(x[2] for x in gl)} |")
+    allg = [x for a in algs if a == "pg" for g in gains[a].values() for x in g]
+    if allg:
+        L += ["", f"PG, all strategies and runs: median gain **{statistics.median(allg):+.1%}** (target ≥ +25 %)."]
+    L += ["", "Final fresh-seed fitness, mean over runs:", "", "| algorithm | " + " | ".join(mean_final[algs[0]]) + " |",
+          "| --- |" + " --- |" * len(mean_final[algs[0]])]
+    for a in algs:
+        L.append(f"| {ALG_LABEL.get(a, a)} | " + " | ".join(fmt(v) for v in mean_final[a].values()) + " |")
+    walls = {a: [r["wall_time"] for _, r in runs[a]] for a in algs}
+    L += ["", "Wall time per run: " + "; ".join(f"{ALG_LABEL.get(a, a)} {np.mean(w) / 60:.1f} min (mean of {len(w)})"
+                                                for a, w in walls.items() if w) + ".", ""]
+    L += ["## Fig. 3 analog: PG over three layers", "", "![Fig. 3](reproduction/fig3_pg_three_layers.png)", "",
+          "Center fitness of each strategy's sessions (layer 1: f_WG, layer 2: + f_BC, layer 3: F), mean and 95 % band.", "",
+          "## Fig. 4 analog: PG-RC against PG at layer 3", "", "![Fig. 4](reproduction/fig4_layer3.png)", ""]
+    L += ["## Fig. 5 analog: the kick during layer-3 learning", ""]
+    for s, f in films.items():
+        if not f:
+            continue
+        L += [f"**{s}** (rows: four layer-3 center evaluations; columns: the kick from start to end; "
+              f"[GIF](reproduction/{f['gif']})):", "", f"![Fig. 5 {s}](reproduction/{f['strip']})", "",
+              "| evaluation | iteration | F recorded (experiment 1) | F replayed | goal | ball travel m |", "| --- | --- | --- | --- | --- | --- |"]
+        for p in f["picks"]:
+            L.append(f"| {p['index']} | {p['iteration']} | {p['recorded']:.3f} | {p['replayed']:.3f} | {p['goal']} | {fmt(p['travel'], 2)} |")
+        L.append("")
+    L += ["## Fig. 6 analog: gradient and relevance", "", "![Fig. 6](reproduction/fig6_relevance.png)", "",
+          "Frozen at layer-3 iteration: " + (", ".join(f"{k} {v if v is not None else 'never'}" for k, v in fig6.items()) or "–"), "",
+          "## Fig. 7 analog: the shifted world", "", "![Fig. 7](reproduction/fig7_shifted.png)", "",
+          f"`scenario=attack_left_shifted` (plugins/soccer/shifted.py), S4, layer 3 only, {round(5 * args.budget_factor / 10 * 24)} "
+          f"evaluations of 2 experiments (the paper's 120 at budget.factor 10), from the nominal run's S4 result (`start.from=RUN_DIR:S4`), {len(shifted_seeds)} seed(s).", ""]
+    for a, rs in shifted.items():
+        if rs:
+            start_f = [first_center(d, "S4") for d, _ in rs]
+            L.append(f"- {ALG_LABEL.get(a, a)}: S4 {np.mean(start_f):.3f} at the start (its first center, 2 experiments) → "
+                     f"{np.mean([r['strategies']['S4']['fitness'] for _, r in rs]):.3f} on {args.final_repeats} fresh seeds; "
+                     f"parameters kept {np.mean([24 - len(layer3_frozen(r, 'S4')) for _, r in rs]):.1f} of 24")
+    L += ["", "## The paper's claims", "", "| claim | paper | ours | verdict |", "| --- | --- | --- | --- |"]
+    for c in claims:
+        L.append("| " + " | ".join(c) + " |")
+    L += ["", f"θ_BK,3 = kick.k1_tilt2, θ_BK,13 = kick.k2_fr_j1, θ_BK,24 = kick.unused (the added parameter no "
+          "behavior reads). Runs: " + ", ".join(sorted({str(d.parent) for a in algs for d, _ in runs[a]})) + "."]
+    return "\n".join(L) + "\n"
+
+
+if __name__ == "__main__":
+    main()
