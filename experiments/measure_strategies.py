@@ -1,15 +1,17 @@
-"""Measure the paper's five strategies with the default parameters in the ``attack_left`` scenario.
+"""Measure the paper's five strategies from a start point in the ``attack_left`` scenario.
 
 For each strategy S1..S5 (conf/strategies/paper.yaml) over N seeds: the chain completion rate
 without a fall, the mean f_WG, f_BC, f_BK and F = f_WG + f_BC + f_BK (paper eq. 2, unit weights as in
 conf/fitness/paper.yaml), the kick's mean ball travel and progress toward the goal,
 its mean angular error, the kick's peak ball speed, goals scored, and the striker: the share of
 kicks whose ball was struck by the head (``kick_motion.HEAD_GEOMS``) and the most frequent striker
-geom (``kick_motion.BallWatch``). The defaults come from the
-groups' initial values (gait, control, kick).
+geom (``kick_motion.BallWatch``). The start is resolved as a run's would be (``pgrc.start``):
+``default`` = the groups' initial values (the hand-tuned ⁰X), ``reference`` = the best kick known,
+or an earlier run's directory (``RUN_DIR``, ``RUN_DIR:S4``).
 
-    python experiments/measure_strategies.py            # 10 seeds
-    python experiments/measure_strategies.py --seeds 20 --first-seed 100
+    python experiments/measure_strategies.py                        # ⁰X and the reference, 20 seeds
+    python experiments/measure_strategies.py --start default --seeds 10 --first-seed 100
+    python experiments/measure_strategies.py --start outputs/DATE/TIME:S4 --scenario attack_left_shifted
 """
 
 from __future__ import annotations
@@ -28,14 +30,25 @@ from pgrc_plugins.fitness.control import ControlTerm
 from pgrc_plugins.fitness.kick import KickTerm
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
+from pgrc.start import StartConfig, resolve_start
 from pgrc_plugins.soccer.scenario import AttackLeft
+from pgrc_plugins.soccer.shifted import AttackLeftShifted
 
 STRATEGIES = strategy_behaviors("soccer")  # conf/strategies/paper.yaml: S1..S5
 
 
+SCENARIOS = {"attack_left": AttackLeft, "attack_left_shifted": AttackLeftShifted}
+
+
 def default_params() -> dict[str, dict[str, float]]:
+    return start_params("default")
+
+
+def start_params(start: str) -> dict[str, dict[str, float]]:
+    """{group: {param: raw value}} of a start (``default``, ``reference``, ``RUN_DIR[:S]``)."""
     space = ParameterSpace.from_groups([GAIT_GROUP, CONTROL_GROUP, KICK_GROUP])
-    return split_groups(space.as_dict(space.init_unit()))
+    raw, _ = resolve_start(StartConfig(from_=start), space, AttackLeft().starts)
+    return split_groups(dict(zip(space.names, raw.tolist())))
 
 
 def measure(chain, params, seeds, scenario: AttackLeft) -> dict[str, float]:
@@ -83,14 +96,23 @@ def measure(chain, params, seeds, scenario: AttackLeft) -> dict[str, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--outcomes", action="store_true", help="print each seed's phase outcomes (d/t/f/s)")
-    ap.add_argument("--goal-line", type=float, default=None, help="attack_left's goal_line option (m; default 1.5)")
+    ap.add_argument("--goal-line", type=float, default=None, help="the scenario's goal_line option (m; default 0.8)")
+    ap.add_argument("--start", action="append", default=None,
+                    help="default | reference | RUN_DIR | RUN_DIR:S4 (repeatable; default: default and reference)")
+    ap.add_argument("--scenario", default="attack_left", choices=sorted(SCENARIOS))
     args = ap.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     options = {} if args.goal_line is None else {"goal_line": args.goal_line}
-    params, scenario = default_params(), AttackLeft(**options)
+    scenario = SCENARIOS[args.scenario](**options)
+    for start in args.start or ["default", "reference"]:
+        print(f"start {start}, {args.scenario}, goal line {scenario.options['goal_line']} m")
+        table(start_params(start), seeds, scenario, args)
+
+
+def table(params, seeds, scenario, args) -> None:
     print(f"{'':4} {'complete':>8} {'f_WG':>6} {'f_BC':>6} {'f_BK':>6} {'F':>6} {'travel m':>8} {'toward m':>8} {'angle °':>7} {'peak m/s':>8} {'goals':>5} {'head':>5} {'striker':>10} {'sim s':>6}")
     wall = time.perf_counter()
     for name, chain in STRATEGIES.items():

@@ -391,7 +391,7 @@ def fig_kicks(run_dir: Path, res: dict, strategy: str, out: Path, registry) -> d
     strip = np.concatenate(rows, axis=0)
     out.mkdir(parents=True, exist_ok=True)
     Image.fromarray(strip).save(out / f"fig5_{strategy}.png", optimize=True)
-    ims = [Image.fromarray(f).resize((f.shape[1] // 2 * 2 // 2, f.shape[0] // 2)) for f in gif]
+    ims = [Image.fromarray(f) for f in gif]
     ims[0].save(out / f"fig5_{strategy}.gif", save_all=True, append_images=ims[1:], duration=60, loop=0)
     return {"picks": info, "strip": f"fig5_{strategy}.png", "gif": f"fig5_{strategy}.gif"}
 

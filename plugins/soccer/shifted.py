@@ -92,6 +92,8 @@ def _delayed_world_class():
         def _next_noise(self) -> np.ndarray:
             noise = super()._next_noise()
             now = self.data.ctrl.copy()  # this tick's command, before its noise
+            if not self._sent:  # just reset: before it, the servos held the previous command
+                self._sent.extend(now - self._delta for _ in range(self.latency))
             self._sent.append(now)
             late = self._sent.popleft() if len(self._sent) > self.latency else self._sent[0]
             return late - now + noise  # the tick adds it: ctrl = late command + noise
