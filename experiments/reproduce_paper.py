@@ -470,6 +470,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--algorithms", default="pg,pgrc,cmaes", help="those registered are run (cmaes if present)")
     ap.add_argument("--shifted-seeds", type=int, default=None, help="seeds of the shifted-world runs (default --seeds)")
+    ap.add_argument("--shifted-from", default="pg", help="whose nominal S4 result the shifted runs start from (pg | pgrc)")
+    ap.add_argument("--shifted-algorithms", default="pg,pgrc", help="algorithms compared in the shifted world")
     ap.add_argument("--film", default="S1,S2,S3,S4,S5", help="strategies whose layer-3 kicks are filmed (Fig. 5)")
     ap.add_argument("--runs", type=Path, default=Path("outputs/reproduce"))
     ap.add_argument("--out", type=Path, default=Path("docs"), help="where paper-reproduction.md and reproduction/ go")
@@ -493,10 +495,16 @@ def main(argv: list[str] | None = None) -> None:
     goal_line = (base.scenario.options or {}).get("goal_line")
     fresh = [10_000 + i for i in range(args.fresh)]
     ev = Evaluate(base.scenario.name, base.scenario.options, args.workers)
-    starts = {}
-    for start in ("default", "reference"):
-        values = start_values(compose(common), start)
-        starts[start] = {s: summarize(ev(base.strategies[s], values, fresh)) for s in strategies}
+    starts_cache = args.runs / f"starts-{args.fresh}-seeds.json"
+    if args.reuse and starts_cache.is_file():
+        starts = json.loads(starts_cache.read_text())
+    else:
+        starts = {}
+        for start in ("default", "reference"):
+            values = start_values(compose(common), start)
+            starts[start] = {s: summarize(ev(base.strategies[s], values, fresh)) for s in strategies}
+        args.runs.mkdir(parents=True, exist_ok=True)
+        starts_cache.write_text(json.dumps(starts, indent=1))
     default_values = start_values(compose(common), "default")
 
     # 2. the paper protocol, every algorithm, every seed
@@ -512,21 +520,26 @@ def main(argv: list[str] | None = None) -> None:
         gains[alg], goals[alg] = {s: [] for s in strategies}, {s: [] for s in strategies}
         for run_dir, res in runs[alg]:
             n = args.final_repeats
+            cache_path = run_dir / "start_on_final_seeds.json"  # the start on this run's final seeds
+            cache = json.loads(cache_path.read_text()) if cache_path.is_file() else {}
             for si, s in enumerate(strategies):
                 e = res["strategies"][s]
                 if e.get("reevaluation") is None:
                     continue
                 fs = [experiment_seed(res["seed"], 0, si, 0, "final", 0, r) for r in range(n)]
-                st = summarize(ev(base.strategies[s], default_values, fs))
+                if s not in cache:
+                    cache[s] = ev(base.strategies[s], default_values, fs)
+                st = summarize(cache[s])
                 learned = summarize(e["reevaluation"]["experiments"])
                 gains[alg][s].append(learned["F"] / st["F"] - 1.0)
                 goals[alg][s].append((learned["goals"], st["goals"], n))
+            cache_path.write_text(json.dumps(cache))
     ev.close()
 
     # 4. the shifted world: a nominal PG-RC S4 result learned further at layer 3, PG against PG-RC
     shifted_seeds = seeds[: args.shifted_seeds] if args.shifted_seeds is not None else seeds
     shifted: dict[str, list[tuple[Path, dict]]] = {}
-    src_alg = "pgrc" if "pgrc" in runs else algs[0]
+    src_alg = args.shifted_from if args.shifted_from in runs else algs[0]
     s4 = compose(["experiment=paper"]).strategies["S4"]
 
     def only_s4(cfg: RunConfig) -> None:
@@ -534,7 +547,7 @@ def main(argv: list[str] | None = None) -> None:
         cfg.scenario.name = "attack_left_shifted"
         cfg.scenario.options = {"goal_line": goal_line} if goal_line is not None else {}
 
-    for alg in [a for a in ("pg", "pgrc") if a in algs]:
+    for alg in [a for a in args.shifted_algorithms.split(",") if a in known]:
         shifted[alg] = []
         for i, seed in enumerate(shifted_seeds):
             src = runs[src_alg][i % len(runs[src_alg])][0]
@@ -550,7 +563,7 @@ def main(argv: list[str] | None = None) -> None:
     means4 = fig_curves(dirs, strategies, (3,), figdir / "fig4_layer3.png",
                         f"Fig. 4 analog: layer 3, {', '.join(ALG_LABEL.get(a, a) for a in algs)} ({len(seeds)} seeds)")
     means7 = fig_curves({a: [d for d, _ in shifted[a]] for a in shifted}, ["S4"], (3,), figdir / "fig7_shifted.png",
-                        f"Fig. 7 analog: S4 layer 3 in the shifted world from the nominal PG-RC result ({len(shifted_seeds)} seeds)")
+                        f"Fig. 7 analog: S4 layer 3 in the shifted world from the nominal {ALG_LABEL.get(args.shifted_from, args.shifted_from)} result ({len(shifted_seeds)} seeds)")
     fig6 = {}
     rel_src = runs["pgrc"][0] if "pgrc" in runs else None
     if rel_src is not None:
@@ -582,10 +595,14 @@ def main(argv: list[str] | None = None) -> None:
         claims.append(("about 50 % of the kick parameters frozen (11 for S1, 13 for S4)", "≈ 50 %; S1 11, S4 13 of 24",
                        f"{share:.0%}; S1 {np.mean(nfro['S1']):.1f}, S4 {np.mean(nfro['S4']):.1f} of 24 (mean)",
                        verdict(0.35 <= share <= 0.65, part=share > 0.2)))
-        early = [frozen_iteration(d, "S2", "kick.unused") for d, _ in runs["pgrc"]]
-        n_early = sum(1 for it in early if it is not None and it <= 5)
-        claims.append(("θ_BK,24 frozen early", "at the beginning", f"within 5 iterations in {n_early}/{len(early)} runs "
-                       f"(S2; iterations {early})", verdict(n_early == len(early), part=n_early > 0)))
+        early = {s: [frozen_iteration(d, s, "kick.unused") for d, _ in runs["pgrc"]] for s in strategies}
+        flat = [it for its in early.values() for it in its]
+        n_early = sum(1 for it in flat if it is not None and it <= 5)
+        runs_ok = sum(1 for i in range(len(runs["pgrc"])) if all(early[s][i] is not None and early[s][i] <= 5 for s in strategies))
+        claims.append(("θ_BK,24 frozen early", "at the beginning",
+                       f"within 5 layer-3 iterations in {n_early}/{len(flat)} sessions, in every strategy of {runs_ok}/"
+                       f"{len(runs['pgrc'])} runs (iterations: " + "; ".join(f"{s} {v}" for s, v in early.items()) + ")",
+                       verdict(n_early == len(flat), part=n_early > 0)))
         fr = lambda names: float(np.mean([np.mean([n in layer3_frozen(r, s) for n in names]) for _, r in runs["pgrc"]  # noqa: E731
                                           for s in ("S1", "S2", "S4", "S5")]))
         mid, tilt = fr(MID_LEGS), fr(HEAD_TILTS)
@@ -682,7 +699,8 @@ def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, c
           "Frozen at layer-3 iteration: " + (", ".join(f"{k} {v if v is not None else 'never'}" for k, v in fig6.items()) or "–"), "",
           "## Fig. 7 analog: the shifted world", "", "![Fig. 7](reproduction/fig7_shifted.png)", "",
           f"`scenario=attack_left_shifted` (plugins/soccer/shifted.py), S4, layer 3 only, {round(5 * args.budget_factor / 10 * 24)} "
-          f"evaluations of 2 experiments (the paper's 120 at budget.factor 10), from the nominal run's S4 result (`start.from=RUN_DIR:S4`), {len(shifted_seeds)} seed(s).", ""]
+          f"evaluations of 2 experiments (the paper's 120 at budget.factor 10), from the nominal {ALG_LABEL.get(args.shifted_from, args.shifted_from)} run's S4 result "
+          f"(`start.from=RUN_DIR:S4`, run i of the shifted study from nominal run i), {len(shifted_seeds)} seed(s).", ""]
     for a, rs in shifted.items():
         if rs:
             start_f = [first_center(d, "S4") for d, _ in rs]

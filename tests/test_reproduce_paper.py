@@ -1,0 +1,32 @@
+"""experiments/reproduce_paper.py in its tiny mode: real runs, real rendering, the report written."""
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_reproduction_script_writes_its_report_figures_and_claims(tmp_path, monkeypatch):
+    sys.path.insert(0, str(ROOT / "experiments"))
+    try:
+        import reproduce_paper
+    finally:
+        sys.path.pop(0)
+    monkeypatch.chdir(tmp_path)
+    reproduce_paper.main(["--seeds", "1", "--budget-factor", "0.2", "--final-repeats", "1", "--fresh", "1",
+                          "--workers", "1", "--algorithms", "pg", "--film", "S4", "--out", str(tmp_path / "docs"),
+                          "--runs", str(tmp_path / "runs")])
+    md = (tmp_path / "docs" / "paper-reproduction.md").read_text()
+    figs = tmp_path / "docs" / "reproduction"
+    for name in ("fig3_pg_three_layers.png", "fig4_layer3.png", "fig5_S4.png", "fig5_S4.gif", "fig7_shifted.png"):
+        assert (figs / name).stat().st_size > 1000, name
+    assert "| S1 and S4 best under PG | S1, S4 |" in md
+    assert "## The starts on the same fresh seeds" in md and "| S4 | reference |" in md
+    assert (tmp_path / "runs" / "pg-s0" / "best_params.yaml").is_file()
+    assert (tmp_path / "runs" / "shifted-pg-s0" / "results.json").is_file()
+    # the filmed kick is the learning's own rollout: the replay scores what the journal recorded
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in md.splitlines() if line.startswith("| ")]
+    filmed = [r for r in rows if len(r) == 6 and r[4] in ("True", "False")]
+    assert filmed
+    for r in filmed:
+        assert r[2] == r[3], r  # F recorded == F replayed
