@@ -25,7 +25,7 @@ from concurrent.futures import ProcessPoolExecutor
 import mujoco
 import numpy as np
 
-from pgrc_plugins.behaviors.approach import FastApproach
+from pgrc_plugins.behaviors.soccer.approach import FastApproach
 from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT, SoccerWorld
@@ -71,7 +71,7 @@ def approach_rollouts(n: int) -> tuple[float, float]:
     t = time.perf_counter()
     for seed in range(n):
         trace = scenario.run([FastApproach()], params, np.random.default_rng(seed))
-        sim += trace.sim_time + scenario.options["settle"]
+        sim += trace.sim_time + scenario.options.settle
     wall = time.perf_counter() - t
     return sim / (CONTROL_DT / STEPS_PER_TICK) / wall, sim / wall
 

@@ -25,12 +25,12 @@ import numpy as np
 
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
-from pgrc_plugins.fitness.approach import ApproachTerm
-from pgrc_plugins.fitness.control import ControlTerm
-from pgrc_plugins.fitness.kick import KickTerm
+from pgrc.start import StartConfig, resolve_start
+from pgrc_plugins.fitness.soccer.approach import ApproachTerm
+from pgrc_plugins.fitness.soccer.control import ControlTerm
+from pgrc_plugins.fitness.soccer.kick import KickTerm
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
-from pgrc.start import StartConfig, resolve_start
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.shifted import AttackLeftShifted
 
@@ -108,7 +108,7 @@ def main() -> None:
     options = {} if args.goal_line is None else {"goal_line": args.goal_line}
     scenario = SCENARIOS[args.scenario](**options)
     for start in args.start or ["default", "reference"]:
-        print(f"start {start}, {args.scenario}, goal line {scenario.options['goal_line']} m")
+        print(f"start {start}, {args.scenario}, goal line {scenario.options.goal_line} m")
         table(start_params(start), seeds, scenario, args)
 
 

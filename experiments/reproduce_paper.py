@@ -37,7 +37,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 from pgrc.api import run as run_config  # noqa: E402
-from pgrc.config import RunConfig  # noqa: E402
+from pgrc.config import RunConfig, section  # noqa: E402
 from pgrc.evaluators import ProcessEvaluator, SerialEvaluator  # noqa: E402
 from pgrc.experiment import Job, RunnerSpec  # noqa: E402
 from pgrc.journal import read_jsonl  # noqa: E402
@@ -87,7 +87,7 @@ def run_once(name: str, overrides: list[str], runs: Path, reuse: bool, edit=None
     if reuse and res_path.is_file():
         return run_dir, json.loads(res_path.read_text())
     cfg = compose(overrides)
-    cfg.progress, cfg.rerun.mode = False, "off"
+    cfg.progress, cfg.rerun = False, {**section(cfg.rerun, "rerun"), "mode": "off"}
     if edit is not None:
         edit(cfg)
     t0 = time.perf_counter()
@@ -468,6 +468,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--final-repeats", type=int, default=10, help="fresh seeds re-evaluating each strategy's best")
     ap.add_argument("--fresh", type=int, default=20, help="fresh seeds for the starts' table")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=2, help="experiments per evaluation (paper 2)")
+    ap.add_argument("--learn-layers", default="all", help="layers learned in the nominal runs: all (paper) or e.g. 3")
     ap.add_argument("--algorithms", default="pg,pgrc,cmaes", help="those registered are run (cmaes if present)")
     ap.add_argument("--shifted-seeds", type=int, default=None, help="seeds of the shifted-world runs (default --seeds)")
     ap.add_argument("--shifted-from", default="pg", help="whose nominal S4 result the shifted runs start from (pg | pgrc)")
@@ -486,15 +488,17 @@ def main(argv: list[str] | None = None) -> None:
     figdir.mkdir(parents=True, exist_ok=True)
     bf = args.budget_factor
     common = ["experiment=paper", f"budget.factor={bf}", f"final.repeats={args.final_repeats}", "evaluator=process",
-              f"evaluator.workers={args.workers}"]
+              f"evaluator.workers={args.workers}", f"repeats={args.repeats}"]
+    nominal = common + ([] if args.learn_layers == "all" else [f"layers=[{args.learn_layers}]"])
     registry = load_registry()
     strategies = list(compose(["experiment=paper"]).strategies)
 
     # 1. the starts on the same fresh seeds
     base = compose(common)
-    goal_line = (base.scenario.options or {}).get("goal_line")
+    scen = section(base.scenario, "scenario")
+    goal_line = dict(scen.get("options") or {}).get("goal_line")
     fresh = [10_000 + i for i in range(args.fresh)]
-    ev = Evaluate(base.scenario.name, base.scenario.options, args.workers)
+    ev = Evaluate(scen["name"], dict(scen.get("options") or {}), args.workers)
     starts_cache = args.runs / f"starts-{args.fresh}-seeds.json"
     if args.reuse and starts_cache.is_file():
         starts = json.loads(starts_cache.read_text())
@@ -511,7 +515,7 @@ def main(argv: list[str] | None = None) -> None:
     runs: dict[str, list[tuple[Path, dict]]] = {a: [] for a in algs}
     for seed in seeds:  # seed by seed: an interrupted study still pairs the algorithms (rerun with --reuse)
         for alg in algs:
-            runs[alg].append(run_once(f"{alg}-s{seed}", common + [f"algorithm={alg}", f"seed={seed}"], args.runs, args.reuse))
+            runs[alg].append(run_once(f"{alg}-s{seed}", nominal + [f"algorithm={alg}", f"seed={seed}"], args.runs, args.reuse))
 
     # 3. gains over the start on each run's own final seeds (paired), goals
     gains: dict[str, dict[str, list[float]]] = {}
@@ -544,8 +548,7 @@ def main(argv: list[str] | None = None) -> None:
 
     def only_s4(cfg: RunConfig) -> None:
         cfg.strategies = {"S4": list(s4)}
-        cfg.scenario.name = "attack_left_shifted"
-        cfg.scenario.options = {"goal_line": goal_line} if goal_line is not None else {}
+        cfg.scenario = {"name": "attack_left_shifted", "options": {"goal_line": goal_line} if goal_line is not None else {}}
 
     for alg in [a for a in args.shifted_algorithms.split(",") if a in known]:
         shifted[alg] = []
@@ -568,7 +571,7 @@ def main(argv: list[str] | None = None) -> None:
     rel_src = runs["pgrc"][0] if "pgrc" in runs else None
     if rel_src is not None:
         acfg = rel_src[1]["config"]["algorithm"]
-        thr = acfg["evidence_threshold"] if acfg.get("relevance_rule") == "evidence" else acfg.get("relevance_threshold")
+        thr = acfg.get("evidence_threshold") if acfg.get("relevance_rule") == "evidence" else acfg.get("relevance_threshold")
         fig6 = fig_relevance(rel_src[0], "S2", figdir / "fig6_relevance.png", thr, f"PG-RC seed {rel_src[1]['seed']}, S2")
     film_src = rel_src if rel_src is not None else runs[algs[0]][0]
     films = {s: fig_kicks(film_src[0], film_src[1], s, figdir, registry) for s in args.film.split(",") if s}
@@ -624,7 +627,7 @@ def main(argv: list[str] | None = None) -> None:
                        ", ".join(f"{s} {v if v is not None else 'never'}" for s, v in ahead.items()),
                        verdict(bool(vals) and statistics.median(vals) > 0 and len(vals) == len(ahead),
                                part=bool(vals) and max(vals) > 0)))
-    if "pg" in shifted and "pgrc" in shifted:
+    if shifted.get("pg") and shifted.get("pgrc"):
         fpg = [r["strategies"]["S4"]["fitness"] for _, r in shifted["pg"]]
         frc = [r["strategies"]["S4"]["fitness"] for _, r in shifted["pgrc"]]
         kept = [24 - len(layer3_frozen(r, "S4")) for _, r in shifted["pgrc"]]

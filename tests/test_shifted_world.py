@@ -35,7 +35,7 @@ def test_the_servo_commands_arrive_latency_ticks_late():
 def test_the_shifted_world_differs_in_physics_and_noise_and_is_registered(registry):
     s = AttackLeftShifted()
     assert registry.scenario("attack_left_shifted") is AttackLeftShifted
-    assert s.options["servo_noise"] > AttackLeft().options["servo_noise"]
+    assert s.options.servo_noise > AttackLeft().options.servo_noise
     m, n = s.world_instance().model, AttackLeft().world_instance().model
     ball = lambda model: model.body("ball").mass[0]  # noqa: E731
     assert ball(m) == pytest.approx(SHIFT["ball_mass"]) and ball(n) < ball(m)

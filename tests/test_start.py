@@ -17,7 +17,7 @@ from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP, SERVO_R
 
 from conftest import PAPER, UNUSED, command
 
-SYN = dict(strategies=PAPER, extra_parameters=UNUSED, progress=False, budget=BudgetConfig(factor=1.0),
+SYN = dict(strategies=PAPER, extra_parameters=UNUSED, progress=False, budget=BudgetConfig(factor=2.0),
            final=FinalConfig(repeats=1), repeats=1)
 
 

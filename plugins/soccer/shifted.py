@@ -24,9 +24,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pgrc.errors import ConfigError
+
 from .field import FieldGeometry, SceneOptions
 from .robot import RobotGeometry
-from .scenario import DEFAULT_OPTIONS, AttackLeft
+from .scenario import DEFAULT_OPTIONS, AttackLeft, AttackLeftOptions
 
 if TYPE_CHECKING:
     from .world import SoccerWorld
@@ -42,14 +44,30 @@ SHIFT: dict[str, float] = {
     "servo_gain_scale": 0.8,
     "latency_ticks": 2,
 }
+
+
+@dataclasses.dataclass
+class AttackLeftShiftedOptions(AttackLeftOptions):
+    """``attack_left``'s options with the shifted world's noise as defaults; the latency rides on
+    the per-tick servo noise draw, so ``servo_noise`` must stay > 0."""
+
+    robot_jitter: float = 1.5 * DEFAULT_OPTIONS["robot_jitter"]
+    heading_jitter: float = 1.5 * DEFAULT_OPTIONS["heading_jitter"]
+    ball_jitter: float = 1.5 * DEFAULT_OPTIONS["ball_jitter"]
+    friction_noise: float = 0.15
+    servo_bias: float = 0.02
+    servo_noise: float = 0.01
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.servo_noise > 0:
+            raise ConfigError(f"scenario.options.servo_noise={self.servo_noise!r} is invalid; attack_left_shifted "
+                              "needs it > 0 (its control latency rides on the per-tick noise), at most 0.1")
+
+
 #: The shifted world's noise: its option defaults (``attack_left``'s option names).
 SHIFTED_OPTIONS: dict[str, float] = {
-    "robot_jitter": 1.5 * DEFAULT_OPTIONS["robot_jitter"],
-    "heading_jitter": 1.5 * DEFAULT_OPTIONS["heading_jitter"],
-    "ball_jitter": 1.5 * DEFAULT_OPTIONS["ball_jitter"],
-    "friction_noise": 0.15,
-    "servo_bias": 0.02,
-    "servo_noise": 0.01,
+    k: v for k, v in dataclasses.asdict(AttackLeftShiftedOptions()).items() if v != DEFAULT_OPTIONS[k]
 }
 
 
@@ -108,13 +126,11 @@ class AttackLeftShifted(AttackLeft):
     world = "soccer"
     doc = "attack_left in a shifted world (friction, ball, servo gains, 16 ms latency, more noise): the 'real robot'"
 
-    def __init__(self, **options: Any) -> None:
-        super().__init__(**{**SHIFTED_OPTIONS, **options})
-        if self.options["servo_noise"] <= 0:  # the latency rides on the per-tick noise draw
-            from pgrc.errors import ConfigError
+    Options = AttackLeftShiftedOptions
 
-            raise ConfigError("scenario.options.servo_noise=0 is invalid for attack_left_shifted; must be > 0")
-        self.scene = shifted_scene(self.options["goal_line"])
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        self.scene = shifted_scene(self.options.goal_line)
 
     def world_instance(self) -> "SoccerWorld":
         if self._world is None:
