@@ -369,7 +369,8 @@ def fig_kicks(run_dir: Path, res: dict, strategy: str, out: Path, registry) -> d
     from PIL import Image
 
     evals = [e for e in read_jsonl(run_dir / "evaluations.jsonl")
-             if e["layer"] == 3 and e["role"] == "center" and strategy in e["strategies"] and e["status"] == "ok"]
+             if e["layer"] == 3 and e["role"] == "center" and strategy in e["strategies"] and e["status"] == "ok"
+             and (e["experiments"][0].get("summary") or {}).get("kick_outcome") == "done"]  # its first experiment kicked
     if not evals:
         return {}
     best = max(range(len(evals)), key=lambda i: evals[i]["fitness"])
@@ -381,6 +382,8 @@ def fig_kicks(run_dir: Path, res: dict, strategy: str, out: Path, registry) -> d
     for i in picks:
         e = evals[i]
         frames, got = film_kick(scenario, registry, chain, e["params"], e["experiments"][0]["seed"])
+        if not frames:
+            continue
         want = e["experiments"][0]["fitness"]
         info.append({"index": e["index"], "iteration": e["iteration"], "fitness": e["fitness"], "replayed": got["fitness"],
                      "recorded": want, "goal": bool(got["summary"].get("goal")), "travel": got["summary"].get("ball_travel")})
@@ -388,6 +391,8 @@ def fig_kicks(run_dir: Path, res: dict, strategy: str, out: Path, registry) -> d
         sel = [frames[int(round(k * (len(frames) - 1) / 3))] for k in range(4)]
         rows.append(np.concatenate([_label(f, tag) if j == 0 else f for j, f in enumerate(sel)], axis=1))
         gif += [_label(f, tag) for f in frames[::2]]
+    if not rows:
+        return {}
     strip = np.concatenate(rows, axis=0)
     out.mkdir(parents=True, exist_ok=True)
     Image.fromarray(strip).save(out / f"fig5_{strategy}.png", optimize=True)
