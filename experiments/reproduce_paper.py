@@ -280,28 +280,27 @@ def fig_bars(values: dict[str, dict[str, float]], path: Path, ylabel: str, title
 # -- Fig. 5: the kick rendered -----------------------------------------------------------------------
 
 
-class _Filming:
-    """Wraps a behavior: renders the world every ``every`` ticks while it acts (reads only)."""
+def _filming(behavior, film: "_Film"):
+    """The same behavior object, rendering the world every few ticks while it acts (reads only):
+    its class stays the plugin's own, so the scenario's checks see the real behavior."""
+    start, act, done = behavior.start, behavior.act, behavior.done
 
-    def __init__(self, inner, film: "_Film") -> None:
-        self.inner, self.film = inner, film
+    def filmed_start(world, params, rng):
+        film.begin(world)
+        return start(world, params, rng)
 
-    def __getattr__(self, key):
-        return getattr(self.inner, key)
+    def filmed_act(world, rng):
+        film.maybe(world)
+        return act(world, rng)
 
-    def start(self, world, params, rng):
-        self.film.begin(world)
-        return self.inner.start(world, params, rng)
-
-    def act(self, world, rng):
-        self.film.maybe(world)
-        return self.inner.act(world, rng)
-
-    def done(self, world):
-        d = self.inner.done(world)
+    def filmed_done(world):
+        d = done(world)
         if d:
-            self.film.grab(world)
+            film.grab(world)
         return d
+
+    behavior.start, behavior.act, behavior.done = filmed_start, filmed_act, filmed_done
+    return behavior
 
 
 class _Film:
@@ -347,7 +346,7 @@ def film_kick(scenario, registry, chain: list[str], params: dict[str, float], se
     world_name = scenario.world
     behaviors = [registry.behavior(b, world_name)() for b in chain]
     film = _Film()
-    behaviors[-1] = _Filming(behaviors[-1], film)
+    behaviors[-1] = _filming(behaviors[-1], film)
     trace = scenario.run(behaviors, split_groups(params), np.random.default_rng(seed))
     film.close()
     terms = {t: float(registry.term(t, world_name)().score(trace)) for t in WEIGHTS}

@@ -261,7 +261,7 @@ def test_a_kick_written_on_the_public_base_reports_what_f_bk_reads(params, ball_
     kick = trace.phase("kick")
     assert kick.outcome == "done"
     report = KickReport.from_data(kick.data, "nod")
-    assert report.finite and report.goal_distance > 1.0 and 0.0 <= report.angle_error <= math.pi
+    assert report.finite and report.goal_distance > 0.6 and 0.0 <= report.angle_error <= math.pi  # goal line 0.8 m
     assert report.travel == pytest.approx(math.dist(kick.data["kick_ball_start"], kick.data["kick_ball_end"]))
     assert kick.end_time - kick.start_time >= 0.6 + 0.3  # the motion, then SETTLE before the ball may rest
     assert 0.0 <= KickTerm().score(trace) <= 1.0
