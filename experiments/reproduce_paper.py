@@ -651,8 +651,10 @@ def main(argv: list[str] | None = None) -> None:
 def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, claims, fig6, films, shifted,
            goal_line, wall, shifted_seeds) -> str:
     cmd = "python experiments/reproduce_paper.py " + " ".join(sys.argv[1:])
+    run_wall = sum(r["wall_time"] for a in algs for _, r in runs[a]) + sum(r["wall_time"] for rs in shifted.values() for _, r in rs)
     L = ["# The paper's §5 reproduced in the MuJoCo soccer world", "",
          f"Made by `MUJOCO_GL=egl {cmd.strip()}` in **{wall / 60:.1f} min** of wall time "
+         f"(+ {run_wall / 60:.0f} min of learning runs, their own wall times summed{', reused' if args.reuse else ''}) "
          f"({len(seeds)} seed(s): {seeds[0]}–{seeds[-1]}; budget.factor {args.budget_factor:g}; {args.workers} worker(s) on a "
          f"shared 2-core machine: timings are upper bounds). Algorithms: {', '.join(ALG_LABEL.get(a, a) for a in algs)}"
          + (f" (not registered, skipped: {', '.join(skipped)})" if skipped else "") + f". Goal line at y = {goal_line} m "
