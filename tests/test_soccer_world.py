@@ -217,7 +217,7 @@ def test_absurd_scenario_options_are_refused_in_one_line(key, value, valid):
 
 def test_options_defaults_are_the_documented_ones():
     o = AttackLeft().options
-    assert (o.ball_distance, o.friction_noise, o.settle, o.goal_line) == (0.5, 0.1, 0.2, 1.5)
+    assert (o.ball_distance, o.friction_noise, o.settle, o.goal_line) == (0.5, 0.1, 0.2, 0.8)  # goal_line: docs/soccer-world.md, "Goal distance"
     assert AttackLeft(settle=5.0, friction_noise=0.99).options.settle == 5.0  # the bounds themselves are valid
 
 
