@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from . import contiguity, results
+from . import contiguity, interrupt, results
 from .config import RunConfig
 from .errors import ConfigError, PgrcError, PluginError, TooManyFailures
 from .experiment import Job, Outcome, RunnerSpec
@@ -53,7 +53,7 @@ class Learner:
         self.cfg, self.registry, self.run_dir = cfg, registry, Path(run_dir)
         self.sinks = [s for s in sinks if s is not None]
         self.space, self.strategies, self.scenario = self.plan.space, self.plan.strategies, self.plan.scenario
-        x0, self.start = resolve_start(cfg.start, self.space, getattr(self.scenario, "starts", None))
+        x0, self.start = resolve_start(cfg.start, self.space, getattr(self.scenario, "starts", None), list(self.strategies))
         self.x0 = self.space.to_unit(x0)  # the first layer's sessions start here (pgrc/start.py)
         self.layers, self.layer_terms = self.plan.layers, self.plan.layer_terms
         self.contiguity = self.plan.contiguity  # T_c, None = off (or the optimizer cannot move its center)
@@ -105,13 +105,14 @@ class Learner:
         outcomes = self.evaluator.run(jobs)
         records = []
         n = self.cfg.repeats
-        for i, req in enumerate(requests):
-            outs = outcomes[i * n : (i + 1) * n]
-            rec = self._record(req.session, req.x, req.role, outs)
-            req.session.used += 1
-            records.append(rec)
-            self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
-            self._count_failures(outs)
+        with interrupt.deferred():  # a signal waits until the batch is counted and journaled
+            for i, req in enumerate(requests):
+                outs = outcomes[i * n : (i + 1) * n]
+                rec = self._record(req.session, req.x, req.role, outs)
+                req.session.used += 1
+                records.append(rec)
+                self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
+                self._count_failures(outs)
         return records
 
     def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome]) -> dict[str, Any]:
@@ -172,10 +173,11 @@ class Learner:
             status, error = "interrupted", "interrupted by the user"
         finally:
             self.evaluator.close()
-        res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
-        res["start"] = self.start  # where learning started (pgrc/start.py)
-        self._emit("close", res)  # results.json is written whatever happened
-        write_best_params(self.run_dir, res)
+        with interrupt.final_write():  # a first signal now lets the write finish
+            res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
+            res["start"] = self.start  # where learning started (pgrc/start.py)
+            self._emit("close", res)  # results.json is written whatever happened
+            write_best_params(self.run_dir, res)
         if status == "interrupted":
             raise KeyboardInterrupt
         if fault is not None:

@@ -4,7 +4,9 @@
     start.from=reference            a start the world names (its ``starts()``; the soccer world's
                                     ``reference`` is the best kick known)
     start.from=RUN_DIR              the best strategy of an earlier run (its results.json, or its
-                                    best_params.yaml)
+                                    best_params.yaml); if the run learns other strategies than
+                                    that one, the best of the earlier run's that it learns
+    start=RUN_DIR                   the same (short spelling)
     start.from=RUN_DIR:S4           strategy S4 of that run
     start.from=FILE.yaml            a best_params.yaml (its ``best`` strategy), FILE.yaml:S4 one of them
     start.set.kick.k1_tilt1=-1.1    one parameter on top, raw units, checked against its bounds
@@ -47,6 +49,8 @@ def start_overrides(argv: list[str]) -> list[str]:
     for a in argv:
         if a.startswith("start.from="):
             a = "start.from_=" + a[len("start.from="):]
+        elif a.startswith("start="):  # the short spelling (experiment=robot's docs): start=RUN_DIR
+            a = "start.from_=" + a[len("start="):]
         elif a.startswith("start.set.") and "=" in a:
             a = "+" + a
         out.append(a)
@@ -82,8 +86,9 @@ def _load_yaml(path: Path) -> Any:
         raise ConfigError(f"start.from={path}: cannot read it ({exc})") from None
 
 
-def _from_run(source: str) -> tuple[dict[str, float], dict[str, Any]]:
-    """Values and provenance from a run directory or a best_params.yaml, best strategy or a named one."""
+def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str, float], dict[str, Any]]:
+    """Values and provenance from a run directory or a best_params.yaml: a named strategy, else the
+    best of the earlier run's strategies that this run learns, else its best overall."""
     where, strategy = _split_source(source)
     path = Path(where)
     if path.is_dir():
@@ -105,6 +110,10 @@ def _from_run(source: str) -> tuple[dict[str, float], dict[str, Any]]:
         raise ConfigError(
             f"start.from={source}: not a run directory or a best_params.yaml; valid: default, a named start, RUN_DIR, RUN_DIR:STRATEGY"
         )
+    if strategy is None and learning:
+        mine = [n for n in entries if n in learning and entries[n].get("fitness") is not None]
+        if mine and best not in learning:
+            best = max(mine, key=lambda n: entries[n]["fitness"])
     name = strategy or best
     if name not in entries:
         known = ", ".join(entries) or "none"
@@ -128,6 +137,7 @@ def resolve_start(
     start: StartConfig | Mapping[str, Any] | None,
     space: ParameterSpace,
     named: Callable[[], Mapping[str, Mapping[str, float]]] | Mapping[str, Mapping[str, float]] | None = None,
+    strategies: list[str] | None = None,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """The raw start value of every parameter of ``space`` (in its order) and what results.json
     records of it: ``{"from", "set", "source", "values"}``.
@@ -151,7 +161,7 @@ def resolve_start(
         if not looks_like_path:
             valid = ", ".join([BUILTIN, *starts, "RUN_DIR", "RUN_DIR:STRATEGY"])
             raise ConfigError(f"start.from={source_name}: unknown start; valid: {valid}")
-        values, src = _from_run(source_name)
+        values, src = _from_run(source_name, strategies)
         info["source"] = {"kind": "run", **src}
     loaded = _apply(raw, space, values, f"start.from={source_name}", strict_names=False)
     _apply(raw, space, info["set"], "start.set", strict_names=True)
