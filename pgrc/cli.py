@@ -250,7 +250,11 @@ def _app(cfg: DictConfig) -> float | None:
     return float(best) if best is not None else None
 
 
+from .start import start_overrides  # noqa: E402
+
+
 def main() -> None:
+    sys.argv[1:] = start_overrides(sys.argv[1:])  # start.from=X, start.set.g.p=v (pgrc/start.py)
     register_configs(sys.argv[1:])
     precheck(sys.argv[1:])
     if "hydra/sweeper=optuna" in sys.argv and not any(a.startswith("hydra.sweeper.direction=") for a in sys.argv):

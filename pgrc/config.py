@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from .errors import ConfigError
+from .start import StartConfig
 
 
 def AlgorithmConfig(name: str = "pgrc", **options: Any) -> dict[str, Any]:
@@ -96,6 +97,7 @@ class RunConfig:
     selection: SelectionConfig = field(default_factory=SelectionConfig)
     final: FinalConfig = field(default_factory=FinalConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    start: StartConfig = field(default_factory=StartConfig)  # where learning starts (pgrc/start.py)
     seed: int = 0  # run seed: every experiment's seed derives from it
     repeats: int = 2  # experiments per evaluation (paper 2)
     # common random numbers: the policies of an iteration share their experiments' seeds, so their
@@ -106,7 +108,6 @@ class RunConfig:
     extra_parameters: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     plugins: list[str] = field(default_factory=list)  # extra plugin modules to import and register
     progress: bool = True  # show the progress display
-    start: Optional[str] = None  # results.json (or run directory) of an earlier run: its learned params are the start
 
 
 def section(value: Any, key: str) -> dict[str, Any]:

@@ -31,6 +31,7 @@ from .plugins import Registry
 from .records import ROLE_CODES, EvaluationRecord, IterationRecord, experiment_seed  # noqa: F401 (re-exported)
 from .session import Session
 from .sinks import RunInfo, Sink
+from .start import resolve_start, write_best_params
 
 
 @dataclass
@@ -52,6 +53,8 @@ class Learner:
         self.cfg, self.registry, self.run_dir = cfg, registry, Path(run_dir)
         self.sinks = [s for s in sinks if s is not None]
         self.space, self.strategies, self.scenario = self.plan.space, self.plan.strategies, self.plan.scenario
+        x0, self.start = resolve_start(cfg.start, self.space, getattr(self.scenario, "starts", None), list(self.strategies))
+        self.x0 = self.space.to_unit(x0)  # the first layer's sessions start here (pgrc/start.py)
         self.layers, self.layer_terms = self.plan.layers, self.plan.layer_terms
         self.contiguity = self.plan.contiguity  # T_c, None = off (or the optimizer cannot move its center)
         spec = RunnerSpec(self.plan.scenario_name, dict(self.plan.scenario_options), tuple(cfg.plugins),
@@ -76,20 +79,12 @@ class Learner:
         if parent is not None and parent.result_x is not None:
             x0 = parent.result_x
         else:
-            x0 = self._start(sp)
+            x0 = self.x0.copy()
         rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(sp.layer, sp.index, 1 << 20)))
         s = Session(sp, mask, self.plan.budgets[sp.id], self.plan.reserves[sp.id],
                     self.plan.make_optimizer(x0, mask, rng), self.layer_terms[sp.layer], np.array(x0, float))
         self.sessions[sp.id] = s
         return s
-
-    def _start(self, sp: SessionPlan) -> np.ndarray:
-        """A first layer's start: the parameters' initial values, or ``start``'s learned ones."""
-        if not self.cfg.start:
-            return self.space.init_unit()
-        from .manual import start_point
-
-        return start_point(self.cfg.start, self.space, sp.strategies)
 
     # -- evaluation ------------------------------------------------------------------------
 
@@ -180,7 +175,9 @@ class Learner:
             self.evaluator.close()
         with interrupt.final_write():  # a first signal now lets the write finish
             res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
+            res["start"] = self.start  # where learning started (pgrc/start.py)
             self._emit("close", res)  # results.json is written whatever happened
+            write_best_params(self.run_dir, res)
         if status == "interrupted":
             raise KeyboardInterrupt
         if fault is not None:

@@ -23,4 +23,4 @@ final:
 extra_parameters:
   kick:
     - {name: unused, low: 0.0, high: 1.0, init: 0.5}
-start: null         # the simulated run (results.json or its directory) whose S4 parameters start learning
+# start=RUN_DIR (start.from=RUN_DIR): the simulated run whose S4 parameters start learning (pgrc/start.py)

@@ -15,8 +15,10 @@ from pgrc.hookspecs import hookimpl
 @hookimpl
 def pgrc_register_scenarios(register) -> None:
     from .scenario import AttackLeft
+    from .shifted import AttackLeftShifted
 
     register(AttackLeft)
+    register(AttackLeftShifted)
 
 
 @hookimpl
