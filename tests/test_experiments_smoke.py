@@ -38,6 +38,8 @@ SMOKE: dict[str, tuple[list[str], str]] = {
     "synthetic_unread.py": (["--seeds", "1", "--factor", "2", "--rows", "pg", "pgrc"], "unread frozen"),
     "render_scene.py": ([], "wrote outputs/scene.png"),  # the default path: never a tracked file
 }
+#: scripts whose tiny mode has a test of its own (it needs paths of the test's temporary directory)
+OWN_TEST = {"reproduce_paper.py": "tests/test_reproduce_paper.py"}
 TIMEOUT_S = 900  # a loaded 2-core machine runs these many times slower than an idle one
 
 
@@ -55,7 +57,7 @@ def source_tree_state() -> dict[str, float]:
 
 def test_every_script_has_a_smoke_test():
     scripts = sorted(p.name for p in EXPERIMENTS.glob("*.py") if not p.name.startswith("_"))
-    missing = [s for s in scripts if s not in SMOKE]
+    missing = [s for s in scripts if s not in SMOKE and s not in OWN_TEST]
     assert not missing, f"experiments/ scripts without tiny arguments in SMOKE ({__file__}): {missing}"
 
 

@@ -402,7 +402,11 @@ def test_connect_mode_streams_to_a_running_viewer_server(tmp_path, monkeypatch):
             time.sleep(0.2)
     finally:
         server.send_signal(signal.SIGINT)
-        server.wait(timeout=15)
+        try:
+            server.wait(timeout=30)
+        except subprocess.TimeoutExpired:  # a loaded machine: what it received is already on disk (above)
+            server.kill()
+            server.wait(timeout=15)
     chunks = list(RrdReader(out).stream())
     (center,) = _rows(chunks, "learning/center/S1/layer1")
     assert center["Scalars:scalars"][0] == 0.625

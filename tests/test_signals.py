@@ -125,8 +125,8 @@ def test_sigterm_stops_the_process_workers_within_two_seconds(tmp_path):
     wait_for(p, d, 2, timeout=240)
     children = [int(x) for x in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True,
                                                 text=True).stdout.split()]
-    # the workers, not multiprocessing's resource tracker (it leaves with its parent)
-    workers = [c for c in children if "spawn_main" in Path(f"/proc/{c}/cmdline").read_text()]
+    # the process evaluator's workers (plain subprocesses running pgrc.evaluators._worker_main)
+    workers = [c for c in children if "_worker_main" in Path(f"/proc/{c}/cmdline").read_text()]
     assert workers, "the process evaluator has workers"
     t = time.monotonic()
     p.send_signal(signal.SIGTERM)
