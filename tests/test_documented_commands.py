@@ -60,6 +60,11 @@ CHEAP: dict[str, tuple[str, str]] = {
     "pgrc -m hydra/launcher=joblib algorithm=pg,pgrc seed=0,1,2": (
         "pgrc -m hydra/launcher=joblib algorithm=pg,pgrc seed=0,1 scenario=synthetic rerun=off",
         "six soccer demos: four synthetic runs"),
+    "pgrc experiment=robot evaluator=manual": (
+        "pgrc experiment=robot evaluator=manual --cfg job", "asks a person for every score (tests/test_manual.py drives it)"),
+    'python -m pytest -m "not slow"': (
+        'python -m pytest -q --collect-only -m "not slow" -p no:cacheprovider {ROOT}',
+        "the test is part of that suite: collect the fast tier only"),
     "rerun outputs/DATE/TIME/pgrc.rrd": (
         "rerun rrd verify outputs/DATE/TIME/pgrc.rrd", "opens a viewer window: check the file loads instead"),
     # docs/writing-plugins.md
