@@ -65,6 +65,10 @@ CHEAP: dict[str, tuple[str, str]] = {
     'python -m pytest -m "not slow"': (
         'python -m pytest -q --collect-only -m "not slow" -p no:cacheprovider {ROOT}',
         "the test is part of that suite: collect the fast tier only"),
+    # docs/resume.md
+    "PGRC_PROGRESS_EVERY=10 pgrc scenario=attack_left evaluator=process evaluator.workers=2 rerun=off budget.factor=2 final.repeats=2": (
+        "PGRC_PROGRESS_EVERY=10 pgrc scenario=attack_left evaluator=process evaluator.workers=2 rerun=off budget.factor=2 "
+        "final.repeats=2 --cfg job", "a soccer run of minutes; tests/test_resume.py checks the progress lines"),
     "rerun outputs/DATE/TIME/pgrc.rrd": (
         "rerun rrd verify outputs/DATE/TIME/pgrc.rrd", "opens a viewer window: check the file loads instead"),
     # docs/writing-plugins.md

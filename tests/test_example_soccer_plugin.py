@@ -53,8 +53,9 @@ def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, 
     assert all(0.0 <= r["terms"]["kick"] <= 1.0 for r in kicks)
     init = kicks[0]["params"]
     assert any(r["params"][p] != init[p] for r in kicks if r["role"] == "policy" for p in DIVE)  # the dive group is searched
-    strikes = [e["summary"]["head_strike"] for r in kicks for e in r["experiments"]]
-    assert sum(strikes) >= len(strikes) // 2, strikes  # a head kick: the head strikes in most kicks
+    # experiments whose kick played (a control that timed out or a fall skips it: no kick summary)
+    strikes = [e["summary"]["head_strike"] for r in kicks for e in r["experiments"] if "head_strike" in e["summary"]]
+    assert strikes and sum(strikes) >= len(strikes) // 2, strikes  # a head kick: the head strikes in most kicks
 
 
 def test_example_kick_and_group_are_listed_with_their_plugin(tmp_path, example_env):

@@ -29,7 +29,7 @@ SMOKE: dict[str, tuple[list[str], str]] = {
     "bench_selection.py": (["--seeds", "1", "--budget-factor", "2", "--estimates", "2"], "optimism"),
     "bench_protocol.py": (["--tiny", "--before", "pgrc", "--after", "pgrc"], "speedup"),
     "bench_rerun.py": (["--repeats", "1", "scenario=synthetic", "budget.factor=2", "final.repeats=1"], "overhead"),
-    "bench_world.py": (["--experiments", "1"], "real-time factor"),
+    "bench_world.py": (["--tiny"], "real-time factor"),  # --tiny writes no experiments/results/ file
     "check_resume.py": (["--tiny", "--points", "1"], "resumed runs identical"),
     "landscapes.py": ([], "heavy50-far"),  # the family's ground truth
     "layer1_learning.py": (["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], "f_WG default"),
