@@ -41,6 +41,7 @@ SLOW_MODULES = {
     "test_manual.py",  # pgrc-ask/pgrc-tell and a supervisor as subprocesses
     "test_soccer_speed.py",  # MuJoCo soccer physics
     "test_documented_commands.py",  # every command of README.md and docs/*.md
+    "test_reproduce_paper.py",  # the §5 reproduction: MuJoCo runs and offscreen rendering
 }
 #: Single slow tests of otherwise fast modules (module file name -> test function names; a
 #: parametrized test is named without its parameters). "*" with exceptions: every test but those.
