@@ -96,8 +96,13 @@ KNOWN_BROKEN: dict[str, str] = {
 
 #: documents whose commands are not run yet, and why (their variants are still to be written).
 NOT_RUN_YET: dict[str, str] = {
-    "docs/cluster.md": "starts and stops Ray clusters (`ray start --head`), installs extras, runs the paper's "
-                       "protocol on Ray: each needs a cheap variant (or an explicit exclusion) before CI runs it",
+    # every line of it needs what CI cannot have: several machines (`ray start --head`, `ray start
+    # --address=HEAD_IP`, `ray://HEAD_IP`), installs into the test environment (`pip install -e
+    # ".[ray-launcher]"` downgrades cloudpickle for every other test), launchers outside the test
+    # extra (submitit, Hydra's Ray launcher), or the paper's protocol on Ray (minutes). What they
+    # exercise runs in tests/test_evaluators.py instead: evaluator=ray on a local instance (identical
+    # journals, a killed actor retried), joblib x process, and a 3-trial Optuna sweep.
+    "docs/cluster.md": "multi-machine and install commands; covered by tests/test_evaluators.py (see above)",
 }
 
 

@@ -50,8 +50,9 @@ def markers(tmp_path_factory):
 @pytest.fixture(scope="module")
 def ray_local(markers):
     """One local Ray instance (2 CPUs) for the module; RayEvaluator reuses it."""
-    ray = pytest.importorskip("ray", reason='evaluator=ray needs the [ray] extra: pip install -e ".[ray]"')
     import logging
+
+    import ray  # the [test] extra installs it: a missing Ray fails here instead of skipping
 
     ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
     yield ray
@@ -243,7 +244,8 @@ def test_bad_evaluator_options_fail_in_one_line(cls, options, key):
 
 
 def test_bad_ray_options_fail_in_one_line():
-    pytest.importorskip("ray")
+    import ray  # noqa: F401  (the [test] extra installs it)
+
     from pgrc.ray_evaluator import RayEvaluator
 
     for options, key in [(dict(num_cpus=0), "evaluator.num_cpus=0"),
@@ -292,8 +294,7 @@ def test_joblib_launcher_with_the_process_evaluator(tmp_path):
 
 
 def test_optuna_sweeps_eta_on_the_synthetic_world(tmp_path):
-    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper",
-                        reason='the Optuna sweeper is the [optuna] extra: pip install -e ".[optuna]"')
+    import hydra_plugins.hydra_optuna_sweeper  # noqa: F401  (the [test] extra installs it)
     args = ["-m", "hydra/sweeper=optuna", "algorithm.eta=interval(1,5)", "hydra.sweeper.n_trials=3",
             "hydra.sweeper.sampler.seed=0", "scenario=synthetic",
             "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=1", "progress=false",
