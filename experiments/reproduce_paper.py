@@ -454,6 +454,43 @@ def evaluations_earlier(means: dict, strategies: list[str], a: str = "pgrc", b: 
     return out
 
 
+def against_start(runs: dict, algs: list[str], strategies: list[str]) -> list[str]:
+    """Per algorithm and strategy: results re-evaluating below their start, optimism, and PG-RC − PG
+    paired by seed (the #11 targets: ≤ 5 % worse than start)."""
+    L = ["## Results against their starts, and optimism", "",
+         "Worse = the learned result re-evaluates below the strategy's start ⁰X on the same fresh seeds "
+         "(results.json `worse_than_start`); optimism = the fitness the learner believed (its race mean) minus "
+         "the fresh-seed fitness (`optimism`), mean over runs.", "",
+         "| algorithm | strategy | worse than start | optimism | mean gain F − F_start |", "| --- | --- | --- | --- | --- |"]
+    for a in algs:
+        worse = n_all = 0
+        for s in strategies:
+            rs = [r["strategies"][s] for _, r in runs[a] if r["strategies"][s].get("fitness") is not None]
+            w = sum(bool(x.get("worse_than_start")) for x in rs)
+            worse, n_all = worse + w, n_all + len(rs)
+            opt = [x["optimism"] for x in rs if x.get("optimism") is not None]
+            gain = [x["gain"] for x in rs if x.get("gain") is not None]
+            L.append(f"| {ALG_LABEL.get(a, a)} | {s} | {w}/{len(rs)} | {fmt(float(np.mean(opt)) if opt else None)} | "
+                     f"{fmt(float(np.mean(gain)) if gain else None)} |")
+        if n_all:
+            L.append(f"| {ALG_LABEL.get(a, a)} | all | **{worse}/{n_all} ({worse / n_all:.0%})** (target ≤ 5 %) | | |")
+    if "pg" in algs and "pgrc" in algs:
+        by_seed = {a: {r["seed"]: r for _, r in runs[a]} for a in ("pg", "pgrc")}
+        common = sorted(set(by_seed["pg"]) & set(by_seed["pgrc"]))
+        L += ["", f"PG-RC − PG, final fresh-seed fitness paired by run seed ({len(common)} seeds; t over the seeds):", "",
+              "| strategy | PG | PG-RC | mean difference | 95 % CI | PG-RC ahead |", "| --- | --- | --- | --- | --- | --- |"]
+        for s in strategies:
+            d = [(by_seed["pgrc"][k]["strategies"][s]["fitness"], by_seed["pg"][k]["strategies"][s]["fitness"]) for k in common]
+            d = [(x, y) for x, y in d if x is not None and y is not None]
+            if not d:
+                continue
+            diff = np.array([x - y for x, y in d])
+            half = _T975[min(len(diff) - 2, len(_T975) - 1)] * diff.std(ddof=1) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
+            L.append(f"| {s} | {np.mean([y for _, y in d]):.3f} | {np.mean([x for x, _ in d]):.3f} | {diff.mean():+.3f} | "
+                     f"± {fmt(half)} | {int((diff > 0).sum())}/{len(diff)} |")
+    return L + [""]
+
+
 def verdict(ok: bool | None, part: bool = False) -> str:
     if ok is None:
         return "not measured"
@@ -688,6 +725,7 @@ def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, c
           "| --- |" + " --- |" * len(mean_final[algs[0]])]
     for a in algs:
         L.append(f"| {ALG_LABEL.get(a, a)} | " + " | ".join(fmt(v) for v in mean_final[a].values()) + " |")
+    L += [""] + against_start(runs, algs, list(mean_final[algs[0]]))
     walls = {a: [r["wall_time"] for _, r in runs[a]] for a in algs}
     L += ["", "Wall time per run: " + "; ".join(f"{ALG_LABEL.get(a, a)} {np.mean(w) / 60:.1f} min (mean of {len(w)})"
                                                 for a, w in walls.items() if w) + ".", ""]

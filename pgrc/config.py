@@ -59,13 +59,15 @@ class FinalConfig:
 @dataclass
 class SelectionConfig:
     # How a session picks the point it returns (and the next layer starts from):
-    #   race: re-evaluate its start, its optimizer's recommendation and its best centers on fresh
-    #         seeds inside its budget, and keep the best mean (pgrc's default: not the luckiest point)
+    #   race: re-evaluate its incumbent (its start; ⁰X in a chain's last session), its optimizer's
+    #         recommendation and its best centers on the same fresh seeds inside its budget; a
+    #         challenger replaces the incumbent only if it is better at `confidence` (pgrc.race)
     #   best: the best noisy center seen (the paper's "best iterate", Fig. 1 line 38)
     rule: str = "race"
-    candidates: int = 3  # race: the best centers raced, besides the start and the recommendation
-    evaluations: int = 2  # race: fresh evaluations per candidate (each of `repeats` experiments)
+    candidates: int = 3  # race: the best centers raced, besides the incumbents and the recommendation
+    evaluations: int = 0  # race: fresh evaluations per candidate; 0 = as many as max_share allows
     max_share: float = 0.25  # race: at most this share of a session's budget is reserved for it
+    confidence: float = 0.95  # race: one-sided confidence a challenger must beat the incumbent at; 0 = best mean
 
 
 @dataclass
@@ -173,8 +175,10 @@ def validate(cfg: RunConfig) -> None:
     _need(sel.rule in ("race", "best"), "selection.rule", sel.rule, "valid: race, best")
     _need(_int(sel.candidates) and 0 <= sel.candidates <= 100, "selection.candidates", sel.candidates,
           "must be an integer in [0, 100]")
-    _need(_int(sel.evaluations) and 1 <= sel.evaluations <= 100, "selection.evaluations", sel.evaluations,
-          "must be an integer in [1, 100]")
+    _need(_int(sel.evaluations) and 0 <= sel.evaluations <= 100, "selection.evaluations", sel.evaluations,
+          "must be an integer in [0, 100] (0: as many as selection.max_share allows)")
+    _need(_num(sel.confidence) and 0 <= sel.confidence < 1, "selection.confidence", sel.confidence,
+          "must be in [0, 1) (0: the best mean, no test)")
     _need(_num(sel.max_share) and 0 <= sel.max_share < 1, "selection.max_share", sel.max_share, "must be in [0, 1)")
     f = cfg.faults
     _need(_num(f.max_failure_rate) and 0 <= f.max_failure_rate <= 1, "faults.max_failure_rate",

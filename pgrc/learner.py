@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from . import contiguity, interrupt, results
+from . import contiguity, interrupt, race, results
 from .config import RunConfig
 from .errors import ConfigError, PgrcError, PluginError, TooManyFailures
 from .experiment import Job, Outcome, RunnerSpec
@@ -264,20 +264,23 @@ class Learner:
         return clusters
 
     def _race(self, sessions: list[Session]) -> None:
-        """Each session's result: the best fresh mean among its candidates (``selection.rule=race``),
-        on the same seeds for every candidate of the session; or its best noisy center (``best``)."""
+        """Each session's result (``selection.rule=race``): its candidates re-evaluated on the same
+        fresh seeds; a challenger replaces the incumbent only if it is better at
+        ``selection.confidence`` (``pgrc.race``). ``best`` keeps the best noisy center."""
         sel = self.cfg.selection
         if sel.rule != "race":
             return
+        parents = {p.parent for p in self.plan.sessions()}
         reqs, slots = [], []
         for s in sessions:
             room = s.budget - s.used
-            cands = s.race_candidates(sel.candidates)
+            leaf = s.plan.id not in parents  # the chain's last session scores every term: ⁰X is its incumbent
+            cands = s.race_candidates(sel.candidates, self.x0 if leaf else None)
             if room < len(cands):
                 cands = cands[:room]
             if len(cands) < 2:
                 continue
-            evals = min(sel.evaluations, room // len(cands))
+            evals = room // len(cands) if not sel.evaluations else min(sel.evaluations, room // len(cands))
             for ci, (label, x) in enumerate(cands):
                 slots.append((s, ci, label, x, len(reqs), evals))
                 reqs += [Request(s, x, "race", 0, seed_iteration=e) for e in range(evals)]
@@ -286,17 +289,23 @@ class Learner:
         recs = self._evaluate(reqs)
         by_session: dict[str, list[dict[str, Any]]] = {}
         for s, ci, label, x, start, evals in slots:
-            fit = [r["fitness"] for r in recs[start : start + evals]]
+            rs = recs[start : start + evals]
+            exps = [float(e["fitness"]) for r in rs for e in r["experiments"]]
             by_session.setdefault(s.plan.id, []).append(
-                {"label": label, "x": x, "fitness": float(np.mean(fit)), "evaluations": evals, "session": s})
+                {"label": label, "x": x, "experiments": exps, "evaluations": evals, "session": s})
         for sid, cands in by_session.items():
             s = cands[0]["session"]
-            best = max(cands, key=lambda c: c["fitness"])
-            s.result_x, s.result_fitness = np.array(best["x"], float), best["fitness"]
-            s.race = [{"candidate": c["label"], "fitness": c["fitness"], "evaluations": c["evaluations"],
-                       "chosen": c is best, "params": self.space.as_dict(c["x"])} for c in cands]
-            self._emit("message", f"{sid}: returns its {best['label']} (race mean {best['fitness']:.4f}; "
-                                  f"start {cands[0]['fitness']:.4f})")
+            v = race.decide([c["experiments"] for c in cands], sel.confidence)
+            best = cands[v.chosen]
+            s.result_x, s.result_fitness = np.array(best["x"], float), v.means[v.chosen]
+            s.race = [{"candidate": c["label"], "fitness": v.means[i], "evaluations": c["evaluations"],
+                       "advantage": v.advantages[i], "lower_bound": None if math.isnan(v.lower_bounds[i]) else
+                       v.lower_bounds[i], "chosen": i == v.chosen, "params": self.space.as_dict(c["x"])}
+                      for i, c in enumerate(cands)]
+            why = "" if not v.tested else (" (no challenger beat it)" if v.chosen == 0 else
+                                           f" (+{v.advantages[v.chosen]:.4f} over the {cands[0]['label']})")
+            self._emit("message", f"{sid}: returns its {best['label']}{why}: race mean {v.means[v.chosen]:.4f} "
+                                  f"over {len(best['experiments'])} experiments; {cands[0]['label']} {v.means[0]:.4f}")
 
     def _iteration_record(self, s: Session, step: Any, cluster: list[str]) -> dict[str, Any]:
         names = [n for n, m in zip(self.space.names, s.mask) if m]

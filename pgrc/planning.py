@@ -197,8 +197,8 @@ def _terms_for(cfg: RunConfig, registry: Registry, world: str, plan: Plan, layer
 
 
 def race_size(cfg: RunConfig) -> int:
-    """Distinct points a session races at most: its start, the recommendation, the best centers."""
-    return 2 + cfg.selection.candidates
+    """Distinct points a session races at most: ⁰X, its start, the recommendation, the best centers."""
+    return 3 + cfg.selection.candidates
 
 
 def _budgets(plan: Plan) -> None:
@@ -211,7 +211,8 @@ def _budgets(plan: Plan) -> None:
         budget = max(1, int(round(cfg.budget.factor * k)))
         reserve = 0
         if k and cfg.selection.rule == "race":
-            reserve = min(race_size(cfg) * cfg.selection.evaluations, int(cfg.selection.max_share * budget))
+            share = int(cfg.selection.max_share * budget)
+            reserve = share if not cfg.selection.evaluations else min(race_size(cfg) * cfg.selection.evaluations, share)
         plan.budgets[sp.id], plan.reserves[sp.id] = budget, reserve
         if not k:
             continue

@@ -3,9 +3,9 @@
 The point a session returns (the strategy's result, and where the next layer starts) must not be
 its luckiest evaluation: with tens of centers, each the mean of a few noisy experiments, the best
 noisy one is optimistic. With ``selection.rule=race`` (the default) the session keeps part of its
-budget, and at its end re-evaluates its start, its optimizer's recommendation and its best
-centers on the same fresh seeds (a paired comparison), and returns the best mean of those fresh
-evaluations. ``selection.rule=best`` returns the best noisy center (the paper's "best iterate").
+budget, and at its end re-evaluates its incumbent, its optimizer's recommendation and its best
+centers on the same fresh seeds (a paired comparison); a challenger replaces the incumbent only
+with evidence (``pgrc.race``). ``selection.rule=best`` returns the best noisy center (the paper's "best iterate").
 """
 
 from __future__ import annotations
@@ -64,9 +64,13 @@ class Session:
                 break
         return out
 
-    def race_candidates(self, extra: int) -> list[tuple[str, np.ndarray]]:
-        """The start, the optimizer's recommendation and the ``extra`` best centers, distinct."""
-        cands: list[tuple[str, np.ndarray]] = [("start", self.x0)]
+    def race_candidates(self, extra: int, chain_start: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
+        """The incumbent first (``chain_start`` ⁰X when given, else the session's start), then the
+        session's start, the optimizer's recommendation and the ``extra`` best centers, distinct."""
+        cands: list[tuple[str, np.ndarray]] = []
+        if chain_start is not None:
+            cands.append(("chain start", np.asarray(chain_start, float)))
+        cands.append(("start", self.x0))
         rec = np.asarray(self.optimizer.recommendation(), float)
         cands.append(("recommendation", rec))
         cands += [(f"center {i + 1}", x) for i, (_, x) in enumerate(self.top(extra))]
