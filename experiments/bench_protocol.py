@@ -3,6 +3,7 @@
     python experiments/bench_protocol.py --before /path/to/old/venv/bin/pgrc --after pgrc
     python experiments/bench_protocol.py --before OLD --after NEW --repeats 2 experiment=paper
     python experiments/bench_protocol.py --tiny --before pgrc --after pgrc     # smoke test
+    python experiments/bench_protocol.py --before pgrc --after pgrc --after-extra common_random_numbers=true
 
 Each of ``--before`` and ``--after`` is a ``pgrc`` executable (e.g. two venvs, one per checkout).
 Both run the same overrides (default: the paper's protocol with 2 workers and Rerun off,
@@ -55,6 +56,8 @@ def main() -> None:
     ap.add_argument("--after", required=True, help="the pgrc executable after the change")
     ap.add_argument("--repeats", type=int, default=1, help="runs of each (default 1)")
     ap.add_argument("--tiny", action="store_true", help="smoke test: a tiny demo budget")
+    ap.add_argument("--before-extra", nargs="*", default=[], help="overrides added for the 'before' runs only")
+    ap.add_argument("--after-extra", nargs="*", default=[], help="overrides added for the 'after' runs only")
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both (default: the paper's protocol, 2 workers, rerun=off)")
     args = ap.parse_args()
@@ -67,13 +70,16 @@ def main() -> None:
             order = ("before", "after") if i % 2 == 0 else ("after", "before")  # alternate against drift
             for which in order:
                 exe = args.before if which == "before" else args.after
-                r = run_once(exe, overrides, Path(tmp) / f"{which}-{i}", env)
+                extra = args.before_extra if which == "before" else args.after_extra
+                r = run_once(exe, [*overrides, *extra], Path(tmp) / f"{which}-{i}", env)
+                r["overrides"] = [*overrides, *extra]
                 runs[which].append(r)
                 print(f"{which:6s} run {i}: {r['wall_s']:7.1f} s wall, {r['cpu_s']:7.1f} CPU s (all processes), "
                       f"learner {r['learner_s']:7.1f} s, {r['experiments']} experiments, load before {r['load_before']:.2f}", flush=True)
     med = {k: statistics.median(r["wall_s"] for r in v) for k, v in runs.items()}
     cpu = {k: statistics.median(r["cpu_s"] for r in v) for k, v in runs.items()}
-    print(f"pgrc {' '.join(overrides)}: median wall before {med['before']:.1f} s, after {med['after']:.1f} s, "
+    extras = "".join(f"; {k} adds {' '.join(v)}" for k, v in (("before", args.before_extra), ("after", args.after_extra)) if v)
+    print(f"pgrc {' '.join(overrides)}{extras}: median wall before {med['before']:.1f} s, after {med['after']:.1f} s, "
           f"speedup {med['before'] / med['after']:.2f}×; CPU s before {cpu['before']:.1f}, after {cpu['after']:.1f}, "
           f"ratio {cpu['before'] / cpu['after']:.2f}× ({os.cpu_count()} cores; CPU s / cores = the wall time on idle cores)")
     if out_path is not None:

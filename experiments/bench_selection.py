@@ -5,7 +5,9 @@
 
 Rows: PG and pgrc's PG-RC at the paper's protocol (10·k evaluations per session per layer, 2
 experiments per evaluation, the 24th kick parameter), each with ``selection.rule=best`` (the
-paper's best noisy center) and ``race`` (pgrc's default), and with common random numbers off/on.
+paper's best noisy center), ``race`` with ``selection.confidence=0`` (the best fresh mean) and
+pgrc's default race (a challenger must beat the incumbent with evidence), the last also with
+common random numbers on.
 For every (strategy, seed) pair: its fresh-seed fitness (``final.repeats`` = 10 seeds), its start
 re-evaluated on the same seeds, its optimism (learning-time estimate − fresh fitness). Printed per
 row: median fresh fitness over the optimum, median optimism, the share of pairs worse than their
@@ -34,19 +36,22 @@ UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
 
 
 def rows():
+    """(label, algorithm, rule, race confidence, CRN): the paper's best center, the race's best mean
+    (confidence 0), pgrc's default race (a challenger needs evidence), and the default with CRN."""
     for alg in ("pg", "pgrc"):
-        for rule in ("best", "race"):
-            for crn in (False, True):
-                yield f"{alg} selection={rule} crn={'on' if crn else 'off'}", alg, rule, crn
+        yield f"{alg} selection=best", alg, "best", 0.0, False
+        yield f"{alg} selection=race confidence=0", alg, "race", 0.0, False
+        yield f"{alg} selection=race (default)", alg, "race", 0.95, False
+        yield f"{alg} selection=race crn=on", alg, "race", 0.95, True
 
 
-def study(label, alg, rule, crn, seeds, factor, noise, registry, root):
+def study(label, alg, rule, conf, crn, seeds, factor, noise, registry, root):
     fresh, optimism, worse, pairs = [], [], 0, 0
     t = time.perf_counter()
     for seed in seeds:
         cfg = RunConfig(algorithm=AlgorithmConfig(alg), scenario=ScenarioConfig("synthetic", {"noise": noise}),
                         strategies=PAPER, extra_parameters=UNUSED, seed=seed, progress=False,
-                        budget=BudgetConfig(factor), final=FinalConfig(repeats=10), selection=SelectionConfig(rule=rule),
+                        budget=BudgetConfig(factor), final=FinalConfig(repeats=10), selection=SelectionConfig(rule=rule, confidence=conf),
                         common_random_numbers=crn, sinks=["journal"])
         res = run(cfg, Path(root) / f"{label.replace(' ', '_')}_{seed}", registry=registry)
         truth = res["ground_truth"]["strategies"]
@@ -135,8 +140,8 @@ def main() -> None:
     print("| row | fresh fitness / optimum (median) | optimism (median) | worse than start | wall |")
     print("| --- | --- | --- | --- | --- |")
     with tempfile.TemporaryDirectory() as root:
-        for label, alg, rule, crn in rows():
-            print(study(label, alg, rule, crn, seeds, args.budget_factor, args.noise, registry, root), flush=True)
+        for label, alg, rule, conf, crn in rows():
+            print(study(label, alg, rule, conf, crn, seeds, args.budget_factor, args.noise, registry, root), flush=True)
         print("\n| row | contiguity trials | adopted | fresh fitness / optimum (median over strategies × seeds) | wall |")
         print("| --- | --- | --- | --- | --- |")
         for on in (True, False):

@@ -32,6 +32,7 @@ UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
 SLOW_MODULES = {
     "test_soccer_world.py",  # MuJoCo soccer physics
     "test_soccer_attack.py",  # MuJoCo soccer physics
+    "test_prefix_cache.py",  # MuJoCo soccer physics, cached against simulated prefixes
     "test_example_plugin.py",  # pgrc and pgrc-plugins subprocesses with the example package
     "test_example_soccer_plugin.py",  # the soccer example plugin: subprocesses, MuJoCo soccer physics
     "test_experiments_smoke.py",  # every experiments/ script as a subprocess

@@ -27,6 +27,7 @@ SMOKE: dict[str, tuple[list[str], str]] = {
     "bench_landscapes.py": (["--seeds", "1", "--landscapes", "sep50-far", "--rows", "pg", "pgrc"], "sep50-far"),
     "bench_optimizers.py": (["--seeds", "1", "--variants", "pg"], "final/opt"),
     "bench_selection.py": (["--seeds", "1", "--budget-factor", "2", "--estimates", "2"], "optimism"),
+    "bench_crn.py": (["--estimates", "2"], "pairwise cosine"),
     "bench_protocol.py": (["--tiny", "--before", "pgrc", "--after", "pgrc"], "speedup"),
     "bench_rerun.py": (["--repeats", "1", "scenario=synthetic", "budget.factor=2", "final.repeats=1"], "overhead"),
     "bench_world.py": (["--tiny"], "real-time factor"),  # --tiny writes no experiments/results/ file

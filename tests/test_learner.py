@@ -90,8 +90,7 @@ def test_best_point_of_a_session_seeds_the_next_layer(tmp_path):
     res = run(config(), tmp_path)
     evals = read_jsonl(tmp_path / "evaluations.jsonl")
     race = res["strategies"]["S1"]["layers"]["1"]["race"]  # L1.S0 raced its candidates on fresh seeds
-    chosen = next(c for c in race if c["chosen"])
-    assert chosen["fitness"] == max(c["fitness"] for c in race)
+    chosen = next(c for c in race if c["chosen"])  # which one wins: tests/test_race.py
     l1_best = {"params": chosen["params"]}
     l2_start = next(e for e in evals if e["session"] == "L2.S0" and e["role"] == "center")
     gait = {k: v for k, v in l1_best["params"].items() if k.startswith("gait.")}

@@ -143,6 +143,7 @@ def _ball_xml(f: FieldGeometry, pos: tuple[float, float]) -> str:
 PROBES = ("sensor", "python")
 SETTLES = ("restore", "simulate")
 COASTS = ("ball", "world")
+PREFIXES = ("cache", "simulate")
 
 
 @dataclass(frozen=True)
@@ -163,20 +164,28 @@ class SpeedSettings:
     - ``coast``: once a kick's ball rolls free of a still robot (``kick_motion.BallWatch``),
       ``ball`` finishes its roll in a model of the field and ball alone; ``world`` keeps stepping
       the whole world until the ball rests.
+    - ``prefix``: the phases before a chain's last behavior (the approach and the control, at
+      layer 3) are the same for every experiment that runs the same seed with the same
+      parameters of their groups (every kick policy of an iteration, with
+      ``common_random_numbers=true``). ``cache`` keeps the state they end in (MjData, the
+      world's controller state, both generators, the phases' records) per such key and restores
+      it, bit for bit the same trace (tests/test_prefix_cache.py); ``simulate`` runs them each
+      time.
     """
 
     probe: str = "sensor"
     settle: str = "simulate"
     coast: str = "ball"
+    prefix: str = "cache"
 
     def __post_init__(self) -> None:
-        for key, valid in (("probe", PROBES), ("settle", SETTLES), ("coast", COASTS)):
+        for key, valid in (("probe", PROBES), ("settle", SETTLES), ("coast", COASTS), ("prefix", PREFIXES)):
             if getattr(self, key) not in valid:
                 raise ValueError(f"SpeedSettings.{key}={getattr(self, key)!r} is invalid; valid: {', '.join(valid)}")
 
 
 #: Every choice as it was before the speed work (2026-12, docs/speed.md).
-REFERENCE_SPEED = SpeedSettings(probe="python", settle="simulate", coast="world")
+REFERENCE_SPEED = SpeedSettings(probe="python", settle="simulate", coast="world", prefix="simulate")
 
 
 @dataclass(frozen=True)

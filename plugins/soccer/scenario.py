@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Mapping
 import dataclasses
 from dataclasses import dataclass
@@ -84,12 +85,14 @@ class AttackLeft(Scenario):
         super().__init__(**options)
         self.scene = SceneOptions(field=FieldGeometry(goal_center=(0.5, self.options.goal_line)))
         self._world: "SoccerWorld | None" = None
+        self._prefix_cache: OrderedDict[Any, Any] = OrderedDict()  # SpeedSettings.prefix: see _prefix_key
 
     # -- pickling: the world (MjModel/MjData) is rebuilt in the receiving process --------------
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_world"] = None
+        state["_prefix_cache"] = OrderedDict()
         return state
 
     def world_instance(self) -> "SoccerWorld":
@@ -159,14 +162,28 @@ class AttackLeft(Scenario):
         behaviors = [b() if isinstance(b, type) else b for b in chain]
         self.check_chain([type(b) for b in behaviors])
         phases = [Phase(behavior=b.name, role=b.role) for b in behaviors]
+        key = None if record else self._prefix_key(behaviors, params, rng)
+        cached = self._prefix_cache.get(key) if key is not None else None
         noise_rng, behavior_rng = rng.spawn(2)
-        try:
-            world = self.reset_world(params, noise_rng)
-        except ValueError as exc:  # a non-finite gait parameter
-            return Trace(phases=phases, status="failed", error=f"attack_left: {exc}")
+        first = 0
+        if cached is not None:  # the phases before the last: restored, not simulated
+            self._prefix_cache.move_to_end(key)
+            world = self.world_instance()
+            done_phases, behavior_rng = world.restore(cached)
+            phases[: len(done_phases)] = done_phases
+            first = len(done_phases)
+        else:
+            try:
+                world = self.reset_world(params, noise_rng)
+            except ValueError as exc:  # a non-finite gait parameter
+                return Trace(phases=phases, status="failed", error=f"attack_left: {exc}")
         recorder = FrameRecorder(world) if record else None
         status, error = "ok", ""
-        for behavior, phase in zip(behaviors, phases):
+        for i, (behavior, phase) in enumerate(zip(behaviors, phases)):
+            if i < first:
+                continue
+            if key is not None and i == len(behaviors) - 1 and cached is None:
+                self._keep_prefix(key, world.snapshot(phases[:i], behavior_rng))
             self._run_phase(world, behavior, phase, params, behavior_rng, recorder)
             if phase.outcome == "failed":
                 status, error = "failed", f"{behavior.name}: {world.fault}"
@@ -187,6 +204,26 @@ class AttackLeft(Scenario):
             data=data,
             frames=recorder.frames() if recorder else None,
         )
+
+    #: prefix snapshots kept per scenario (SpeedSettings.prefix == "cache"): an iteration's seeds
+    PREFIX_CACHE_SIZE = 8
+
+    def _prefix_key(self, behaviors: Sequence[Behavior], params: GroupParams, rng: np.random.Generator) -> Any:
+        """What the phases before the last depend on: their behaviors, the parameters of the
+        groups they (and the world's reset: the gait) read, and the experiment's generator as it
+        was made (its seed sequence and state); None when there is nothing to cache."""
+        if len(behaviors) < 2 or self.scene.speed.prefix != "cache":
+            return None
+        groups = sorted({"gait", *(g for b in behaviors[:-1] for g in b.groups)})
+        values = tuple((g, tuple(sorted(params.get(g, {}).items()))) for g in groups)
+        ss = rng.bit_generator.seed_seq
+        seed = (repr(ss.entropy), tuple(ss.spawn_key), ss.n_children_spawned, repr(rng.bit_generator.state))
+        return tuple(type(b).__name__ + ":" + b.name for b in behaviors[:-1]), values, seed
+
+    def _keep_prefix(self, key: Any, snap: Any) -> None:
+        self._prefix_cache[key] = snap
+        while len(self._prefix_cache) > self.PREFIX_CACHE_SIZE:
+            self._prefix_cache.popitem(last=False)
 
     def _run_phase(
         self,

@@ -167,6 +167,36 @@ class SoccerWorld:
         self._no_warnings = [0] * len(self._warnings)
         self._ctrl = d.ctrl
 
+    # -- snapshots (SpeedSettings.prefix == "cache") --------------------------------------------
+
+    def _state_keys(self) -> list[str]:
+        """The attributes a snapshot copies: all but the MuJoCo objects and the views into MjData
+        (numpy arrays that do not own their memory), which the MjData copy restores in place."""
+        return [k for k, v in vars(self).items()
+                if not isinstance(v, (mujoco.MjModel, mujoco.MjData))
+                and not (isinstance(v, np.ndarray) and not v.flags.owndata)
+                and k not in ("_coast", "options", "speed")]
+
+    def snapshot(self, *others: object) -> tuple:
+        """This world's whole state (with ``others``, e.g. generators that share objects with it,
+        copied in one go so that shared references stay shared)."""
+        data = copy.copy(self.data)
+        state = {k: getattr(self, k) for k in self._state_keys()}
+        model = (self.model.geom_friction.copy(), int(self.model.opt.disableflags))
+        return data, model, copy.deepcopy((state, others))
+
+    def restore(self, snap: tuple) -> tuple:
+        """Put the world back in a ``snapshot``'s state (the snapshot stays reusable); returns fresh
+        copies of the ``others`` it was taken with."""
+        data, (friction, flags), frozen = snap
+        mujoco.mj_copyData(self.data, self.model, data)
+        self.model.geom_friction[:] = friction
+        self.model.opt.disableflags = flags
+        state, others = copy.deepcopy(frozen)
+        for k, v in state.items():
+            setattr(self, k, v)
+        return others
+
     def _servo_arrays(self) -> None:
         n = len(JOINT_NAMES)
         self._low = np.array([joint_range(j)[0] for j in JOINT_NAMES])

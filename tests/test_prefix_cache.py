@@ -1,0 +1,80 @@
+"""``SpeedSettings.prefix == "cache"``: an experiment whose approach and control were restored from
+a cached snapshot gives bit for bit the trace of one that simulated them (the real MuJoCo world)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from pgrc.params import ParameterSpace, split_groups
+from pgrc.presets import strategy_behaviors
+from pgrc_plugins.soccer.field import SpeedSettings
+from pgrc_plugins.soccer.gait import GAIT_GROUP
+from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
+from pgrc_plugins.soccer.scenario import AttackLeft
+from pgrc_plugins.soccer.shifted import AttackLeftShifted
+
+STRATEGIES = strategy_behaviors("soccer")
+SPACE = ParameterSpace.from_groups([GAIT_GROUP, CONTROL_GROUP, KICK_GROUP])
+
+
+def _scenario(cls, prefix: str):
+    sc = cls()
+    sc.scene = dataclasses.replace(sc.scene, speed=dataclasses.replace(sc.scene.speed, prefix=prefix))
+    return sc
+
+
+def _kicks(n: int, seed: int) -> list[dict]:
+    """n parameter sets that differ only in the kick (as an iteration's layer-3 policies do)."""
+    rng = np.random.default_rng(seed)
+    kick = np.array([name.startswith("kick.") for name in SPACE.names])
+    x0 = SPACE.init_unit()
+    out = []
+    for _ in range(n):
+        x = np.where(kick, np.clip(x0 + rng.uniform(-0.1, 0.1, len(x0)), 0, 1), x0)
+        out.append(split_groups(SPACE.as_dict(x)))
+    return out
+
+
+def _fingerprint(trace) -> str:
+    phases = [(p.behavior, p.outcome, p.start_time, p.end_time, p.data) for p in trace.phases]
+    data = {k: v for k, v in trace.data.items() if k != "wall_time"}
+    return json.dumps([trace.status, trace.error, trace.sim_time, phases, data], default=repr, sort_keys=True)
+
+
+@pytest.mark.parametrize("cls,strategy", [(AttackLeft, "S1"), (AttackLeft, "S3"), (AttackLeft, "S4"),
+                                          (AttackLeftShifted, "S5")])
+def test_a_restored_prefix_gives_the_simulated_trace(cls, strategy):
+    chain = STRATEGIES[strategy]
+    cached, simulated = _scenario(cls, "cache"), _scenario(cls, "simulate")
+    runs = [(p, seed) for seed in (3, 4) for p in _kicks(3, seed)]  # 3 kick policies per seed: 2 restored each
+    for params, seed in runs:
+        a = cached.run(chain, params, np.random.default_rng(seed))
+        b = simulated.run(chain, params, np.random.default_rng(seed))
+        assert _fingerprint(a) == _fingerprint(b)
+    assert len(cached._prefix_cache) == 2 and not simulated._prefix_cache
+
+
+def test_other_gait_parameters_or_seeds_are_not_restored():
+    sc = _scenario(AttackLeft, "cache")
+    chain = STRATEGIES["S4"]
+    p = _kicks(1, 0)[0]
+    sc.run(chain, p, np.random.default_rng(1))
+    q = {g: dict(v) for g, v in p.items()}
+    q["gait"][next(iter(q["gait"]))] += 1e-6
+    sc.run(chain, q, np.random.default_rng(1))  # another gait: another prefix
+    sc.run(chain, p, np.random.default_rng(2))  # another seed: another prefix
+    assert len(sc._prefix_cache) == 3
+    sc.run(chain, p, np.random.default_rng(1), record=True)  # a recorded rollout simulates everything
+    assert len(sc._prefix_cache) == 3
+
+
+def test_a_scenario_pickles_without_its_snapshots():
+    import pickle
+
+    sc = _scenario(AttackLeft, "cache")
+    sc.run(STRATEGIES["S4"], _kicks(1, 0)[0], np.random.default_rng(1))
+    assert len(pickle.loads(pickle.dumps(sc))._prefix_cache) == 0

@@ -1,0 +1,57 @@
+"""The race's decision rule (pgrc.race) and its use by a session (the synthetic world)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pgrc.api import run
+from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, ScenarioConfig, SelectionConfig
+from pgrc.presets import strategies
+from pgrc.race import decide, t_quantile
+
+
+def test_t_quantile_matches_student_tables():
+    for df, p, ref in [(3, 0.975, 3.182), (10, 0.95, 1.812), (12, 0.9875, 2.560), (95, 0.99, 2.366)]:
+        assert abs(t_quantile(p, df) - ref) < 0.03
+
+
+def _paired(rng, means, n, sd=0.3, common=0.5):
+    seed_effect = rng.normal(0, common, n)  # what the shared seed does to every candidate
+    return [m + seed_effect + rng.normal(0, sd, n) for m in means]
+
+
+def test_challengers_no_better_than_the_incumbent_rarely_replace_it():
+    rng = np.random.default_rng(0)
+    replaced = sum(decide(_paired(rng, [1.0, 1.0, 1.0, 1.0, 1.0], 8), 0.95).chosen != 0 for _ in range(400))
+    assert replaced <= 0.05 * 400 * 1.5  # the test's level (Bonferroni over the 4 challengers), with slack for 400 draws
+    best_mean = sum(decide(_paired(rng, [1.0] * 5, 8), 0.0).chosen != 0 for _ in range(400))
+    assert best_mean > 0.6 * 400  # the best mean alone is fooled most of the time
+
+
+def test_a_clearly_better_challenger_wins_and_the_best_of_those_passing():
+    rng = np.random.default_rng(1)
+    v = decide(_paired(rng, [1.0, 1.05, 1.6, 1.9], 12), 0.95)
+    assert v.tested and v.chosen == 3
+    assert v.lower_bounds[3] > 0 and v.advantages[0] == 0.0
+
+
+def test_too_few_experiments_fall_back_to_the_best_mean():
+    v = decide([np.array([1.0]), np.array([2.0])], 0.95)
+    assert not v.tested and v.chosen == 1
+
+
+def test_the_last_session_of_a_chain_races_the_chain_start_as_its_incumbent(tmp_path):
+    cfg = RunConfig(algorithm=AlgorithmConfig("pg"), scenario=ScenarioConfig("synthetic", {}),
+                    strategies={"S1": strategies("paper")["S1"]}, seed=4, progress=False,
+                    budget=BudgetConfig(factor=3), final=FinalConfig(repeats=2), sinks=["journal"],
+                    selection=SelectionConfig(confidence=0.95))
+    res = run(cfg, tmp_path)
+    layers = res["strategies"]["S1"]["layers"]
+    assert layers["1"]["race"][0]["candidate"] == "start"
+    last = layers["3"]["race"]
+    assert last[0]["candidate"] == "chain start" and [c["candidate"] for c in last][1] == "start"
+    for race in (layers[k]["race"] for k in ("1", "2", "3")):
+        chosen = [c for c in race if c["chosen"]]
+        assert len(chosen) == 1
+        c = chosen[0]
+        assert c is race[0] or (c["lower_bound"] is not None and c["lower_bound"] > 0)
