@@ -518,6 +518,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--film", default="S1,S2,S3,S4,S5", help="strategies whose layer-3 kicks are filmed (Fig. 5)")
     ap.add_argument("--runs", type=Path, default=Path("outputs/reproduce"))
     ap.add_argument("--out", type=Path, default=Path("docs"), help="where paper-reproduction.md and reproduction/ go")
+    ap.add_argument("--crn-seeds", type=int, default=0,
+                    help="also run PG-RC with common_random_numbers=true on the first N seeds (compared paired by seed)")
     ap.add_argument("--reuse", action="store_true", help="reuse finished run directories")
     args = ap.parse_args(argv)
     wall0 = time.perf_counter()
@@ -557,6 +559,9 @@ def main(argv: list[str] | None = None) -> None:
     for seed in seeds:  # seed by seed: an interrupted study still pairs the algorithms (rerun with --reuse)
         for alg in algs:
             runs[alg].append(run_once(f"{alg}-s{seed}", nominal + [f"algorithm={alg}", f"seed={seed}"], args.runs, args.reuse))
+
+    crn_runs = [run_once(f"pgrc-crn-s{seed}", nominal + ["algorithm=pgrc", f"seed={seed}", "common_random_numbers=true"],
+                         args.runs, args.reuse) for seed in seeds[: args.crn_seeds]] if "pgrc" in algs else []
 
     # 3. gains over the start on each run's own final seeds (paired), goals
     gains: dict[str, dict[str, list[float]]] = {}
@@ -679,14 +684,46 @@ def main(argv: list[str] | None = None) -> None:
     # 7. write
     wall = time.perf_counter() - wall0
     md = report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, claims, fig6, films, shifted,
-                goal_line, wall, shifted_seeds)
+                goal_line, wall, shifted_seeds, crn_runs)
     (args.out / "paper-reproduction.md").write_text(md)
     print(md)
     print(f"wrote {args.out / 'paper-reproduction.md'} in {wall:.0f} s")
 
 
+def crn_section(runs: dict, crn_runs: list, strategies: list[str]) -> list[str]:
+    """PG-RC with common random numbers against PG-RC without, paired by run seed."""
+    off = {r["seed"]: r for _, r in runs.get("pgrc", [])}
+    on = {r["seed"]: r for _, r in crn_runs}
+    common = sorted(set(off) & set(on))
+    if not common:
+        return []
+    L = ["## Common random numbers (PG-RC)", "",
+         f"`common_random_numbers=true`: the policies of an iteration share their experiment seeds (and the prefix "
+         f"cache, `SpeedSettings.prefix`, then restores their approach and control instead of simulating them). "
+         f"PG-RC with it against PG-RC without, paired by run seed ({len(common)} seeds):", "",
+         "| strategy | CRN off | CRN on | mean difference | 95 % CI | on ahead | worse than start off / on |",
+         "| --- | --- | --- | --- | --- | --- | --- |"]
+    for s in strategies:
+        a = np.array([off[k]["strategies"][s]["fitness"] for k in common], float)
+        b = np.array([on[k]["strategies"][s]["fitness"] for k in common], float)
+        d = b - a
+        half = _T975[min(len(d) - 2, len(_T975) - 1)] * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else math.nan
+        w_off = sum(bool(off[k]["strategies"][s].get("worse_than_start")) for k in common)
+        w_on = sum(bool(on[k]["strategies"][s].get("worse_than_start")) for k in common)
+        L.append(f"| {s} | {a.mean():.3f} | {b.mean():.3f} | {d.mean():+.3f} | ± {fmt(half)} | {int((d > 0).sum())}/{len(d)} | "
+                 f"{w_off} / {w_on} |")
+    best_off = [off[k]["best"]["fitness"] for k in common]
+    best_on = [on[k]["best"]["fitness"] for k in common]
+    w_off = [off[k]["wall_time"] for k in common]
+    w_on = [on[k]["wall_time"] for k in common]
+    L += ["", f"Best strategy per run: {np.mean(best_off):.3f} off, {np.mean(best_on):.3f} on (mean). Wall time per run: "
+              f"{np.mean(w_off):.0f} s off, {np.mean(w_on):.0f} s on (mean; {np.mean(w_off) / np.mean(w_on):.2f}×, "
+              "same machine, interleaved with the other runs).", ""]
+    return L
+
+
 def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, claims, fig6, films, shifted,
-           goal_line, wall, shifted_seeds) -> str:
+           goal_line, wall, shifted_seeds, crn_runs=()) -> str:
     cmd = "python experiments/reproduce_paper.py " + " ".join(sys.argv[1:])
     run_wall = sum(r["wall_time"] for a in algs for _, r in runs[a]) + sum(r["wall_time"] for rs in shifted.values() for _, r in rs)
     L = ["# The paper's §5 reproduced in the MuJoCo soccer world", "",
@@ -726,6 +763,7 @@ def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, c
     for a in algs:
         L.append(f"| {ALG_LABEL.get(a, a)} | " + " | ".join(fmt(v) for v in mean_final[a].values()) + " |")
     L += [""] + against_start(runs, algs, list(mean_final[algs[0]]))
+    L += crn_section(runs, list(crn_runs), list(mean_final[algs[0]]))
     walls = {a: [r["wall_time"] for _, r in runs[a]] for a in algs}
     L += ["", "Wall time per run: " + "; ".join(f"{ALG_LABEL.get(a, a)} {np.mean(w) / 60:.1f} min (mean of {len(w)})"
                                                 for a, w in walls.items() if w) + ".", ""]
