@@ -15,7 +15,7 @@ def test_the_reproduction_script_writes_its_report_figures_and_claims(tmp_path, 
     monkeypatch.chdir(tmp_path)
     # layer 3 only, one experiment per evaluation, the smallest budget that affords one PG iteration
     reproduce_paper.main(["--seeds", "1", "--budget-factor", "1.2", "--learn-layers", "3", "--repeats", "1",
-                          "--final-repeats", "1", "--fresh", "1", "--workers", "1", "--algorithms", "pg",
+                          "--final-repeats", "1", "--fresh", "1", "--workers", "1", "--algorithms", "pg,pgrc", "--crn-seeds", "1",
                           "--shifted-seeds", "0", "--film", "S4", "--out", str(tmp_path / "docs"), "--runs", str(tmp_path / "runs")])
     md = (tmp_path / "docs" / "paper-reproduction.md").read_text()
     figs = tmp_path / "docs" / "reproduction"
@@ -24,6 +24,8 @@ def test_the_reproduction_script_writes_its_report_figures_and_claims(tmp_path, 
     assert "| S1 and S4 best under PG | S1, S4 |" in md
     assert "## The starts on the same fresh seeds" in md and "| S4 | reference |" in md
     assert (tmp_path / "runs" / "pg-s0" / "best_params.yaml").is_file()
+    assert "| PG | all | **" in md and "PG-RC − PG, final fresh-seed fitness paired by run seed (1 seeds" in md
+    assert "## Common random numbers (PG-RC)" in md and (tmp_path / "runs" / "pgrc-crn-s0" / "results.json").is_file()
     # the filmed kick is the learning's own rollout: the replay scores what the journal recorded
     rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in md.splitlines() if line.startswith("| ")]
     filmed = [r for r in rows if len(r) == 6 and r[4] in ("True", "False")]
