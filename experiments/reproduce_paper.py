@@ -717,8 +717,9 @@ def crn_section(runs: dict, crn_runs: list, strategies: list[str]) -> list[str]:
     w_off = [off[k]["wall_time"] for k in common]
     w_on = [on[k]["wall_time"] for k in common]
     L += ["", f"Best strategy per run: {np.mean(best_off):.3f} off, {np.mean(best_on):.3f} on (mean). Wall time per run: "
-              f"{np.mean(w_off):.0f} s off, {np.mean(w_on):.0f} s on (mean; {np.mean(w_off) / np.mean(w_on):.2f}×, "
-              "same machine, interleaved with the other runs).", ""]
+              f"{np.mean(w_off):.0f} s off, {np.mean(w_on):.0f} s on (mean; {np.mean(w_off) / np.mean(w_on):.2f}×; run one "
+              "after the other on the same machine, not side by side: `experiments/bench_protocol.py` measures the "
+              "ratio back to back).", ""]
     return L
 
 

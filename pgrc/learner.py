@@ -281,15 +281,17 @@ class Learner:
             if len(cands) < 2:
                 continue
             evals = room // len(cands) if not sel.evaluations else min(sel.evaluations, room // len(cands))
+            first = len(reqs)
+            for e in range(evals):  # seed by seed: a world can reuse what the candidates of one seed share
+                reqs += [Request(s, x, "race", 0, seed_iteration=e) for _, x in cands]
             for ci, (label, x) in enumerate(cands):
-                slots.append((s, ci, label, x, len(reqs), evals))
-                reqs += [Request(s, x, "race", 0, seed_iteration=e) for e in range(evals)]
+                slots.append((s, ci, label, x, [first + e * len(cands) + ci for e in range(evals)], evals))
         if not reqs:
             return
         recs = self._evaluate(reqs)
         by_session: dict[str, list[dict[str, Any]]] = {}
-        for s, ci, label, x, start, evals in slots:
-            rs = recs[start : start + evals]
+        for s, ci, label, x, where, evals in slots:
+            rs = [recs[i] for i in where]
             exps = [float(e["fitness"]) for r in rs for e in r["experiments"]]
             by_session.setdefault(s.plan.id, []).append(
                 {"label": label, "x": x, "experiments": exps, "evaluations": evals, "session": s})

@@ -217,7 +217,7 @@ def test_a_raising_behavior_is_recorded_failed_and_the_run_goes_on(tmp_path):
 def test_too_many_failures_stop_the_run_and_keep_the_journal(tmp_path):
     reg = load_registry([Faulty])
     cfg = config(strategies={"X": ["fast_approach", "gradual_reach", "clumsy_kick"]}, extra_parameters={},
-                 algorithm=AlgorithmConfig(name="pg"))
+                 algorithm=AlgorithmConfig(name="pg"), common_random_numbers=False)  # 22 of 404 fail (5.4 %)
     cfg.faults.max_failure_rate = 0.05
     with pytest.raises(PgrcError, match="max_failure_rate"):
         run(cfg, tmp_path, registry=reg)

@@ -5,6 +5,9 @@
 #   pgrc experiment=paper algorithm=pg         (PG)
 #   pgrc -m experiment=paper algorithm=pg,pgrc seed=0,1,2,3,4
 repeats: 2
+# every experiment its own seed, as on the paper's robot (pgrc's default shares them within an
+# iteration: docs/algorithm.md, "Seeds and common random numbers")
+common_random_numbers: false
 budget:
   factor: 10
 final:
