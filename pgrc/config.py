@@ -102,9 +102,10 @@ class RunConfig:
     start: StartConfig = field(default_factory=StartConfig)  # where learning starts (pgrc/start.py)
     seed: int = 0  # run seed: every experiment's seed derives from it
     repeats: int = 2  # experiments per evaluation (paper 2)
-    # common random numbers: the policies of an iteration share their experiments' seeds, so their
-    # differences are not drowned by initial-condition noise, and a world may reuse what they share
-    # (the soccer world's prefix cache); simulated worlds only. experiment=paper turns it off.
+    # common random numbers: the policies, center and contiguity trials of an iteration share their
+    # experiments' seeds, so their differences are not drowned by initial-condition noise, and a
+    # world may reuse what they share (the soccer world's prefix cache); simulated worlds only.
+    # experiment=paper turns it off.
     common_random_numbers: bool = True
     layers: Optional[list[int]] = None  # which layers learn (1-based); None = all, [] = none (start points only)
     # parameters appended to a group that no behavior reads (paper: the 24th kick parameter)

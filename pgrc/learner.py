@@ -91,8 +91,10 @@ class Learner:
     def _seed(self, req: Request, r: int) -> int:
         s = req.session
         it = s.iteration if req.seed_iteration is None else req.seed_iteration
-        index = 0 if (req.role == "policy" and self.cfg.common_random_numbers) else req.index
-        return experiment_seed(self.cfg.seed, s.plan.layer, s.plan.index, it, req.role, index, r)
+        role, index = req.role, req.index
+        if self.cfg.common_random_numbers and role in ("policy", "center", "contiguity"):
+            role, index = "policy", 0  # what an iteration compares shares its seeds: policies, center, trials
+        return experiment_seed(self.cfg.seed, s.plan.layer, s.plan.index, it, role, index, r)
 
     def _evaluate(self, requests: list[Request]) -> list[dict[str, Any]]:
         """Evaluate requests in one evaluator batch; each is journaled and counted."""

@@ -77,11 +77,8 @@ def test_journal_records_follow_the_contract(tmp_path):
 
 def test_learning_improves_on_the_start_point(tmp_path):
     res = run(config(algorithm=AlgorithmConfig(name="pg")), tmp_path)
-    evals = read_jsonl(tmp_path / "evaluations.jsonl")
-    for name, s in res["strategies"].items():
-        session = s["layers"]["3"]["session"]
-        start = next(e["fitness"] for e in evals if e["session"] == session and e["role"] == "center")
-        assert s["fitness"] > start + 0.25  # re-evaluated on fresh seeds
+    for name, s in res["strategies"].items():  # the result and its start ⁰X on the same fresh seeds
+        assert s["fitness"] > s["start_fitness"] + 0.5 and not s["worse_than_start"]
     best = res["best"]
     assert best["fitness"] > 0.9 * res["ground_truth"]["strategies"][best["strategy"]]["fitness"]
 
