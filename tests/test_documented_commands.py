@@ -46,6 +46,9 @@ CHEAP: dict[str, tuple[str, str]] = {
                               "the paper's protocol takes minutes"),
     "pgrc scenario=synthetic rerun=off": ("pgrc scenario=synthetic rerun=off hydra.run.dir=synthetic-run",
                                           "runs as written, beside outputs/"),
+    "pgrc experiment=paper common_random_numbers=true evaluator=process evaluator.workers=2 rerun=off": (
+        "pgrc experiment=paper common_random_numbers=true evaluator=process evaluator.workers=2 rerun=off --cfg job",
+        "the paper's protocol takes minutes (experiments/bench_protocol.py times it)"),
     "pgrc experiment=paper algorithm=pgrc_paper": (
         "pgrc experiment=paper algorithm=pgrc_paper --cfg job", "as experiment=paper, with another algorithm option"),
     "pgrc experiment=paper algorithm=pg": (
