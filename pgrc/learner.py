@@ -306,8 +306,11 @@ class Learner:
                        "advantage": v.advantages[i], "lower_bound": None if math.isnan(v.lower_bounds[i]) else
                        v.lower_bounds[i], "chosen": i == v.chosen, "params": self.space.as_dict(c["x"])}
                       for i, c in enumerate(cands)]
-            why = "" if not v.tested else (" (no challenger beat it)" if v.chosen == 0 else
-                                           f" (+{v.advantages[v.chosen]:.4f} over the {cands[0]['label']})")
+            if not v.tested:
+                why = " (too few experiments to test a challenger)" if sel.confidence > 0 else ""
+            else:
+                why = (" (no challenger beat it)" if v.chosen == 0 else
+                       f" (+{v.advantages[v.chosen]:.4f} over the {cands[0]['label']})")
             self._emit("message", f"{sid}: returns its {best['label']}{why}: race mean {v.means[v.chosen]:.4f} "
                                   f"over {len(best['experiments'])} experiments; {cands[0]['label']} {v.means[0]:.4f}")
 

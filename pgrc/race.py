@@ -6,8 +6,9 @@ the same seed, for every other candidate. A challenger replaces the incumbent on
 shows, at one-sided confidence ``selection.confidence`` (Bonferroni over the challengers), that
 it is better: its mean paired advantage minus t·s/√n must be positive, where s is the spread of
 the paired differences pooled over the challengers and n the experiments per candidate. Among the
-challengers that pass, the best mean wins. Without such evidence the incumbent is kept: a noisy
-landscape then costs a session its gain, never its start.
+challengers that pass, the best mean wins. Without such evidence — also when the race is too
+small to estimate the spread — the incumbent is kept: a noisy landscape then costs a session its
+gain, never its start.
 
 The incumbent is the session's start; in a session that ends a chain (the last layer, the only
 one that scores every term of the strategy), it is the chain's start ⁰X, and the session's own
@@ -42,7 +43,8 @@ def t_quantile(p: float, df: int) -> float:
 
 def decide(fitness: list[np.ndarray], confidence: float) -> Verdict:
     """``fitness[c][j]``: candidate c's experiment j, on the same seed j for every candidate;
-    candidate 0 is the incumbent. ``confidence`` 0 keeps the best mean (no test)."""
+    candidate 0 is the incumbent. ``confidence`` 0 keeps the best mean (no test); with too few
+    experiments to estimate the spread (fewer than 2 degrees of freedom) the incumbent stays."""
     f = [np.asarray(x, float) for x in fitness]
     means = [float(x.mean()) for x in f]
     n = min(len(x) for x in f)
@@ -51,9 +53,11 @@ def decide(fitness: list[np.ndarray], confidence: float) -> Verdict:
     df = len(diffs) * (n - 1)
     if not diffs:
         return Verdict(0, means, adv, [math.nan], False)
-    if confidence <= 0 or df < 2:
+    if confidence <= 0:
         best = int(np.argmax(means))
         return Verdict(best, means, adv, [math.nan] * len(f), False)
+    if df < 2:  # too few experiments to estimate a spread: no evidence, the incumbent stays
+        return Verdict(0, means, adv, [math.nan] * len(f), False)
     ss = sum(float(((d - d.mean()) ** 2).sum()) for d in diffs)
     s = math.sqrt(ss / df)
     t = t_quantile(1 - (1 - confidence) / len(diffs), df)

@@ -35,9 +35,10 @@ def test_a_clearly_better_challenger_wins_and_the_best_of_those_passing():
     assert v.lower_bounds[3] > 0 and v.advantages[0] == 0.0
 
 
-def test_too_few_experiments_fall_back_to_the_best_mean():
+def test_too_few_experiments_to_test_keep_the_incumbent_unless_the_test_is_off():
     v = decide([np.array([1.0]), np.array([2.0])], 0.95)
-    assert not v.tested and v.chosen == 1
+    assert not v.tested and v.chosen == 0
+    assert decide([np.array([1.0]), np.array([2.0])], 0.0).chosen == 1
 
 
 def test_the_last_session_of_a_chain_races_the_chain_start_as_its_incumbent(tmp_path):
