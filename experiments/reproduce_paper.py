@@ -177,6 +177,11 @@ _T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 
          2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
 
 
+def _half_ci95(d: np.ndarray) -> float:
+    """Half-width of the 95 % confidence interval (Student t) of the mean of ``d``."""
+    return _T975[min(len(d) - 2, len(_T975) - 1)] * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else math.nan
+
+
 def _band(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mean and the half-width of its 95 % confidence interval (Student t) across runs (rows)."""
     mean = rows.mean(axis=0)
@@ -485,7 +490,7 @@ def against_start(runs: dict, algs: list[str], strategies: list[str]) -> list[st
             if not d:
                 continue
             diff = np.array([x - y for x, y in d])
-            half = _T975[min(len(diff) - 2, len(_T975) - 1)] * diff.std(ddof=1) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
+            half = _half_ci95(diff)
             L.append(f"| {s} | {np.mean([y for _, y in d]):.3f} | {np.mean([x for x, _ in d]):.3f} | {diff.mean():+.3f} | "
                      f"± {fmt(half)} | {int((diff > 0).sum())}/{len(diff)} |")
     return L + [""]
@@ -707,7 +712,7 @@ def crn_section(runs: dict, crn_runs: list, strategies: list[str]) -> list[str]:
         a = np.array([off[k]["strategies"][s]["fitness"] for k in common], float)
         b = np.array([on[k]["strategies"][s]["fitness"] for k in common], float)
         d = b - a
-        half = _T975[min(len(d) - 2, len(_T975) - 1)] * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else math.nan
+        half = _half_ci95(d)
         w_off = sum(bool(off[k]["strategies"][s].get("worse_than_start")) for k in common)
         w_on = sum(bool(on[k]["strategies"][s].get("worse_than_start")) for k in common)
         L.append(f"| {s} | {a.mean():.3f} | {b.mean():.3f} | {d.mean():+.3f} | ± {fmt(half)} | {int((d > 0).sum())}/{len(d)} | "
