@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from landscapes import Landscape, landscapes  # noqa: E402
+from landscapes import SPECS, Landscape, landscapes, make  # noqa: E402
 
 from pgrc.cmaes import CMAES, RandomSearch  # noqa: E402
 from pgrc.optimizers import PG, PGRC  # noqa: E402
@@ -58,10 +58,13 @@ PGRC_ROWS = {
     "pgrc-paperstep": {"relevance_step": "paper"},
     "pgrc-activep": {"relevance_policies": "active"},
     "pgrc-chi2": {"relevance_decision": "chi2", "evidence_threshold": 0.5, "evidence_keep": 4.6},
+    "pgrc-z1": {"relevance_confidence": 1.0},  # the relative decision's bounds at ±1 se (the default until 2026-12-16)
+    "pgrc-last": {"average": 1},  # returns its last center instead of the mean of its last 3
 }
-EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["oracle-step"]
+EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["oracle-step", "pg-last"]
 GRID = np.arange(1, BUDGET_FACTOR * 24 + 1)  # evaluations used (the start is the first)
 BEGIN, END = "<!-- bench_landscapes: begin -->", "<!-- bench_landscapes: end -->"
+BEGIN_HOLDOUT, END_HOLDOUT = "<!-- bench_landscapes holdout: begin -->", "<!-- bench_landscapes holdout: end -->"
 
 
 def _pg_like(row: str, L: Landscape, rng: np.random.Generator):
@@ -69,6 +72,8 @@ def _pg_like(row: str, L: Landscape, rng: np.random.Generator):
     learn = np.ones(L.k, bool)
     if row == "pg":
         return PG(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA)
+    if row == "pg-last":  # PG returning its last center (the paper's), not the mean of its last 3
+        return PG(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, average=1)
     if row == "oracle":
         return PG(L.x0, eps, ~L.no_effect, rng, eta=ETA, policies_factor=LAMBDA)
     if row == "pgrc-paper":
@@ -266,7 +271,7 @@ def sweep(all_res: dict) -> list[str]:
     return lines
 
 
-def figures(all_res: dict, Ls: dict, out: Path) -> list[Path]:
+def figures(all_res: dict, Ls: dict, out: Path, suffix: str = "") -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -299,7 +304,7 @@ def figures(all_res: dict, Ls: dict, out: Path) -> list[Path]:
         ax.set_ylabel("median fitness / optimum")
     fig.suptitle("Landscapes: median recommendation fitness over 20 seeds (best CMA-ES σ0 shown)")
     fig.tight_layout()
-    p1 = out / "landscapes_curves.png"
+    p1 = out / f"landscapes_curves{suffix}.png"
     fig.savefig(p1, dpi=110)
     plt.close(fig)
 
@@ -317,7 +322,7 @@ def figures(all_res: dict, Ls: dict, out: Path) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=3)
     fig.tight_layout()
-    p2 = out / "landscapes_sigma0.png"
+    p2 = out / f"landscapes_sigma0{suffix}.png"
     fig.savefig(p2, dpi=110)
     plt.close(fig)
     return [p1, p2]
@@ -328,6 +333,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--landscapes", nargs="*", default=None, help="names (default: all)")
     ap.add_argument("--rows", nargs="*", default=ROWS, help=f"of {ROWS + EXTRA_ROWS}")
+    ap.add_argument("--holdout", action="store_true",
+                    help="fresh draws of the same family (each landscape built from NAME/holdout): out of sample")
     ap.add_argument("--write", type=Path, default=None, help="a docs folder: write the tables into its learning.md (between the bench's markers) and the figures")
     args = ap.parse_args(argv)
     bad = [r for r in args.rows if r not in ROWS + EXTRA_ROWS + list(VARIANTS)]
@@ -335,6 +342,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"unknown row(s) {bad}; valid: {', '.join(ROWS + EXTRA_ROWS)}")
     rows = args.rows if "pg" in args.rows else ["pg"] + args.rows
     Ls = landscapes(args.landscapes)
+    if args.holdout:  # the same construction, another draw of roles, optimum, rotation and noise
+        Ls = {n: make(f"{n}/holdout", *SPECS[n]) for n in Ls}
     seeds = list(range(args.seeds))
     all_res, out = {}, []
     t0 = time.perf_counter()
@@ -350,18 +359,22 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nwall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds")
     if args.write:
         args.write.mkdir(parents=True, exist_ok=True)
-        figs = figures(all_res, Ls, args.write)
+        suffix = "_holdout" if args.holdout else ""
+        figs = figures(all_res, Ls, args.write, suffix)
         text = (["### Targets", ""] + tg + ["", "### Median final fitness and the CMA-ES σ0 sweep (best σ0 in bold)", ""]
                 + sw + ["", "### Per landscape", ""] + out +
                 [f"wall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds"])
         doc = args.write / "learning.md"
         body = "\n".join(text)
-        if doc.exists() and BEGIN in doc.read_text():  # replace the measured part, keep the prose
-            head, rest = doc.read_text().split(BEGIN, 1)
-            tail = rest.split(END, 1)[1] if END in rest else ""
-            doc.write_text(f"{head}{BEGIN}\n{body}\n{END}{tail}")
+        begin, end = (BEGIN_HOLDOUT, END_HOLDOUT) if args.holdout else (BEGIN, END)
+        if doc.exists() and begin in doc.read_text():  # replace the measured part, keep the prose
+            head, rest = doc.read_text().split(begin, 1)
+            tail = rest.split(end, 1)[1] if end in rest else ""
+            doc.write_text(f"{head}{begin}\n{body}\n{end}{tail}")
+        elif doc.exists():  # no block yet: append one
+            doc.write_text(f"{doc.read_text().rstrip()}\n\n{begin}\n{body}\n{end}\n")
         else:
-            doc.write_text(f"# Learning on the landscapes\n\n{BEGIN}\n{body}\n{END}\n")
+            doc.write_text(f"# Learning on the landscapes\n\n{begin}\n{body}\n{end}\n")
         print("wrote", doc, *figs)
     return 0
 

@@ -163,8 +163,14 @@ class PG(Optimizer):
         eta: float = 3.0  # η: step size in units of ε (paper 3)
         eps: float = 0.1  # ε as a fraction of each parameter's range Δ (paper 0.1)
         policies_factor: float = 0.7  # Λ: p = max(2, round(Λ·k)) policies per iteration (paper 0.7)
+        # the recommendation: the mean of the last `average` centers since the session's start or
+        # the last jump (contiguity); 1 = the center itself, as the paper returns it
+        average: int = 3
 
         def __post_init__(self) -> None:
+            check(isinstance(self.average, int) and not isinstance(self.average, bool)
+                  and 1 <= self.average <= 100, "average", self.average,
+                  "must be an integer in [1, 100] (centers averaged into the recommendation; 1 = the center)")
             check(finite(self.eta) and 0 < self.eta <= 100, "eta", self.eta,
                   "must be in (0, 100] (step size in units of ε; paper 3)")
             check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps,
@@ -180,12 +186,22 @@ class PG(Optimizer):
         self.eta = float(self.options.eta)  # η
         self.policies_factor = float(self.options.policies_factor)  # Λ
         self._pending: np.ndarray | None = None  # signs of the asked policies, (p, n) in {-1, 0, 1}
+        self._trail: list[np.ndarray] = [self.x.copy()]  # the last `average` centers (recommendation)
 
     # -- the protocol ----------------------------------------------------------------------
 
     @property
     def center(self) -> np.ndarray:
         return self.x
+
+    def recommendation(self) -> np.ndarray:
+        """The mean of the last ``average`` centers (fewer right after the start or a jump).
+
+        PG's step has a fixed length η·ε, so once near an optimum its center jitters around it at
+        about that radius; the mean of the last few centers is nearer (iterate averaging, Polyak &
+        Juditsky 1992). It lags a moving center by (m − 1)/2 steps; m = 3 costs at most one step
+        while the center still climbs (docs/algorithm.md, "What PG returns")."""
+        return np.mean(self._trail, axis=0) if len(self._trail) > 1 else self.x.copy()
 
     @property
     def active(self) -> np.ndarray:
@@ -238,12 +254,14 @@ class PG(Optimizer):
         self.iteration += 1
         gradient = self._gradient(signs, f)
         direction = self._step(gradient)
+        self._trail = (self._trail + [self.x.copy()])[-int(self.options.average):]
         relevance, frozen = self._update_relevance(direction, signs, f)
         return Step(gradient, direction, relevance, self._active.copy(), frozen)
 
     def set_center(self, x: np.ndarray) -> None:
         """Continue from another point (contiguity, Fig. 1 line 33); inactive parameters included."""
         self.x = np.clip(np.asarray(x, float).copy(), 0.0, 1.0)
+        self._trail = [self.x.copy()]  # a jump: the centers before it are another walk
 
     # -- the math ------------------------------------------------------------------------
 
@@ -319,6 +337,7 @@ class PGRC(PG):
         relevance_rule: str = "evidence"  # evidence (pgrc's, docs/algorithm.md) | paper (T_r on the unit gradient)
         relevance_decision: str = "relative"  # evidence rule: relative (κ of the largest effect) | chi2 (absolute)
         relevance_ratio: float = 0.3  # κ: freeze what is surely below κ of the largest vouched-for slope
+        relevance_confidence: float = 2.0  # z of the relative decision's bounds |b_j| ± z·se_j (1 before)
         relevance_window: int = 3  # iterations pooled by the evidence regression (more when too few policies)
         relevance_probe: bool = True  # frozen parameters are still perturbed (not stepped): re-admission
         relevance_policies: str = "all"  # p from all k (freed policies spent on repeats) | active (paper's Λ·|J|)
@@ -341,6 +360,8 @@ class PGRC(PG):
             w = self.relevance_warmup
             check(w is None or (finite(w) and int(w) == w and 0 <= w <= 1000), "relevance_warmup", w,
                   "must be an integer in [0, 1000], or null (0)")
+            check(finite(self.relevance_confidence) and 0 < self.relevance_confidence <= 10, "relevance_confidence",
+                  self.relevance_confidence, "must be in (0, 10] (z of the bounds |b_j| ± z·se_j; default 2)")
             check(self.relevance_decision in ("relative", "chi2"), "relevance_decision", self.relevance_decision,
                   "valid: relative, chi2")
             check(finite(self.relevance_ratio) and 0 < self.relevance_ratio < 1, "relevance_ratio",
@@ -445,7 +466,8 @@ class PGRC(PG):
         frozen: list[int] = []
         if self.iteration > self.relevance_warmup and self.options.relevance_decision == "relative":
             self.active, frozen, self.readmitted = relevance.decide_relative(
-                ev, self.active, self.learn, float(self.options.relevance_ratio))
+                ev, self.active, self.learn, float(self.options.relevance_ratio),
+                z=float(self.options.relevance_confidence))
         elif self.iteration > self.relevance_warmup:
             self.active, self._kept, frozen, self.readmitted = relevance.decide(
                 ev.E, self.active, self.learn, self._kept, self._thresholds)

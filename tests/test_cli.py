@@ -150,6 +150,7 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
     "infinite policies factor": (["algorithm.policies_factor=inf"], None, ["algorithm.policies_factor", "inf"]),
     "huge policies factor": (["algorithm.policies_factor=1e6"], None, ["algorithm.policies_factor", "(0, 100]"]),
     "infinite eta": (["algorithm.eta=inf"], None, ["algorithm.eta", "inf", "(0, 100]"]),
+    "no centers averaged": (["algorithm.average=0"], None, ["algorithm.average", "0", "[1, 100]"]),
     "infinite evidence threshold": (["algorithm.evidence_threshold=inf"], None, ["algorithm.evidence_threshold"]),
     "negative min experiments": (["faults.min_experiments=-5"], None, ["faults.min_experiments", "-5"]),
     "budget too small to learn": (["budget.factor=1e-6"], None, ["budget.factor", "too small", "needs"]),

@@ -102,7 +102,31 @@ def test_relevance_warmup_delays_freezing():
     ({"forgetting": 1.0}, "algorithm.forgetting"),
     ({"relevance_warmup": -1}, "algorithm.relevance_warmup"),
     ({"eta": 0.0}, "algorithm.eta"),
+    ({"average": 0}, "algorithm.average"),
+    ({"relevance_confidence": 0.0}, "algorithm.relevance_confidence"),
 ])
 def test_bad_constants_fail_at_construction_naming_the_key(kwargs, key):
     with pytest.raises(ConfigError, match=key):
         PGRC(np.full(1, 0.5), np.full(1, 0.1), np.ones(1, bool), np.random.default_rng(0), **kwargs)
+
+
+def test_the_recommendation_is_the_mean_of_the_last_centers_and_restarts_at_a_jump():
+    """PG returns the mean of its last ``average`` centers (iterate averaging); a jump (contiguity)
+    starts a new trail; ``average=1`` returns the center itself, as the paper does."""
+    slope = lambda x: float(x[0] - x[1])  # noqa: E731
+    opt = PG(np.full(2, 0.5), np.full(2, 0.1), np.ones(2, bool), np.random.default_rng(3), average=3)
+    centers = [opt.center.copy()]
+    assert np.array_equal(opt.recommendation(), centers[0])
+    for _ in range(5):
+        run_iteration(opt, slope)
+        centers.append(opt.center.copy())
+        assert np.allclose(opt.recommendation(), np.mean(centers[-3:], axis=0))
+    assert not np.allclose(opt.recommendation(), opt.center)  # it climbed: the mean lags
+    opt.set_center(np.array([0.2, 0.9]))
+    assert np.array_equal(opt.recommendation(), [0.2, 0.9])
+    run_iteration(opt, slope)
+    assert np.allclose(opt.recommendation(), (np.array([0.2, 0.9]) + opt.center) / 2)
+    last = PG(np.full(2, 0.5), np.full(2, 0.1), np.ones(2, bool), np.random.default_rng(3), average=1)
+    for _ in range(3):
+        run_iteration(last, slope)
+        assert np.array_equal(last.recommendation(), last.center)
