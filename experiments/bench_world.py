@@ -134,16 +134,17 @@ class StepLog:
         mujoco.mj_getState(m, d, out, self._spec)
         return out
 
-    def tick(self) -> None:
+    def tick(self) -> bool:
         state = self._state()
         if self._last is None or not np.array_equal(state, self._last) or self.segments[-1][0] != "world":
             self.segments.append(("world", state, [], []))
         probe = self.world.probing_ball
-        self._tick()
+        ended = self._tick()
         _, _, ctrls, probes = self.segments[-1]
         ctrls.append(self.world.data.ctrl.copy())
         probes.append(probe)
         self._last = self._state()
+        return ended
 
     def coast_ball(self, after_tick, max_ticks: int) -> int:
         d, a, v = self.world.data, self.world.ball_qpos, self.world.ball_qvel
@@ -209,9 +210,11 @@ def experiment_speed(scenarios: dict[str, AttackLeft], chain, params, seeds) -> 
             a["wall"] += time.perf_counter() - t
             a["sim"] += trace.sim_time + sc.options.settle
             a["mj_step"] += step_time(sc._world)
+            sc._prefix_cache.clear()  # the recorded run must simulate what the timed run simulated
             log = StepLog(sc._world)
             sc.run(chain, params, np.random.default_rng(seed))  # the same experiment, recorded
             log.detach()
+            sc._prefix_cache.clear()
             replay, steps = log.replay()
             a["replay"] += replay
             a["steps"] += steps
@@ -249,8 +252,10 @@ _WORKER: tuple | None = None
 
 
 def init_worker(payload: bytes) -> None:
+    """Unpickle the scenario and run one experiment: the world is built and warm before timing."""
     global _WORKER
     _WORKER = pickle.loads(payload)
+    one_experiment(10_000)
 
 
 def one_experiment(seed: int) -> float:
@@ -260,7 +265,7 @@ def one_experiment(seed: int) -> float:
 
 def evaluations_per_second(payload: bytes, workers: int, n: int) -> float:
     with ProcessPoolExecutor(max_workers=workers, initializer=init_worker, initargs=(payload,)) as pool:
-        list(pool.map(one_experiment, range(20_000, 20_000 + 2 * workers)))  # warm up: build the worlds
+        list(pool.map(one_experiment, range(20_000, 20_000 + 2 * workers)))  # every worker started (init_worker warms it)
         t = time.perf_counter()
         list(pool.map(one_experiment, range(30_000, 30_000 + n)))
         return n / (time.perf_counter() - t)

@@ -22,18 +22,13 @@ LOST_GAP = 0.10  # m: chin gap beyond which the ball counts as lost
 
 
 def chin_gap(world) -> float:
-    """g = max(0, |chin tip − ball center| − r) (m)."""
-    d = world.data
-    c, b = d.site_xpos[world.chin_site], d.xpos[world.ball_id]
-    dist = math.sqrt((c[0] - b[0]) ** 2 + (c[1] - b[1]) ** 2 + (c[2] - b[2]) ** 2)
-    return max(0.0, dist - world.options.field.ball_radius)
+    """g = max(0, |chin tip − ball center| − r) (m) (``SoccerWorld.chin_gap``)."""
+    return world.chin_gap()
 
 
 def ball_speed(world) -> float:
-    """|v_xy| of the ball (m/s)."""
-    v = world.data.qvel
-    a = world.ball_qvel
-    return math.hypot(float(v[a]), float(v[a + 1]))
+    """|v_xy| of the ball (m/s) (``SoccerWorld.ball_speed``)."""
+    return world.ball_speed()
 
 
 def in_goal(world, x: float, y: float) -> bool:
@@ -44,8 +39,8 @@ def in_goal(world, x: float, y: float) -> bool:
 
 
 def ball_in_goal(world) -> bool:
-    b = world.data.xpos[world.ball_id]
-    return in_goal(world, float(b[0]), float(b[1]))
+    """``in_goal`` of the ball center (``SoccerWorld.ball_in_goal``)."""
+    return world.ball_in_goal()
 
 
 def clip(v: float, limit: float = 1.0) -> float:

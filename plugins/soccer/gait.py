@@ -218,16 +218,28 @@ class TrotGait:
         w = -1.0 if w < -1.0 else (1.0 if w > 1.0 else float(w))
         L = self.max_stride
         fx, fy, wl = L * vx, L * LATERAL_STRIDE_SCALE * vy, w * L
-        strides = [[fx + wl * tx, fy + wl * ty] for tx, ty in self._turn_dir]
+        # per leg s_i = (fx, fy) + wl·turn_i, unrolled (every tick while walking); peak2 = max |s_i|²
+        (t0x, t0y), (t1x, t1y), (t2x, t2y), (t3x, t3y) = self._turn_dir
+        s0x, s0y, s1x, s1y = fx + wl * t0x, fy + wl * t0y, fx + wl * t1x, fy + wl * t1y
+        s2x, s2y, s3x, s3y = fx + wl * t2x, fy + wl * t2y, fx + wl * t3x, fy + wl * t3y
         peak2 = 0.0
-        for sx, sy in strides:
-            r2 = sx * sx + sy * sy
-            if r2 > peak2:
-                peak2 = r2
+        r2 = s0x * s0x + s0y * s0y
+        if r2 > peak2:
+            peak2 = r2
+        r2 = s1x * s1x + s1y * s1y
+        if r2 > peak2:
+            peak2 = r2
+        r2 = s2x * s2x + s2y * s2y
+        if r2 > peak2:
+            peak2 = r2
+        r2 = s3x * s3x + s3y * s3y
+        if r2 > peak2:
+            peak2 = r2
         if peak2 > L * L:
             k = L / _sqrt(peak2)
-            strides = [[sx * k, sy * k] for sx, sy in strides]
-        self._stride = strides
+            self._stride = [[s0x * k, s0y * k], [s1x * k, s1y * k], [s2x * k, s2y * k], [s3x * k, s3y * k]]
+        else:
+            self._stride = [[s0x, s0y], [s1x, s1y], [s2x, s2y], [s3x, s3y]]
         self.cmd = (vx, vy, w)
 
     def body_speed(self) -> float:

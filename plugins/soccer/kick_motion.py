@@ -45,6 +45,8 @@ LEG_JOINTS = tuple(joint for _, joint in KICK_JOINTS[3:])
 HEAD_GEOMS = frozenset({"neck", "skull", "head_front", "chin"})  # a strike by one of them is a head strike
 JITTER_DV = 0.02  # m/s: a tick's |Δv| below it is resting-contact jitter (a held ball), credited to nobody
 HIT_DV = 0.05  # m/s: a tick's |Δv| from which a contact counts as a hit (first_contact)
+#: below this |Δv|², |Δv| (np.hypot, within an ulp) is surely below JITTER_DV: no hypot needed
+_SURELY_JITTER2 = 0.99 * JITTER_DV * JITTER_DV
 
 
 def keyframes_from(kick: dict[str, float]) -> np.ndarray:
@@ -65,6 +67,9 @@ class KickPlayer:
     head_events: tuple[tuple[float, float | None, float | None, float | None], ...] = ()
     stage: int = -1
     event: int = -1
+    #: [since, until): the elapsed times at which stage and event are those commanded last
+    _since: float = math.inf
+    _until: float = -math.inf
 
     @property
     def duration(self) -> float:
@@ -84,7 +89,12 @@ class KickPlayer:
 
     def update(self, world, elapsed: float) -> None:
         """Command the keyframe (and head event) of ``elapsed`` if not the one already commanded."""
+        if self._since <= elapsed < self._until:  # no keyframe or event time in between: nothing new
+            return
         k, e = self.stage_at(elapsed), self.event_at(elapsed)
+        times = (self.hold_1, self.hold_1 + self.hold_2, *(event[0] for event in self.head_events))
+        self._since = max((t for t in times if t <= elapsed), default=-math.inf)
+        self._until = min((t for t in times if t > elapsed), default=math.inf)
         if k == self.stage and e == self.event:
             return
         legs = k != self.stage
@@ -110,14 +120,14 @@ class BallWatch:
     impulse: dict = None  # geom name -> Σ|Δv| credited (m/s)
     first_contact: str = ""
     hardest: tuple = (0.0, "")  # (Δv the robot gave, m/s; the geom that pushed most) of the hardest-hit tick
-    _v: np.ndarray = None
+    _v: tuple = None  # the ball's (v_x, v_y) at the last update
     _mass: float = 0.0
 
     def update(self, world) -> None:
-        s = ball_speed(world)
+        s = world.ball_speed()
         if s > self.peak_speed:
             self.peak_speed = s
-        if not self.goal and ball_in_goal(world):
+        if not self.goal and world.ball_in_goal():
             self.goal, self.goal_time = True, world.time - self.t0
         self._credit(world)
 
@@ -128,15 +138,17 @@ class BallWatch:
             self.impulse, self._mass = {}, float(world.model.body_mass[world.ball_id])
             if not world.probing_ball:
                 world.probe_ball_contacts()
-        v = world.ball_velocity()
+        v = world.ball_velocity_xy()  # (v_x, v_y) floats: the same differences as numpy's
         prev, self._v = self._v, v
         if prev is None:
             return
-        dv = (v - prev)[:2]
-        size = float(np.hypot(dv[0], dv[1]))
+        d0, d1 = v[0] - prev[0], v[1] - prev[1]
+        if d0 * d0 + d1 * d1 < _SURELY_JITTER2:  # most ticks: a held or rolling ball
+            return
+        size = float(np.hypot(d0, d1))
         if size < JITTER_DV:
             return
-        unit = dv / size
+        unit = np.array((d0, d1)) / size
         push = {g: float(j[:2] @ unit) for g, j in world.ball_impulse.items()}
         push = {g: p for g, p in push.items() if p > 0.0}
         total = sum(push.values())
@@ -162,7 +174,7 @@ class BallWatch:
             return True
         if elapsed < motion_duration + SETTLE:
             return False
-        if ball_speed(world) < REST_SPEED:
+        if world.ball_speed() < REST_SPEED:
             return True
         if getattr(world, "speed", None) is not None and world.speed.coast == "ball" and world.ball_is_free():
             self._coast(world, motion_duration)
@@ -184,7 +196,7 @@ class BallWatch:
             return False
 
         world.coast_ball(after_tick, max_ticks=int(math.ceil((t0 + ROLL_LIMIT - world.time) / CONTROL_DT)) + 1)
-        self._v = world.ball_velocity()
+        self._v = world.ball_velocity_xy()
 
     def _observe_ball(self, world, x: float, y: float, speed: float, t: float) -> None:
         """``update``'s peak speed and goal for a ball at (x, y) rolling at ``speed`` at time t."""

@@ -241,12 +241,14 @@ class AttackLeft(Scenario):
         behavior.start(world, {g: params[g] for g in behavior.groups if g in params}, rng)
         deadline = world.time + behavior.timeout
         outcome = "timeout"
-        while world.time < deadline - 1e-9:
-            if behavior.done(world):
+        done, act, tick, end = behavior.done, behavior.act, world.tick, deadline - 1e-9
+        while world.time < end:
+            if done(world):
                 outcome = "done"
                 break
-            behavior.act(world, rng)
-            world.tick()
+            act(world, rng)
+            if tick() is False and recorder is None:  # the tick says it ended nothing (None: it does not say)
+                continue
             if recorder is not None:
                 recorder.add()
             if world.fault:

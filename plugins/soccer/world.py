@@ -29,6 +29,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+try:  # numpy's clip ufunc: one call (np.clip itself goes through Python)
+    from numpy._core.umath import clip as _clip_ufunc
+except ImportError:  # numpy < 2
+    from numpy.core.umath import clip as _clip_ufunc
+
 from .field import SceneOptions, scene_xml
 from .gait import TrotGait
 from .robot import BALL_CONTACT_GEOMS, HEAD_JOINTS, JOINT_NAMES, LEGS, joint_range, joint_speed
@@ -59,6 +64,10 @@ WARNING_NAMES = tuple(
     name for name, _ in sorted(mujoco.mjtWarning.__members__.items(), key=lambda kv: int(kv[1])) if name != "mjNWARNING"
 )
 
+_mj_step = mujoco.mj_step
+_subtract, _add = np.subtract, np.add
+_atan2, _asin, _cos, _sin, _hypot, _sqrt = math.atan2, math.asin, math.cos, math.sin, math.hypot, math.sqrt
+
 _MODELS: dict[tuple[SceneOptions, bool], mujoco.MjModel] = {}  # the per-process model cache
 _SETTLED: dict[tuple, tuple[np.ndarray, ...]] = {}  # settled start states (SpeedSettings.settle)
 _SETTLED_MAX = 64  # entries kept (layer 1 learns the gait: each new gait is a new entry)
@@ -82,7 +91,7 @@ def yaw_quat(heading: float) -> tuple[float, float, float, float]:
     return (math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2))
 
 
-@dataclass
+@dataclass(slots=True)
 class TrunkStats:
     """Running sums of the trunk's roll and pitch over ticks (for the stability term)."""
 
@@ -163,9 +172,15 @@ class SoccerWorld:
         d = self.data  # views into MjData read every tick (cheaper than indexing each time)
         self._trunk_xmat, self._trunk_xpos = d.xmat[self.trunk_id], d.xpos[self.trunk_id]
         self._ball_xpos = d.xpos[self.ball_id]
+        self._chin_xpos = d.site_xpos[self.chin_site]
         self._warnings = d.warning.number
-        self._no_warnings = [0] * len(self._warnings)
-        self._ctrl = d.ctrl
+        self._no_warnings = bytes(self._warnings.nbytes)
+        self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
+        self._qvel_abs = np.zeros(m.nv)
+        self._inline_noise = type(self)._next_noise is SoccerWorld._next_noise  # not overridden
+        f = self.options.field
+        self._goal_box = (f.goal_center[0], f.goal_center[1], f.goal_width / 2)
+        self._ball_radius = f.ball_radius
 
     # -- snapshots (SpeedSettings.prefix == "cache") --------------------------------------------
 
@@ -205,6 +220,7 @@ class SoccerWorld:
         self._min_delta = -self._max_delta
         self._head_low, self._head_high = self._low[12:].tolist(), self._high[12:].tolist()
         self._any_held = False
+        self._probe_sensor = self.speed.probe == "sensor"
         self._desired = np.zeros(n)  # targets before the speed limit
         self._cmd = np.zeros(n)  # targets after it (what the servos receive, before noise)
         self._delta = np.zeros(n)
@@ -213,6 +229,7 @@ class SoccerWorld:
         self._noise = np.zeros((0, n))  # per-tick servo noise, drawn in blocks
         self._noise_std = 0.0
         self._noise_row = 0
+        self._noise_rows = 0  # len(self._noise)
         self._rng: np.random.Generator | None = None
 
     def reset(
@@ -248,6 +265,7 @@ class SoccerWorld:
         self._bias[:] = 0.0 if servo_bias is None else servo_bias
         self._noise_std, self._rng, self._noise_row = float(servo_noise), rng, 0
         self._noise = np.zeros((0, len(JOINT_NAMES)))
+        self._noise_rows = 0
         x, y, heading = robot_pose
         height = max(self.gait.params["front_height"], self.gait.params["rear_height"]) + 0.003
         d.qpos[self.root_qpos : self.root_qpos + 7] = (x, y, height, *yaw_quat(heading))
@@ -273,6 +291,7 @@ class SoccerWorld:
         for _ in range(int(round(duration / CONTROL_DT))):
             self.tick()
         self.data.time = 0.0
+        self._time = 0.0
 
     def _restore_settled(self, duration: float, pose: tuple[float, float, float], friction_scale: float) -> None:
         """``SpeedSettings.settle == "restore"``: the state ``_settle`` reaches from the nominal start
@@ -358,11 +377,15 @@ class SoccerWorld:
         self._desired[:12][free] = self.gait.stance_angles().ravel()[free]
 
     def set_head(self, tilt1: float, pan: float, tilt2: float) -> None:
-        """Head servo targets (rad), clipped to the joint ranges."""
-        lo, hi, d = self._head_low, self._head_high, self._desired
-        d[12] = min(hi[0], max(lo[0], tilt1))
-        d[13] = min(hi[1], max(lo[1], pan))
-        d[14] = min(hi[2], max(lo[2], tilt2))
+        """Head servo targets (rad), clipped to the joint ranges (min(hi, max(lo, x)) as
+        conditionals: the same values, without the builtin calls)."""
+        (l0, l1, l2), (h0, h1, h2), d = self._head_low, self._head_high, self._desired
+        tilt1 = tilt1 if tilt1 > l0 else l0
+        pan = pan if pan > l1 else l1
+        tilt2 = tilt2 if tilt2 > l2 else l2
+        d[12] = tilt1 if tilt1 < h0 else h0
+        d[13] = pan if pan < h1 else h1
+        d[14] = tilt2 if tilt2 < h2 else h2
 
     def set_joint_targets(self, targets: dict[str, float]) -> None:
         """Hold the named joints of ``JOINT_NAMES`` at these angles (rad) until ``release_joints``."""
@@ -380,40 +403,52 @@ class SoccerWorld:
 
     # -- the control tick ---------------------------------------------------------------------
 
-    def tick(self) -> None:
+    def tick(self) -> bool:
         """One 8 ms control tick: gait → speed-limited servo targets (+ noise) → the physics steps
-        of 8 ms (``substeps``: 4 of 2 ms by default)."""
+        of 8 ms (``substeps``: 4 of 2 ms by default). Returns True when the tick ended the
+        experiment's run of the world: ``fault`` or ``fallen`` set.
+
+        Every tick runs this: the numpy calls pass ``out`` positionally (keywords cost more than
+        the arithmetic on 15 values), the clamp is one ``clip`` ufunc (the same values as
+        minimum then maximum, the bounds being ordered), the noise row is inlined unless a
+        subclass draws its own (``_next_noise``)."""
         if self._walking:
             q = self.gait.step(CONTROL_DT)
             if self._any_held:
                 np.copyto(self._desired[:12], q, where=~self._held)
             else:
                 self._desired[:12] = q
-        delta = self._delta
-        np.subtract(self._desired, self._cmd, out=delta)
-        np.minimum(delta, self._max_delta, out=delta)
-        np.maximum(delta, self._min_delta, out=delta)
-        self._cmd += delta
-        ctrl = self._ctrl
-        np.add(self._cmd, self._bias, out=ctrl)
+        delta, cmd, ctrl = self._delta, self._cmd, self._ctrl
+        _subtract(self._desired, cmd, delta)
+        _clip_ufunc(delta, self._min_delta, self._max_delta, delta)
+        _add(cmd, delta, cmd)
+        _add(cmd, self._bias, ctrl)
         if self._noise_std > 0.0:
-            ctrl += self._next_noise()
+            if self._inline_noise:
+                row = self._noise_row
+                if row >= self._noise_rows:
+                    self._draw_noise()
+                    row = 0
+                self._noise_row = row + 1
+                _add(ctrl, self._noise[row], ctrl)
+            else:
+                _add(ctrl, self._next_noise(), ctrl)
         if self._probe_ball:
             self._probe_steps()
         else:
-            mujoco.mj_step(self.model, self.data, nstep=self.substeps)
-        self._observe()
+            _mj_step(self.model, self.data, nstep=self.substeps)
+        return self._observe()
 
     def _probe_steps(self) -> None:
         """The tick's physics steps one by one, summing the robot's contact forces on the ball."""
         m, d = self.model, self.data
-        if self.speed.probe == "sensor":
+        if self._probe_sensor:
             total, force = self._force_sum, self._sensor_force
-            mujoco.mj_step(m, d)
+            _mj_step(m, d)
             np.copyto(total, force)
             for _ in range(self.substeps - 1):
-                mujoco.mj_step(m, d)
-                total += force
+                _mj_step(m, d)
+                _add(total, force, total)
             return
         self._impulse = {}
         for _ in range(self.substeps):
@@ -530,30 +565,44 @@ class SoccerWorld:
         self.refresh()
         return ticks
 
+    def _draw_noise(self) -> None:
+        self._noise = self._rng.normal(0.0, self._noise_std, size=(256, len(JOINT_NAMES)))
+        self._noise_row, self._noise_rows = 0, 256
+
     def _next_noise(self) -> np.ndarray:
-        if self._noise_row >= len(self._noise):
-            self._noise = self._rng.normal(0.0, self._noise_std, size=(256, len(JOINT_NAMES)))
-            self._noise_row = 0
+        if self._noise_row >= self._noise_rows:
+            self._draw_noise()
         row = self._noise[self._noise_row]
         self._noise_row += 1
         return row
 
     def refresh(self) -> None:
-        """Cache the trunk pose and ball position as floats (accessors read them many times a tick)."""
+        """Cache the clock, the trunk pose and ball position as floats (accessors read them many
+        times a tick)."""
+        self._time = self.data.time
         self._R = R = self._trunk_xmat.tolist()
         x, y, self._z = self._trunk_xpos.tolist()
-        self._pose = (x, y, math.atan2(R[3], R[0]))
+        self._pose = (x, y, h := _atan2(R[3], R[0]))
+        self._cos_h, self._sin_h = _cos(h), _sin(h)
         self._ball = self._ball_xpos.tolist()
         self._ball_in_robot = self._goal_heading = None  # computed on first use in this tick
 
-    def _observe(self) -> None:
-        """Refresh the cache; update the trunk statistics, the fall flag and the fault reason."""
-        self.refresh()
-        R, z = self._R, self._z
-        roll = math.atan2(R[7], R[8])
+    def _observe(self) -> bool:
+        """Refresh the cache; update the trunk statistics, the fall flag and the fault reason
+        (``refresh``, ``TrunkStats.add`` and ``_check_divergence`` inlined: this runs every tick).
+        Returns ``fault or fallen``."""
+        self._time = self.data.time
+        self._R = R = self._trunk_xmat.tolist()
+        x, y, z = self._trunk_xpos.tolist()
+        self._z = z
+        self._pose = (x, y, h := _atan2(R[3], R[0]))
+        self._cos_h, self._sin_h = _cos(h), _sin(h)
+        self._ball = self._ball_xpos.tolist()
+        self._ball_in_robot = self._goal_heading = None
+        roll = _atan2(R[7], R[8])
         r6 = R[6]
-        pitch = -math.asin(-1.0 if r6 < -1.0 else (1.0 if r6 > 1.0 else r6))
-        st = self.stats  # TrunkStats.add, inlined
+        pitch = -_asin(-1.0 if r6 < -1.0 else (1.0 if r6 > 1.0 else r6))
+        st = self.stats
         st.n += 1
         st.roll += roll
         st.roll2 += roll * roll
@@ -563,20 +612,24 @@ class SoccerWorld:
             st.min_height = z
         if z < FALL_HEIGHT or R[8] < FALL_UP_Z:
             self.fallen = True
-        self._check_divergence()
+        self._ticks = ticks = self._ticks + 1
+        if self._warnings.tobytes() != self._no_warnings or not ticks % 4:
+            self._check_divergence(counted=True)
+        return self.fallen or bool(self.fault)
 
-    def _check_divergence(self) -> None:
-        """MuJoCo flags NaN/inf/huge qpos, qvel, qacc, ctrl (and resets); we also bound |qvel|."""
-        self._ticks += 1
-        if self._warnings.tolist() != self._no_warnings:
+    def _check_divergence(self, counted: bool = False) -> None:
+        """MuJoCo flags NaN/inf/huge qpos, qvel, qacc, ctrl (and resets); we also bound |qvel|
+        (every 4 ticks). ``counted``: the caller has already counted this tick."""
+        if not counted:
+            self._ticks += 1
+        if self._warnings.tobytes() != self._no_warnings:
             counts = self._warnings
             self.fault = "MuJoCo warning: " + ", ".join(n for n, c in zip(WARNING_NAMES, counts) if c)
             return
         if self._ticks % 4:
             return
-        d = self.data
-        speed = float(np.abs(d.qvel).max())
-        if not math.isfinite(speed + float(d.qpos.sum())):
+        speed = float(np.abs(self._qvel, self._qvel_abs).max())
+        if not math.isfinite(speed + float(self._qpos.sum())):
             self.fault = "simulation diverged: NaN/inf in the state"
         elif speed > MAX_SPEED:
             self.fault = f"simulation diverged: |qvel| > {MAX_SPEED}"
@@ -585,7 +638,8 @@ class SoccerWorld:
 
     @property
     def time(self) -> float:
-        return float(self.data.time)
+        """The clock (s) as of the last tick or ``refresh``."""
+        return self._time
 
     def robot_pose(self) -> tuple[float, float, float]:
         """(x, y, heading) of the trunk center; heading = angle of the trunk's x axis from field x."""
@@ -600,10 +654,19 @@ class SoccerWorld:
         a = self.ball_qvel
         return self.data.qvel[a : a + 3].copy()
 
+    def ball_xy(self) -> tuple[float, float]:
+        """Ball center (x, y) in the field frame, as floats."""
+        b = self._ball
+        return b[0], b[1]
+
+    def heading_cos_sin(self) -> tuple[float, float]:
+        """(cos, sin) of the robot heading, as ``to_robot`` uses them."""
+        return self._cos_h, self._sin_h
+
     def to_robot(self, x: float, y: float) -> tuple[float, float]:
         """A field point in the robot frame (x forward, y left, origin at the trunk center)."""
-        rx, ry, h = self.robot_pose()
-        c, s = math.cos(h), math.sin(h)
+        rx, ry, _ = self._pose
+        c, s = self._cos_h, self._sin_h
         dx, dy = x - rx, y - ry
         return c * dx + s * dy, -s * dx + c * dy
 
@@ -612,7 +675,10 @@ class SoccerWorld:
         out = self._ball_in_robot
         if out is None:
             b = self._ball
-            out = self._ball_in_robot = self.to_robot(b[0], b[1])
+            rx, ry, _ = self._pose
+            c, s = self._cos_h, self._sin_h
+            dx, dy = b[0] - rx, b[1] - ry
+            out = self._ball_in_robot = (c * dx + s * dy, -s * dx + c * dy)
         return out
 
     def goal_in_robot(self) -> tuple[float, float]:
@@ -625,8 +691,8 @@ class SoccerWorld:
 
     def ball_ready(self) -> bool:
         """True when the ball sits in the ready window in front of the chin."""
-        ex, ey = self.ready_error()
-        return abs(ex) <= READY_TOL_X and abs(ey) <= READY_TOL_Y
+        bx, by = self._ball_in_robot or self.ball_in_robot()
+        return abs(bx - READY_X) <= READY_TOL_X and abs(by) <= READY_TOL_Y
 
     def goal_heading(self) -> float:
         """Direction (rad, field frame) from the ball to the opponent goal center."""
@@ -638,7 +704,29 @@ class SoccerWorld:
 
     def heading_error_to_goal(self) -> float:
         """Goal direction (from the ball) minus the robot heading, wrapped to (−π, π]."""
-        return wrap_angle(self.goal_heading() - self.robot_pose()[2])
+        a = (self._goal_heading or self.goal_heading()) - self._pose[2]
+        return _atan2(_sin(a), _cos(a))
+
+    def ball_speed(self) -> float:
+        """|v_xy| of the ball (m/s)."""
+        v, a = self._qvel, self.ball_qvel
+        return _hypot(float(v[a]), float(v[a + 1]))
+
+    def ball_velocity_xy(self) -> tuple[float, float]:
+        """The ball's (v_x, v_y) (m/s, field frame), as floats."""
+        v, a = self._qvel, self.ball_qvel
+        return float(v[a]), float(v[a + 1])
+
+    def ball_in_goal(self) -> bool:
+        """The ball center past the opponent goal line, between the posts (``ballcontrol.in_goal``)."""
+        b, (gx, gy, half) = self._ball, self._goal_box
+        return b[1] > gy and abs(b[0] - gx) < half
+
+    def chin_gap(self) -> float:
+        """max(0, |chin tip − ball center| − ball radius) (m), ``ballcontrol.chin_gap``."""
+        c, b = self._chin_xpos, self._ball_xpos
+        dist = _sqrt((c[0] - b[0]) ** 2 + (c[1] - b[1]) ** 2 + (c[2] - b[2]) ** 2)
+        return max(0.0, dist - self._ball_radius)
 
     def chin_position(self) -> np.ndarray:
         """Field position (3,) of the chin tip site."""

@@ -23,6 +23,9 @@ DETOUR = 0.25  # m: B2's extra back-off when the robot is beside the ball, see i
 ALIGN_RADIUS = 0.4  # m: B2 faces its target point beyond this distance, the goal at 0
 
 
+_atan2, _cos, _sin, _hypot = math.atan2, math.cos, math.sin, math.hypot
+
+
 def _wrap(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 
@@ -63,8 +66,10 @@ class FastApproach(Behavior):
     def act(self, world, rng: np.random.Generator) -> None:
         bx, by = world.ball_in_robot()
         vx, vy = translation_command(bx - world.ready_x, by)
-        world.walk(vx, vy, _clip(TURN_GAIN * math.atan2(by, bx)))
-        look_at_ball(world, bx, by)
+        bearing = _atan2(by, bx)
+        w = TURN_GAIN * bearing
+        world.walk(vx, vy, -1.0 if w < -1.0 else 1.0 if w > 1.0 else w)
+        world.set_head(0.0, -1.2 if bearing < -1.2 else 1.2 if bearing > 1.2 else bearing, 0.0)  # look_at_ball
 
     def done(self, world) -> bool:
         return world.ball_ready()
@@ -89,21 +94,38 @@ class AligningApproach(Behavior):
     doc = "B2: approach while turning toward the opponent goal"
 
     def act(self, world, rng: np.random.Generator) -> None:
-        ball = world.ball_position()
+        # translation_command, _wrap, _clip, look_at_ball and world.to_robot inlined (the same
+        # float operations in the same order: this runs every tick)
+        b0, b1 = world.ball_xy()
         rx, ry, heading = world.robot_pose()
         goal_dir = world.goal_heading()
-        ux, uy = math.cos(goal_dir), math.sin(goal_dir)
-        to_ball = math.atan2(ball[1] - ry, ball[0] - rx)
-        back_off = world.ready_x + DETOUR * (1.0 - math.cos(to_ball - goal_dir)) / 2.0
-        px, py = ball[0] - ux * back_off, ball[1] - uy * back_off
-        ex, ey = world.to_robot(px, py)
-        vx, vy = translation_command(ex, ey)
-        blend = min(1.0, max(0.0, 1.0 - math.hypot(ex, ey) / ALIGN_RADIUS))
-        to_target = math.atan2(py - ry, px - rx)
-        wanted = to_target + blend * _wrap(goal_dir - to_target)
-        world.walk(vx, vy, _clip(TURN_GAIN * _wrap(wanted - heading)))
+        ux, uy = _cos(goal_dir), _sin(goal_dir)
+        to_ball = _atan2(b1 - ry, b0 - rx)
+        back_off = world.ready_x + DETOUR * (1.0 - _cos(to_ball - goal_dir)) / 2.0
+        px, py = b0 - ux * back_off, b1 - uy * back_off
+        c, s = world.heading_cos_sin()
+        dx, dy = px - rx, py - ry
+        ex, ey = c * dx + s * dy, -s * dx + c * dy
+        dist = _hypot(ex, ey)
+        if dist < 1e-6:
+            vx = vy = 0.0
+        else:
+            gain = dist / SLOW_RADIUS
+            if not gain < 1.0:
+                gain = 1.0
+            vx, vy = gain * ex / dist, gain * ey / dist
+        blend = 1.0 - dist / ALIGN_RADIUS
+        blend = blend if blend > 0.0 else 0.0
+        blend = blend if blend < 1.0 else 1.0
+        to_target = _atan2(dy, dx)
+        a = goal_dir - to_target
+        wanted = to_target + blend * _atan2(_sin(a), _cos(a))
+        a = wanted - heading
+        w = TURN_GAIN * _atan2(_sin(a), _cos(a))
+        world.walk(vx, vy, -1.0 if w < -1.0 else 1.0 if w > 1.0 else w)
         bx, by = world.ball_in_robot()
-        look_at_ball(world, bx, by)
+        pan = _atan2(by, bx)
+        world.set_head(0.0, -1.2 if pan < -1.2 else 1.2 if pan > 1.2 else pan, 0.0)
 
     def done(self, world) -> bool:
         return world.ball_ready() and abs(world.heading_error_to_goal()) <= ALIGN_TOLERANCE

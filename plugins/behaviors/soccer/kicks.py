@@ -139,14 +139,15 @@ class KeyframeKick(Kick):
         kick = params["kick"]
         keyframes, h1, h2 = keyframes_from(kick), float(kick["hold_1"]), float(kick["hold_2"])
         self.prep_time = float(self.prep[3]) if self.prep else 0.0
+        self._prep_head = tuple(_D(v) for v in self.prep[4:]) if self.prep else ()  # rad
         self.player = KickPlayer(self.plan(keyframes), h1, h2, head_events=self.head_events(keyframes, h1, h2))
         self.motion_time = self.prep_time + self.player.duration
 
     def move(self, world, t: float) -> None:
         if t < self.prep_time:
-            vx, vy, w, _, *head = self.prep
+            vx, vy, w = self.prep[:3]
             world.walk(vx, vy, w)
-            world.set_head(*(_D(v) for v in head))
+            world.set_head(*self._prep_head)
         else:
             if self.prep_time and self.player.stage < 0:
                 world.stand()
