@@ -193,6 +193,19 @@ class TrotGait:
         self._turn_dir = [(-float(y) / r_max, float(x) / r_max) for x, y in xy]
         self.reset()
 
+    def __deepcopy__(self, memo: dict) -> "TrotGait":
+        """A copy whose cycle state (phases, paw offsets, lift-off points, strides, last targets) is
+        its own; the geometry, kinematics and per-gait constants (never changed in place) are shared."""
+        new = object.__new__(type(self))
+        memo[id(self)] = new
+        new.__dict__.update(self.__dict__)
+        new.q, new.phase = list(self.q), list(self.phase)
+        new._offset = [list(o) for o in self._offset]
+        new._liftoff = [list(o) for o in self._liftoff]
+        new._stride = [list(o) for o in self._stride]
+        new.params = dict(self.params)
+        return new
+
     def _leg_constants(self) -> tuple:
         """Per leg, what ``step`` needs of ``leg_ik`` and ``_paw`` (the same floats they use)."""
         kin, out = self.kin, []

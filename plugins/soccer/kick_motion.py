@@ -188,11 +188,13 @@ class BallWatch:
         t0, rest_from = self.t0, motion_duration + SETTLE
 
         def after_tick(t: float, pos, vel) -> bool:
-            speed = math.hypot(float(vel[0]), float(vel[1]))
+            v0, v1, _ = vel.tolist()
+            speed = math.hypot(v0, v1)
             elapsed = t - t0
             if self.goal or elapsed >= ROLL_LIMIT or (elapsed >= rest_from and speed < REST_SPEED):
                 return True  # over(), at the start of the next tick
-            self._observe_ball(world, float(pos[0]), float(pos[1]), speed, t)  # update(), before it
+            x, y, _ = pos.tolist()
+            self._observe_ball(world, x, y, speed, t)  # update(), before it
             return False
 
         world.coast_ball(after_tick, max_ticks=int(math.ceil((t0 + ROLL_LIMIT - world.time) / CONTROL_DT)) + 1)

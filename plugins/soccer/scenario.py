@@ -223,7 +223,9 @@ class AttackLeft(Scenario):
     def _keep_prefix(self, key: Any, snap: Any) -> None:
         self._prefix_cache[key] = snap
         while len(self._prefix_cache) > self.PREFIX_CACHE_SIZE:
-            self._prefix_cache.popitem(last=False)
+            _, old = self._prefix_cache.popitem(last=False)
+            if self._world is not None:
+                self._world.recycle(old)
 
     def _run_phase(
         self,

@@ -66,6 +66,7 @@ WARNING_NAMES = tuple(
 
 _mj_step = mujoco.mj_step
 _subtract, _add = np.subtract, np.add
+_max_reduce, _add_reduce = np.maximum.reduce, np.add.reduce
 _atan2, _asin, _cos, _sin, _hypot, _sqrt = math.atan2, math.asin, math.cos, math.sin, math.hypot, math.sqrt
 
 _MODELS: dict[tuple[SceneOptions, bool], mujoco.MjModel] = {}  # the per-process model cache
@@ -184,21 +185,42 @@ class SoccerWorld:
 
     # -- snapshots (SpeedSettings.prefix == "cache") --------------------------------------------
 
+    #: attributes set once per world (ids, names, constant arrays, scratch buffers): a snapshot
+    #: shares them instead of copying them
+    _CONSTANT_KEYS = frozenset({
+        "substeps", "goal_center", "ready_x", "trunk_id", "ball_id", "body_names", "root_qpos", "ball_qpos",
+        "root_qvel", "ball_qvel", "joint_qpos", "paw_geoms", "floor_geom", "ball_geom", "robot_geom",
+        "geom_names", "_force6", "chin_site", "_no_warnings", "_qvel_abs", "_inline_noise", "_goal_box",
+        "_ball_radius", "_low", "_high", "_max_delta", "_min_delta", "_head_low", "_head_high",
+        "_probe_sensor", "_base_friction", "_coast_geoms", "_spare_data",
+    })
+
     def _state_keys(self) -> list[str]:
-        """The attributes a snapshot copies: all but the MuJoCo objects and the views into MjData
-        (numpy arrays that do not own their memory), which the MjData copy restores in place."""
+        """The attributes a snapshot copies: all but the MuJoCo objects, the views into MjData
+        (numpy arrays that do not own their memory), which the MjData copy restores in place, and
+        the per-world constants (``_CONSTANT_KEYS``)."""
         return [k for k, v in vars(self).items()
-                if not isinstance(v, (mujoco.MjModel, mujoco.MjData))
+                if k not in self._CONSTANT_KEYS
+                and not isinstance(v, (mujoco.MjModel, mujoco.MjData))
                 and not (isinstance(v, np.ndarray) and not v.flags.owndata)
                 and k not in ("_coast", "options", "speed")]
 
     def snapshot(self, *others: object) -> tuple:
         """This world's whole state (with ``others``, e.g. generators that share objects with it,
-        copied in one go so that shared references stay shared)."""
-        data = copy.copy(self.data)
+        copied in one go so that shared references stay shared). The MjData copy goes into a
+        spare MjData when ``recycle`` gave one back (a new MjData allocates MuJoCo's arena: ~0.6 ms)."""
+        spare = self.__dict__.setdefault("_spare_data", [])
+        data = spare.pop() if spare else mujoco.MjData(self.model)
+        mujoco.mj_copyData(data, self.model, self.data)
         state = {k: getattr(self, k) for k in self._state_keys()}
         model = (self.model.geom_friction.copy(), int(self.model.opt.disableflags))
         return data, model, copy.deepcopy((state, others))
+
+    def recycle(self, snap: tuple) -> None:
+        """A ``snapshot`` that will not be restored any more: its MjData serves the next one."""
+        spare = self.__dict__.setdefault("_spare_data", [])
+        if len(spare) < 4:
+            spare.append(snap[0])
 
     def restore(self, snap: tuple) -> tuple:
         """Put the world back in a ``snapshot``'s state (the snapshot stays reusable); returns fresh
@@ -546,13 +568,15 @@ class SoccerWorld:
         bd.qvel[:6] = d.qvel[va : va + 6]
         bd.qacc_warmstart[:6] = d.qacc_warmstart[va : va + 6]
         bd.time = d.time
-        pos, vel = bd.qpos[:3], bd.qvel[:3]
+        qpos, nstep, track = bd.qpos, self.substeps, self.coast_track
+        pos, vel = qpos[:3], bd.qvel[:3]
         ticks = 0
         while ticks < max_ticks:
-            mujoco.mj_step(bm, bd, nstep=self.substeps)
+            _mj_step(bm, bd, nstep=nstep)
             ticks += 1
-            self.coast_track.append((bd.time, bd.qpos[:3].copy(), bd.qpos[3:7].copy()))
-            if after_tick(bd.time, pos, vel):
+            t, q = bd.time, qpos[:7].copy()
+            track.append((t, q[:3], q[3:]))
+            if after_tick(t, pos, vel):
                 break
         d.qpos[qa : qa + 7] = bd.qpos[:7]
         d.qvel[va : va + 6] = bd.qvel[:6]
@@ -580,7 +604,7 @@ class SoccerWorld:
         """Cache the clock, the trunk pose and ball position as floats (accessors read them many
         times a tick)."""
         self._time = self.data.time
-        self._R = R = self._trunk_xmat.tolist()
+        R = self._trunk_xmat.tolist()
         x, y, self._z = self._trunk_xpos.tolist()
         self._pose = (x, y, h := _atan2(R[3], R[0]))
         self._cos_h, self._sin_h = _cos(h), _sin(h)
@@ -592,7 +616,7 @@ class SoccerWorld:
         (``refresh``, ``TrunkStats.add`` and ``_check_divergence`` inlined: this runs every tick).
         Returns ``fault or fallen``."""
         self._time = self.data.time
-        self._R = R = self._trunk_xmat.tolist()
+        R = self._trunk_xmat.tolist()
         x, y, z = self._trunk_xpos.tolist()
         self._z = z
         self._pose = (x, y, h := _atan2(R[3], R[0]))
@@ -628,8 +652,8 @@ class SoccerWorld:
             return
         if self._ticks % 4:
             return
-        speed = float(np.abs(self._qvel, self._qvel_abs).max())
-        if not math.isfinite(speed + float(self._qpos.sum())):
+        speed = float(_max_reduce(np.abs(self._qvel, self._qvel_abs)))  # ndarray.max/.sum without their Python wrappers
+        if not math.isfinite(speed + float(_add_reduce(self._qpos))):
             self.fault = "simulation diverged: NaN/inf in the state"
         elif speed > MAX_SPEED:
             self.fault = f"simulation diverged: |qvel| > {MAX_SPEED}"
