@@ -748,8 +748,9 @@ class SoccerWorld:
 
     def chin_gap(self) -> float:
         """max(0, |chin tip − ball center| − ball radius) (m), ``ballcontrol.chin_gap``."""
-        c, b = self._chin_xpos, self._ball_xpos
-        dist = _sqrt((c[0] - b[0]) ** 2 + (c[1] - b[1]) ** 2 + (c[2] - b[2]) ** 2)
+        (c0, c1, c2), (b0, b1, b2) = self._chin_xpos.tolist(), self._ball_xpos.tolist()
+        # floats: x ** 2 is libm's pow(x, 2.0) for a float as for numpy's float64 scalar
+        dist = _sqrt((c0 - b0) ** 2 + (c1 - b1) ** 2 + (c2 - b2) ** 2)
         return max(0.0, dist - self._ball_radius)
 
     def chin_position(self) -> np.ndarray:
