@@ -203,6 +203,19 @@ def test_only_center_rollouts_are_recorded_by_default(recording):
                 f"{base}/ball/spheres", f"{base}/ball_trail"} <= entities
 
 
+def test_every_rollout_carries_the_bodies_geometry_from_the_mjcf(recording):
+    """The geoms are serialized once and logged again under each rollout: the same values."""
+    _, _, chunks = recording
+    for repeat in (0, 1):
+        (torso,) = _rows(chunks, f"world/rollouts/2/{repeat}/robot/torso/boxes")
+        np.testing.assert_allclose(torso["Boxes3D:half_sizes"], [[0.1, 0.06, 0.03]], rtol=1e-6)
+        assert torso["evaluation"] == 2 and "sim_time" in torso
+        (leg,) = _rows(chunks, f"world/rollouts/2/{repeat}/robot/leg/capsules")
+        assert leg["Capsules3D:radii"] == pytest.approx([0.01]) and leg["Capsules3D:lengths"] == pytest.approx([0.08])
+        (mesh,) = _rows(chunks, f"world/rollouts/2/{repeat}/robot/torso/mesh6")
+        assert len(mesh["Mesh3D:vertex_positions"]) == 4 and len(mesh["Mesh3D:triangle_indices"]) == 4
+
+
 def test_body_pose_at_a_known_sim_time_matches_the_frames(recording):
     _, center_traces, chunks = recording
     frames = center_traces[1].frames

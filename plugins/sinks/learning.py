@@ -53,19 +53,23 @@ class LearningLogger:
         if fitness is None or not math.isfinite(float(fitness)):
             return
         fitness = float(fitness)
+        marker = ROLE_MARKERS.get(role, "circle")
         for strategy in strategies:
             entity = paths.fitness(strategy, layer, role)
-            self._style(entity, rr.SeriesPoints(markers=ROLE_MARKERS.get(role, "circle"),
-                                                marker_sizes=2.0, names=f"{strategy} L{layer} {role}"))
+            if entity not in self._styled:
+                self._style(entity, rr.SeriesPoints(markers=marker, marker_sizes=2.0,
+                                                    names=f"{strategy} L{layer} {role}"))
             self._scalar(entity, index, fitness)
             if role != "center":
                 continue
-            self._style(paths.center(strategy, layer), rr.SeriesLines(names=f"{strategy} L{layer}"))
-            self._scalar(paths.center(strategy, layer), index, fitness)
+            center, best = paths.center(strategy, layer), paths.best(strategy, layer)
+            if center not in self._styled:
+                self._style(center, rr.SeriesLines(names=f"{strategy} L{layer}"))
+                self._style(best, rr.SeriesLines(names=f"best {strategy} L{layer}"))
+            self._scalar(center, index, fitness)
             key = (strategy, layer)
             self.best[key] = max(self.best.get(key, -math.inf), fitness)
-            self._style(paths.best(strategy, layer), rr.SeriesLines(names=f"best {strategy} L{layer}"))
-            self._scalar(paths.best(strategy, layer), index, self.best[key])
+            self._scalar(best, index, self.best[key])
 
     def iteration(self, record: dict[str, Any]) -> None:
         import rerun as rr
@@ -77,7 +81,8 @@ class LearningLogger:
             if value is None or not math.isfinite(float(value)):
                 continue
             entity = paths.relevance(session, param)
-            self._style(entity, rr.SeriesLines(names=f"{session} {param}"))
+            if entity not in self._styled:
+                self._style(entity, rr.SeriesLines(names=f"{session} {param}"))
             self._scalar(entity, at, float(value))
         if record.get("relevance") and self.relevance_threshold is not None:
             entity = paths.relevance_threshold(session)
@@ -130,7 +135,8 @@ class LearningLogger:
             self.flush()
 
     def _style(self, entity: str, style: Any) -> None:
-        """A series' name, colour and marker, logged once, static."""
+        """A series' name, colour and marker, logged once, static (callers skip building ``style``
+        for an entity already styled)."""
         if entity not in self._styled:
             self._styled.add(entity)
             self.rec.log(entity, style, static=True)

@@ -43,6 +43,13 @@ class BodyGeometry:
     kind: str  # "field" | "robot" | "ball"
     shapes: dict[str, Any] = field(default_factory=dict)
     pose: tuple[np.ndarray, np.ndarray] | None = None  # field bodies: (xpos, xquat wxyz)
+    _batches: dict[str, list[Any]] | None = field(default=None, repr=False, compare=False)
+
+    def component_batches(self) -> dict[str, list[Any]]:
+        """``shapes`` as Rerun component batches, serialized once and reused by every rollout."""
+        if self._batches is None:
+            self._batches = {shape: list(archetype.as_component_batches()) for shape, archetype in self.shapes.items()}
+        return self._batches
 
 
 @dataclass
@@ -113,8 +120,8 @@ def log_body_shapes(rec: Any, entity: str, geometry: BodyGeometry | None) -> Non
     if geometry is None or not geometry.shapes:
         rec.log(f"{entity}/point", rr.Points3D([[0.0, 0.0, 0.0]], radii=0.01))
         return
-    for shape, archetype in geometry.shapes.items():
-        rec.log(f"{entity}/{shape}", archetype)
+    for shape, batches in geometry.component_batches().items():
+        rec.log(f"{entity}/{shape}", batches)
 
 
 # -- geoms -> archetypes ------------------------------------------------------------------------
