@@ -11,7 +11,7 @@ round(0.7·|J|)) policies, ε = 0.1, η = 3 and evaluate (and count) their cente
 and start an iteration only if its p + 1 evaluations fit in what is left. CMA-ES (pycma, in the
 normalized box with bounds [0, 1], default popsize) evaluates and counts its mean after every
 generation, the same way (``pgrc.cmaes.CMAES``). Random search (``pgrc.cmaes.RandomSearch``)
-samples the box uniformly, 10 points a batch, and returns its best noisy point. The result of a row is its recommendation at the end — PG: its center; CMA-ES: its
+samples the box uniformly, 10 points a batch, and returns its best noisy point. The result of a row is its recommendation at the end — PG: the mean of its last 3 centers; CMA-ES: its
 mean — scored noise-free, as a fraction of the optimum (1).
 
 Rows: ``pg``; ``pgrc-paper`` (T_r = 0.03 on the unit gradient, λ = 0.8); ``pgrc`` (pgrc's
@@ -20,8 +20,12 @@ what relevance can buy at most); ``cma-0.05`` … ``cma-0.3`` (σ0 sweep); ``ran
 for ablations of pgrc's rule: ``pgrc-noprobe`` (frozen parameters not perturbed, hence never
 re-admitted), ``pgrc-paperstep`` (the paper's step length, not kept per parameter),
 ``pgrc-activep`` (p from the active parameters, the paper's, instead of from all),
-``pgrc-chi2`` (freeze on the absolute χ² level of the evidence instead of the relative rule), and
-``oracle-step`` (the oracle with pgrc's per-parameter step length).
+``pgrc-chi2`` (freeze on the absolute χ² level of the evidence instead of the relative rule),
+``pgrc-z1`` (the relative decision's bounds at ±1 se, the default before 2026-12-16), ``pgrc-z1.5``,
+``pgrc-w6`` (6 iterations pooled), ``pgrc-k0.5`` (κ = 0.5), ``pgrc-last`` and ``pg-last`` (the last
+center returned instead of the mean of the last 3), and ``oracle-step`` (the oracle with pgrc's
+per-parameter step length). ``--holdout`` draws every landscape afresh from the same construction
+(NAME/holdout): an out-of-sample check of choices made on the default draws.
 
 Columns: final fitness (median [IQR]); seeds reaching 90 % of the optimum and the median
 evaluations to get there (over all seeds, unreached = ∞); the median evaluations to reach PG's
@@ -60,6 +64,9 @@ PGRC_ROWS = {
     "pgrc-chi2": {"relevance_decision": "chi2", "evidence_threshold": 0.5, "evidence_keep": 4.6},
     "pgrc-z1": {"relevance_confidence": 1.0},  # the relative decision's bounds at ±1 se (the default until 2026-12-16)
     "pgrc-last": {"average": 1},  # returns its last center instead of the mean of its last 3
+    "pgrc-z1.5": {"relevance_confidence": 1.5},  # bounds at ±1.5 se
+    "pgrc-w6": {"relevance_window": 6},  # 6 iterations pooled instead of 3
+    "pgrc-k0.5": {"relevance_ratio": 0.5},  # freeze below half the largest vouched-for slope
 }
 EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["oracle-step", "pg-last"]
 GRID = np.arange(1, BUDGET_FACTOR * 24 + 1)  # evaluations used (the start is the first)
@@ -332,11 +339,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--landscapes", nargs="*", default=None, help="names (default: all)")
-    ap.add_argument("--rows", nargs="*", default=ROWS, help=f"of {ROWS + EXTRA_ROWS}")
+    ap.add_argument("--rows", nargs="*", default=ROWS, help=f"of {ROWS + EXTRA_ROWS}, or all")
     ap.add_argument("--holdout", action="store_true",
                     help="fresh draws of the same family (each landscape built from NAME/holdout): out of sample")
     ap.add_argument("--write", type=Path, default=None, help="a docs folder: write the tables into its learning.md (between the bench's markers) and the figures")
     args = ap.parse_args(argv)
+    if args.rows == ["all"]:
+        args.rows = ROWS + EXTRA_ROWS
     bad = [r for r in args.rows if r not in ROWS + EXTRA_ROWS + list(VARIANTS)]
     if bad:
         ap.error(f"unknown row(s) {bad}; valid: {', '.join(ROWS + EXTRA_ROWS)}")

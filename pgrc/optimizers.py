@@ -310,9 +310,9 @@ class PGRC(PG):
       few) are regressed on the perturbation signs of every perturbed parameter at once, one
       intercept per iteration: pooled slopes b_j ± se_j, with the other parameters' interference
       removed, and a curvature t per parameter;
-    - ``relevance_decision="relative"`` (default): an active j is frozen when
-      |b_j| + se_j < κ·max_i(|b_i| − se_i) (κ = ``relevance_ratio``, 0.3) and its curvature shows no
-      optimum; a frozen j is re-admitted when |b_j| − se_j ≥ κ·max_i(|b_i| − se_i).
+    - ``relevance_decision="relative"`` (default): with z = ``relevance_confidence`` (2), an active j
+      is frozen when |b_j| + z·se_j < κ·max_i(|b_i| − z·se_i) (κ = ``relevance_ratio``, 0.3) and its
+      curvature shows no optimum; a frozen j is re-admitted when |b_j| − z·se_j ≥ κ·max_i(|b_i| − z·se_i).
       ``"chi2"``: freeze on the absolute level R_j = (t_lin² + t_curv²)/2 ≤ ``evidence_threshold``,
       keep for good at ≥ ``evidence_keep``, re-admit at ≥ ``evidence_readmit``;
     - ``relevance_probe``: frozen parameters are still perturbed by the policies (not stepped; no

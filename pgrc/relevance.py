@@ -25,9 +25,10 @@ pgrc's rule"):
    other parameters do; ``Evidence.level`` = E_j / 2 (mean 1 with no effect) is what PG-RC
    reports as R_j.
 4. **Decision, relative** (``decide_relative``, pgrc's default): with the reference
-   r = max_j (|b_j| − se_j), the largest effect the window vouches for, an active parameter is
-   frozen when |b_j| + se_j < κ·r (its effect is surely below κ of the largest) and its curvature
-   shows no optimum; a frozen one is re-admitted when |b_j| − se_j ≥ κ·r. PG steps along A/|A|, so
+   r = max_j (|b_j| − z·se_j), the largest effect the window vouches for (z = 2 by default, PG-RC's
+   ``relevance_confidence``), an active parameter is frozen when |b_j| + z·se_j < κ·r (its effect
+   is surely below κ of the largest) and its curvature shows no optimum; a frozen one is
+   re-admitted when |b_j| − z·se_j ≥ κ·r. PG steps along A/|A|, so
    a parameter whose slope is below κ of the largest takes at most about a κ share of a step.
    Nothing is decided before some effect is vouched for (r > 0).
 5. **Decision, absolute** (``decide``, an alternative measured in docs/learning.md): χ²₂ levels
