@@ -493,6 +493,28 @@ def against_start(runs: dict, algs: list[str], strategies: list[str]) -> list[st
             half = _half_ci95(diff)
             L.append(f"| {s} | {np.mean([y for _, y in d]):.3f} | {np.mean([x for x, _ in d]):.3f} | {diff.mean():+.3f} | "
                      f"± {fmt(half)} | {int((diff > 0).sum())}/{len(diff)} |")
+    return L + [""] + race_winners(runs, algs)
+
+
+def race_winners(runs: dict, algs: list[str]) -> list[str]:
+    """What each session's race kept, by algorithm and layer (results.json ``race`` entries): the
+    incumbent (the session's start, or ⁰X in a chain's last session), the optimizer's
+    recommendation (PG: the mean of its last 3 centers) or one of its best noisy centers."""
+    kinds = ["chain start", "start", "recommendation", "a best center"]
+    L = ["What the races kept, sessions counted once per strategy and layer (the layer-3 incumbent is ⁰X, "
+         "the chain start):", "", "| algorithm | layer | " + " | ".join(kinds) + " |",
+         "| --- | --- | " + " | ".join("---" for _ in kinds) + " |"]
+    for a in algs:
+        for layer in ("1", "2", "3"):
+            n = dict.fromkeys(kinds, 0)
+            for _, r in runs[a]:
+                for st in r["strategies"].values():
+                    for c in (st.get("layers", {}).get(layer, {}) or {}).get("race") or []:
+                        if c.get("chosen"):
+                            k = c["candidate"]
+                            n[k if k in n else "a best center"] += 1
+            if sum(n.values()):
+                L.append(f"| {ALG_LABEL.get(a, a)} | {layer} | " + " | ".join(str(n[k]) for k in kinds) + " |")
     return L + [""]
 
 
