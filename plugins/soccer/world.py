@@ -458,7 +458,7 @@ class SoccerWorld:
         if self._probe_ball:
             self._probe_steps()
         else:
-            _mj_step(self.model, self.data, nstep=self.substeps)
+            _mj_step(self.model, self.data, self.substeps)  # nstep positional: cheaper
         return self._observe()
 
     def _probe_steps(self) -> None:
@@ -572,7 +572,7 @@ class SoccerWorld:
         pos, vel = qpos[:3], bd.qvel[:3]
         ticks = 0
         while ticks < max_ticks:
-            _mj_step(bm, bd, nstep=nstep)
+            _mj_step(bm, bd, nstep)
             ticks += 1
             t, q = bd.time, qpos[:7].copy()
             track.append((t, q[:3], q[3:]))
