@@ -12,8 +12,8 @@ opponent goal centered at (0.5, 1.5) m):
   at the given angles (the gait no longer drives them) until ``release_joints()``; every target
   goes through the servo speed limits.
 
-Accessors read a cache refreshed after every tick (and at reset): a behavior that moves bodies
-itself through ``data`` must call ``mujoco.mj_forward`` and ``refresh()``. The scenario calls
+Accessors (the clock ``time`` too) read a cache refreshed after every tick (and at reset): a
+behavior that moves bodies or steps ``data`` itself must call ``mujoco.mj_forward`` and ``refresh()``. The scenario calls
 ``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms by default). ``fallen``
 and ``fault`` tell it when to stop: a fall (trunk center lower than ``FALL_HEIGHT`` or its up axis
 tilted more than 60°) ends the chain; a fault (MuJoCo warning, NaN/inf or absurd velocity) fails
