@@ -68,8 +68,36 @@ def test_other_gait_parameters_or_seeds_are_not_restored():
     sc.run(chain, q, np.random.default_rng(1))  # another gait: another prefix
     sc.run(chain, p, np.random.default_rng(2))  # another seed: another prefix
     assert len(sc._prefix_cache) == 3
-    sc.run(chain, p, np.random.default_rng(1), record=True)  # a recorded rollout simulates everything
-    assert len(sc._prefix_cache) == 3
+    sc.run(chain, p, np.random.default_rng(1), record=True)  # no frames cached for it: simulated whole
+    assert len(sc._prefix_cache) == 3 and list(sc._prefix_cache.values())[-1][1] is not None
+
+
+def _frames_equal(a, b) -> bool:
+    return (a.body_names == b.body_names and np.array_equal(a.time, b.time) and np.array_equal(a.xpos, b.xpos)
+            and np.array_equal(a.xquat, b.xquat) and np.array_equal(a.extra["ball"], b.extra["ball"]))
+
+
+def test_a_recorded_rollout_restored_with_its_frames_is_the_simulated_one():
+    """Once a scenario has recorded, the prefixes it caches keep their frames; a recorded experiment
+    that restores one gives the frames and the trace of one that simulated everything."""
+    chain = STRATEGIES["S4"]
+    cached, simulated = _scenario(AttackLeft, "cache"), _scenario(AttackLeft, "simulate")
+    kicks = _kicks(3, 7)
+    first = cached.run(chain, kicks[0], np.random.default_rng(5), record=True)  # a miss: cached with frames
+    policy = cached.run(chain, kicks[1], np.random.default_rng(6))  # unrecorded miss: frames kept for the cache
+    assert all(frames is not None for _, frames in cached._prefix_cache.values())
+    assert policy.frames is None
+    world, restored = cached.world_instance(), []
+    restore = world.restore
+    world.restore = lambda snap: (restored.append(1), restore(snap))[1]  # count the hits
+    for params, seed in [(kicks[2], 5), (kicks[2], 6), (kicks[0], 5)]:  # recorded hits
+        a = cached.run(chain, params, np.random.default_rng(seed), record=True)
+        b = simulated.run(chain, params, np.random.default_rng(seed), record=True)
+        assert _fingerprint(a) == _fingerprint(b) and _frames_equal(a.frames, b.frames)
+    assert len(restored) == 3
+    b = simulated.run(chain, kicks[0], np.random.default_rng(5), record=True)
+    assert _fingerprint(first) == _fingerprint(b) and _frames_equal(first.frames, b.frames)
+    assert len(cached._prefix_cache) == 2
 
 
 def test_a_scenario_pickles_without_its_snapshots():

@@ -80,6 +80,7 @@ class AttackLeft(Scenario):
     world = "soccer"
     doc = "AIBO-like attacker, ball 50 cm ahead, goal to its left (MuJoCo)"
     Options = AttackLeftOptions
+    _records = False  # set once this instance has run a recorded experiment (see run)
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
@@ -93,6 +94,7 @@ class AttackLeft(Scenario):
         state = dict(self.__dict__)
         state["_world"] = None
         state["_prefix_cache"] = OrderedDict()
+        state.pop("_records", None)
         return state
 
     def world_instance(self) -> "SoccerWorld":
@@ -162,14 +164,17 @@ class AttackLeft(Scenario):
         behaviors = [b() if isinstance(b, type) else b for b in chain]
         self.check_chain([type(b) for b in behaviors])
         phases = [Phase(behavior=b.name, role=b.role) for b in behaviors]
-        key = None if record else self._prefix_key(behaviors, params, rng)
-        cached = self._prefix_cache.get(key) if key is not None else None
+        key = self._prefix_key(behaviors, params, rng)
+        entry = self._prefix_cache.get(key) if key is not None else None
+        # a recorded experiment restores only a prefix whose frames were recorded with it
+        cached = entry if entry is not None and (not record or entry[1] is not None) else None
+        self._records |= record
         noise_rng, behavior_rng = rng.spawn(2)
         first = 0
         if cached is not None:  # the phases before the last: restored, not simulated
             self._prefix_cache.move_to_end(key)
             world = self.world_instance()
-            done_phases, behavior_rng = world.restore(cached)
+            done_phases, behavior_rng = world.restore(cached[0])
             phases[: len(done_phases)] = done_phases
             first = len(done_phases)
         else:
@@ -177,13 +182,19 @@ class AttackLeft(Scenario):
                 world = self.reset_world(params, noise_rng)
             except ValueError as exc:  # a non-finite gait parameter
                 return Trace(phases=phases, status="failed", error=f"attack_left: {exc}")
-        recorder = FrameRecorder(world) if record else None
+        if cached is not None:
+            recorder = FrameRecorder.resume(world, cached[1]) if record else None
+        else:  # once this scenario has recorded, a prefix it caches keeps its frames (~1 ms)
+            recorder = FrameRecorder(world) if record or (key is not None and self._records) else None
         status, error = "ok", ""
         for i, (behavior, phase) in enumerate(zip(behaviors, phases)):
             if i < first:
                 continue
             if key is not None and i == len(behaviors) - 1 and cached is None:
-                self._keep_prefix(key, world.snapshot(phases[:i], behavior_rng))
+                self._keep_prefix(key, world.snapshot(phases[:i], behavior_rng),
+                                  recorder.state() if recorder is not None else None)
+                if not record:
+                    recorder = None  # the prefix's frames were for the cache only
             self._run_phase(world, behavior, phase, params, behavior_rng, recorder)
             if phase.outcome == "failed":
                 status, error = "failed", f"{behavior.name}: {world.fault}"
@@ -202,7 +213,7 @@ class AttackLeft(Scenario):
             status=status,
             error=error,
             data=data,
-            frames=recorder.frames() if recorder else None,
+            frames=recorder.frames() if record and recorder else None,
         )
 
     #: prefix snapshots kept per scenario (SpeedSettings.prefix == "cache"): an iteration's seeds
@@ -220,12 +231,16 @@ class AttackLeft(Scenario):
         seed = (repr(ss.entropy), tuple(ss.spawn_key), ss.n_children_spawned, repr(rng.bit_generator.state))
         return tuple(type(b).__name__ + ":" + b.name for b in behaviors[:-1]), values, seed
 
-    def _keep_prefix(self, key: Any, snap: Any) -> None:
-        self._prefix_cache[key] = snap
+    def _keep_prefix(self, key: Any, snap: Any, frames: Any = None) -> None:
+        """Cache ``snap`` (and the prefix's recorded frames, or None) under ``key``, newest last."""
+        old = self._prefix_cache.pop(key, None)
+        if old is not None and self._world is not None:
+            self._world.recycle(old[0])
+        self._prefix_cache[key] = (snap, frames)
         while len(self._prefix_cache) > self.PREFIX_CACHE_SIZE:
             _, old = self._prefix_cache.popitem(last=False)
             if self._world is not None:
-                self._world.recycle(old)
+                self._world.recycle(old[0])
 
     def _run_phase(
         self,
@@ -320,6 +335,19 @@ class FrameRecorder:
         self.xquat: list[np.ndarray] = []
         self._coasted = len(world.coast_track)
         self.add()
+
+    def state(self) -> tuple:
+        """What ``resume`` needs to go on from here (the arrays are copies already; lists copied)."""
+        return list(self.time), list(self.xpos), list(self.xquat), self._coasted
+
+    @classmethod
+    def resume(cls, world: "SoccerWorld", state: tuple) -> "FrameRecorder":
+        """A recorder that has recorded ``state`` (a restored prefix's frames), on ``world``."""
+        rec = cls.__new__(cls)
+        rec.world = world
+        time_, xpos, xquat, rec._coasted = state
+        rec.time, rec.xpos, rec.xquat = list(time_), list(xpos), list(xquat)
+        return rec
 
     def _add_coasted(self) -> None:
         """The ticks the ball coasted alone (``SoccerWorld.coast_ball``): the robot as last recorded."""
