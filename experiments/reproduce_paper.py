@@ -698,7 +698,8 @@ def main(argv: list[str] | None = None) -> None:
         vals = [v for v in ahead.values() if v is not None]
         claims.append(("the same fitness reached 145 evaluations earlier", "145 evaluations",
                        ", ".join(f"{s} {v if v is not None else 'never'}" for s, v in ahead.items()),
-                       verdict(bool(vals) and statistics.median(vals) > 0 and len(vals) == len(ahead),
+                       # holds: a median lead of at least half the paper's 145, on every strategy measured
+                       verdict(bool(vals) and statistics.median(vals) >= 145 / 2 and len(vals) == len(ahead),
                                part=bool(vals) and max(vals) > 0)))
     if shifted.get("pg") and shifted.get("pgrc"):
         fpg = [r["strategies"]["S4"]["fitness"] for _, r in shifted["pg"]]
