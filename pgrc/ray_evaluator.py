@@ -116,7 +116,11 @@ class RayEvaluator:
                 raise ConfigError(f"evaluator.start_timeout_s={self.start_timeout_s!r} is invalid; give seconds > 0")
 
     MAX_START_FAILURES = 3
-    DEPTH = 2  # run() calls in flight per actor: the running one and the next
+    # run() calls in flight per actor. 1: an actor that dies takes at most its running call with it.
+    # With a second call queued behind it, a dying actor can also drop the reply of the call it had
+    # just finished (measured: 1 run in 10 of tests/test_evaluators.py's suicidal kick under load),
+    # so a death could re-run, and blame, an experiment that did nothing wrong.
+    DEPTH = 1
 
     def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
         self.options = o = build_options(type(self), options)
