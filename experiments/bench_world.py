@@ -340,6 +340,24 @@ def check(old: list[float], new: list[float]) -> dict:
 # -- main ----------------------------------------------------------------------------------------
 
 
+def scaling(args) -> None:
+    """2-worker scaling alone: 1 and 2 worker processes alternated, ``args.scaling`` rounds per setting."""
+    settings = {"new": parse_setting(args.new)}
+    if args.compare is not None:
+        settings = {"old": parse_setting(args.compare), **settings}
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {args.workers} {args.strategy} "
+          f"experiments per rate")
+    chain, params = STRATEGIES[args.strategy], start_params()
+    for k, s in settings.items():
+        payload = pickle.dumps((scenario_for(s), chain, params))
+        for _ in range(args.scaling):
+            e1 = evaluations_per_second(payload, 1, args.workers)
+            e2 = evaluations_per_second(payload, 2, args.workers)
+            print(f"{k:4s} {args.new if k == 'new' else args.compare}: 1 worker {e1:.2f}/s, 2 workers {e2:.2f}/s: "
+                  f"{e2 / e1:.2f}×", flush=True)
+    print(f"load average after {os.getloadavg()[0]:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     ap.add_argument("--new", default="default", help="the setting under test (default: default)")
@@ -352,7 +370,11 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=40, help="evaluations for the 1- and 2-worker rates (0: skip)")
     ap.add_argument("--tiny", action="store_true", help="smoke test: 1 experiment, 2 seeds, 1 s walks, 2 pool evaluations")
     ap.add_argument("--out", type=Path, default=None, help=f"JSON output (default {RESULTS.relative_to(Path.cwd()) if RESULTS.is_relative_to(Path.cwd()) else RESULTS}; --tiny: none)")
+    ap.add_argument("--scaling", type=int, default=0, metavar="ROUNDS",
+                    help="only the 1- and 2-worker rates, ROUNDS alternations of --workers evaluations each (no JSON)")
     args = ap.parse_args()
+    if args.scaling:
+        return scaling(args)
     if args.tiny:
         args.experiments, args.seeds, args.seconds, args.workers = 1, 2, 1.0, 2
     out_path = args.out if args.out is not None else (None if args.tiny else RESULTS)
