@@ -340,11 +340,15 @@ def check(old: list[float], new: list[float]) -> dict:
 # -- main ----------------------------------------------------------------------------------------
 
 
+def settings_of(args) -> dict[str, SceneOptions]:
+    """{"old": --compare (if given), "new": --new}, in that order."""
+    new = {"new": parse_setting(args.new)}
+    return new if args.compare is None else {"old": parse_setting(args.compare), **new}
+
+
 def scaling(args) -> None:
     """2-worker scaling alone: 1 and 2 worker processes alternated, ``args.scaling`` rounds per setting."""
-    settings = {"new": parse_setting(args.new)}
-    if args.compare is not None:
-        settings = {"old": parse_setting(args.compare), **settings}
+    settings = settings_of(args)
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; {args.workers} {args.strategy} "
           f"experiments per rate")
     chain, params = STRATEGIES[args.strategy], start_params()
@@ -378,9 +382,7 @@ def main() -> None:
     if args.tiny:
         args.experiments, args.seeds, args.seconds, args.workers = 1, 2, 1.0, 2
     out_path = args.out if args.out is not None else (None if args.tiny else RESULTS)
-    settings = {"new": parse_setting(args.new)}
-    if args.compare is not None:
-        settings = {"old": parse_setting(args.compare), **settings}
+    settings = settings_of(args)
     scenarios = {k: scenario_for(s) for k, s in settings.items()}
     params = start_params()
     chain = STRATEGIES[args.strategy]

@@ -235,19 +235,7 @@ class TrotGait:
         (t0x, t0y), (t1x, t1y), (t2x, t2y), (t3x, t3y) = self._turn_dir
         s0x, s0y, s1x, s1y = fx + wl * t0x, fy + wl * t0y, fx + wl * t1x, fy + wl * t1y
         s2x, s2y, s3x, s3y = fx + wl * t2x, fy + wl * t2y, fx + wl * t3x, fy + wl * t3y
-        peak2 = 0.0
-        r2 = s0x * s0x + s0y * s0y
-        if r2 > peak2:
-            peak2 = r2
-        r2 = s1x * s1x + s1y * s1y
-        if r2 > peak2:
-            peak2 = r2
-        r2 = s2x * s2x + s2y * s2y
-        if r2 > peak2:
-            peak2 = r2
-        r2 = s3x * s3x + s3y * s3y
-        if r2 > peak2:
-            peak2 = r2
+        peak2 = max(s0x * s0x + s0y * s0y, s1x * s1x + s1y * s1y, s2x * s2x + s2y * s2y, s3x * s3x + s3y * s3y)
         if peak2 > L * L:
             k = L / _sqrt(peak2)
             self._stride = [[s0x * k, s0y * k], [s1x * k, s1y * k], [s2x * k, s2y * k], [s3x * k, s3y * k]]
