@@ -22,7 +22,9 @@ re-admitted), ``pgrc-paperstep`` (the paper's step length, not kept per paramete
 ``pgrc-activep`` (p from the active parameters, the paper's, instead of from all),
 ``pgrc-chi2`` (freeze on the absolute χ² level of the evidence instead of the relative rule),
 ``pgrc-z1`` (the relative decision's bounds at ±1 se, the default before 2026-12-16), ``pgrc-z1.5``,
-``pgrc-w6`` (6 iterations pooled), ``pgrc-k0.5`` (κ = 0.5), ``pgrc-last`` and ``pg-last`` (the last
+``pgrc-w6`` (6 iterations pooled), ``pgrc-k0.5`` (κ = 0.5), ``pgrc-w16`` and ``pgrc-w16-k0.5``
+(the whole session pooled, κ = 0.3 and 0.5), ``pgrc-session`` (the whole session pooled and an
+absolute test, |t| < 1 freezes: ``SessionEvidence``, a design study, not a pgrc option), ``pgrc-last`` and ``pg-last`` (the last
 center returned instead of the mean of the last 3), and ``oracle-step`` (the oracle with pgrc's
 per-parameter step length). ``--holdout`` draws every landscape afresh from the same construction
 (NAME/holdout): an out-of-sample check of choices made on the default draws.
@@ -67,11 +69,47 @@ PGRC_ROWS = {
     "pgrc-z1.5": {"relevance_confidence": 1.5},  # bounds at ±1.5 se
     "pgrc-w6": {"relevance_window": 6},  # 6 iterations pooled instead of 3
     "pgrc-k0.5": {"relevance_ratio": 0.5},  # freeze below half the largest vouched-for slope
+    "pgrc-w16": {"relevance_window": 16},  # the whole session pooled (13 iterations at this budget)
+    "pgrc-w16-k0.5": {"relevance_window": 16, "relevance_ratio": 0.5},
 }
-EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["oracle-step", "pg-last"]
+EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["pgrc-session", "oracle-step", "pg-last"]
 GRID = np.arange(1, BUDGET_FACTOR * 24 + 1)  # evaluations used (the start is the first)
 BEGIN, END = "<!-- bench_landscapes: begin -->", "<!-- bench_landscapes: end -->"
 BEGIN_HOLDOUT, END_HOLDOUT = "<!-- bench_landscapes holdout: begin -->", "<!-- bench_landscapes holdout: end -->"
+
+
+class SessionEvidence(PGRC):
+    """A design study, not a pgrc option: the evidence of the whole session (up to 16 iterations,
+    the regression of ``pgrc.relevance.pooled_evidence``) and an *absolute* decision, the usual
+    test for "no effect": from the 4th iteration on, freeze an active parameter whose pooled slope
+    is within one standard error of zero, |t_lin| < 1, and shows no optimum, |t_curv| < 2;
+    re-admit a frozen one (its probes go on) when |t_lin| ≥ 3 or |t_curv| ≥ 3. With no effect,
+    |t_lin| < 1 in 68 % of the iterations, so nearly every no-effect parameter freezes at some
+    point and stays frozen; the row measures what the freezes of the effective ones cost."""
+
+    WINDOW, START, FREEZE, CURVATURE, READMIT = 16, 4, 1.0, 2.0, 3.0
+    MAX_WINDOW = WINDOW
+
+    def _update_evidence(self, signs: np.ndarray, f: np.ndarray):
+        from pgrc import relevance
+
+        self.readmitted = []
+        self._history.append((signs.copy(), f.copy()))
+        del self._history[:-self.WINDOW]
+        ev = relevance.pooled_evidence([s for s, _ in self._history], [v for _, v in self._history])
+        if ev is None:
+            return np.full(self.x.size, np.nan), []
+        if len(self._history) < self.START:
+            return ev.level, []
+        t_lin, t_curv = np.abs(ev.t_lin), np.abs(np.nan_to_num(ev.t_curv, nan=0.0))
+        known = np.isfinite(t_lin)
+        freeze = self.active & known & (t_lin < self.FREEZE) & (t_curv < self.CURVATURE)
+        readmit = self.learn & ~self.active & known & ((t_lin >= self.READMIT) | (t_curv >= self.READMIT))
+        if not (self.active & ~freeze).any():
+            freeze[:] = False  # keep something to learn
+        self.active = (self.active & ~freeze) | readmit
+        self.readmitted = [int(j) for j in np.flatnonzero(readmit)]
+        return ev.level, [int(j) for j in np.flatnonzero(freeze)]
 
 
 def _pg_like(row: str, L: Landscape, rng: np.random.Generator):
@@ -89,6 +127,8 @@ def _pg_like(row: str, L: Landscape, rng: np.random.Generator):
     if row == "oracle-step":  # the oracle with pgrc's per-parameter step length
         return PG(L.x0, eps, ~L.no_effect, rng, eta=ETA * math.sqrt((~L.no_effect).sum() / L.k),
                   policies_factor=LAMBDA)
+    if row == "pgrc-session":
+        return SessionEvidence(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, relevance_rule="evidence")
     kw = PGRC_ROWS.get(row, VARIANTS.get(row))
     if kw is None:
         raise KeyError(row)
@@ -263,6 +303,34 @@ def targets(all_res: dict, Ls: dict, seeds: int) -> list[str]:
     return lines
 
 
+def frontier(all_res: dict, Ls: dict) -> list[str]:
+    """Every relevance rule's freezing against what it costs, over the landscapes that have
+    no-effect parameters: the issue's pair of targets (≥ 80 % of the no-effect, ≤ 5 % of the
+    strong frozen) beside the rule's losses and wins against PG (paired Wilcoxon, p < 0.05)."""
+    rows = [r for r in ["pgrc-paper", "pgrc"] + [r for r in EXTRA_ROWS if r.startswith("pgrc-")]
+            if any(r in res["rows"] for res in all_res.values())]
+    names = [n for n in all_res if Ls[n].no_effect.any()]
+    lines = ["| rule | no-effect frozen (median [range]) | weak frozen | strong frozen | "
+             "worse than PG (p < 0.05) | better | median Δ vs PG [range] | both freezing targets |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        got = [all_res[n]["rows"][r] for n in names if r in all_res[n]["rows"]]
+        if not got:
+            continue
+        none = np.array([x["frozen_none"] for x in got])
+        weak = np.array([x["frozen_weak"] for x in got if not math.isnan(x["frozen_weak"])])
+        strong = np.array([x["frozen_strong"] for x in got])
+        d = np.array([x["dmed"] for x in got])
+        worse = sum(x["p"] < 0.05 and x["dmed"] < 0 for x in got)
+        better = sum(x["p"] < 0.05 and x["dmed"] > 0 for x in got)
+        met = sum(x["frozen_none"] >= 0.8 and x["frozen_strong"] <= 0.05 for x in got)
+        span = lambda v: f"{_pct(float(np.median(v)))} [{_pct(float(v.min()))}, {_pct(float(v.max()))}]"
+        lines.append(f"| {r} | {span(none)} | {span(weak) if weak.size else '–'} | {span(strong)} | "
+                     f"{worse}/{len(got)} | {better}/{len(got)} | {np.median(d):+.3f} [{d.min():+.3f}, {d.max():+.3f}] | "
+                     f"{met}/{len(got)} |")
+    return lines
+
+
 def sweep(all_res: dict) -> list[str]:
     """Median final fitness per landscape of PG, pgrc's PG-RC, the oracle and every CMA-ES σ0."""
     rows = [r for r in ["pg", "pgrc", "oracle", "oracle-step"] + [f"cma-{s:g}" for s in SIGMAS] + ["random"]
@@ -363,7 +431,9 @@ def main(argv: list[str] | None = None) -> int:
         print("\n".join(out[-(len(rows) + 7):]), flush=True)
     tg = targets(all_res, Ls, args.seeds)
     sw = sweep(all_res)
-    print("\n".join(["## Targets", ""] + tg + ["", "## Median final fitness, CMA-ES σ0 sweep (best σ0 in bold)", ""] + sw))
+    fr = frontier(all_res, Ls)
+    print("\n".join(["## Targets", ""] + tg + ["", "## Median final fitness, CMA-ES σ0 sweep (best σ0 in bold)", ""] + sw
+                    + ["", "## Relevance rules: what they freeze and what it costs", ""] + fr))
     wall = time.perf_counter() - t0
     print(f"\nwall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds")
     if args.write:
@@ -371,7 +441,11 @@ def main(argv: list[str] | None = None) -> int:
         suffix = "_holdout" if args.holdout else ""
         figs = figures(all_res, Ls, args.write, suffix)
         text = (["### Targets", ""] + tg + ["", "### Median final fitness and the CMA-ES σ0 sweep (best σ0 in bold)", ""]
-                + sw + ["", "### Per landscape", ""] + out +
+                + sw + ["", "### Relevance rules: what they freeze and what it costs", "",
+                        f"Over the landscapes with no-effect parameters ({sum(L.no_effect.any() for L in Ls.values())} "
+                        f"of {len(Ls)}); a rule meets both freezing "
+                        "targets on a landscape when it freezes ≥ 80 % of its no-effect and ≤ 5 % of its strong "
+                        "parameters.", ""] + fr + ["", "### Per landscape", ""] + out +
                 [f"wall {wall:.0f} s for {len(Ls)} landscapes × {len(rows)} rows × {args.seeds} seeds"])
         doc = args.write / "learning.md"
         body = "\n".join(text)

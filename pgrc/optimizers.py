@@ -293,7 +293,8 @@ class PG(Optimizer):
         return np.full(self.x.size, np.nan), []
 
 
-RELEVANCE_MAX_WINDOW = 8  # evidence rule: the most iterations a window may pool
+RELEVANCE_MAX_WINDOW = 16  # evidence rule: the most iterations a window may pool
+RELEVANCE_WIDEN = 8  # the most iterations the default window widens to when it has too few policies
 
 
 class PGRC(PG):
@@ -327,7 +328,7 @@ class PGRC(PG):
     """
 
     name = "pgrc"
-    MAX_WINDOW = RELEVANCE_MAX_WINDOW
+    MAX_WINDOW = RELEVANCE_WIDEN
 
     @dataclass
     class Options(PG.Options):
@@ -455,7 +456,7 @@ class PGRC(PG):
         """pgrc's rule (``pgrc.relevance``): pooled evidence over a window, then the decision."""
         self.readmitted = []
         self._history.append((signs.copy(), f.copy()))
-        del self._history[:-self.MAX_WINDOW]
+        del self._history[:-max(self.MAX_WINDOW, int(self.options.relevance_window))]
         ev = None
         for w in range(min(int(self.options.relevance_window), len(self._history)), len(self._history) + 1):
             ev = relevance.pooled_evidence([s for s, _ in self._history[-w:]], [v for _, v in self._history[-w:]])

@@ -37,6 +37,7 @@ SMOKE: dict[str, tuple[list[str], str]] = {
     "measure_gait.py": (["--seeds", "1", "--seconds", "1"], "fast_approach"),
     "measure_strategies.py": (["--seeds", "1"], "S5"),
     "synthetic_unread.py": (["--seeds", "1", "--factor", "2", "--rows", "pg", "pgrc"], "unread frozen"),
+    "relevance_evidence.py": (["--seeds", "1", "--landscapes", "chain25-far"], "strong: median abs t"),
     "render_scene.py": ([], "wrote outputs/scene.png"),  # the default path: never a tracked file
 }
 #: scripts whose tiny mode has a test of its own (it needs paths of the test's temporary directory)

@@ -187,6 +187,7 @@ def test_step_length_per_active_parameter_is_kept_when_parameters_are_frozen():
 @pytest.mark.parametrize("kwargs, key", [
     ({"relevance_ratio": 1.0}, "algorithm.relevance_ratio"),
     ({"relevance_window": 0}, "algorithm.relevance_window"),
+    ({"relevance_window": 17}, "algorithm.relevance_window"),
     ({"relevance_step": "x"}, "algorithm.relevance_step"),
     ({"relevance_policies": "x"}, "algorithm.relevance_policies"),
     ({"relevance_decision": "x"}, "algorithm.relevance_decision"),
@@ -195,6 +196,21 @@ def test_bad_relevance_options_fail_naming_the_key(kwargs, key):
     with pytest.raises(ConfigError, match=key):
         PGRC(np.full(2, 0.5), np.full(2, 0.1), np.ones(2, bool), np.random.default_rng(0),
              relevance_rule="evidence", **kwargs)
+
+
+def test_a_window_longer_than_the_widening_limit_pools_that_many_iterations():
+    """relevance_window up to 16 (the whole session at the paper's budget): the history keeps as
+    many iterations as the window asks for; the default window's widening still stops at 8."""
+    rng = np.random.default_rng(3)
+    long = PGRC(np.full(6, 0.5), np.full(6, 0.1), np.ones(6, bool), rng, relevance_rule="evidence",
+                relevance_window=12, policies_factor=2)
+    short = PGRC(np.full(6, 0.5), np.full(6, 0.1), np.ones(6, bool), np.random.default_rng(3),
+                 relevance_rule="evidence", policies_factor=2)
+    for opt in (long, short):
+        for _ in range(14):
+            pts = opt.ask()
+            opt.tell([float(p[0] - p[1]) for p in pts])
+    assert len(long._history) == 12 and len(short._history) == 8
 
 
 def test_landscape_bench_runs_in_smoke_mode(capsys, tmp_path):
