@@ -5,6 +5,7 @@
     python experiments/bench_world.py --compare probe=python,coast=world   # any settings vs the default
     python experiments/bench_world.py --new timestep=0.004 --compare default
     python experiments/bench_world.py --tiny                   # smoke test (seconds)
+    python experiments/bench_world.py --workers 200 --scaling 3   # 2-worker scaling alone, beside its ceiling
 
 A *setting* is a ``SceneOptions`` of the soccer world (docs/speed.md): ``default`` (the fast
 path, what ``AttackLeft`` uses) or ``reference`` (every choice as before the speed work:
@@ -21,7 +22,10 @@ Speed, per setting (full ``--strategy`` chains, S4 by default, ``--experiments``
   throughput against raw ``mj_step`` replaying exactly the same steps with the recorded
   controls (no Python per tick): replay time / experiment time;
 - raw ``mj_step`` steps/s standing on fixed controls;
-- evaluations/s with 1 and 2 worker processes (``--workers``) and the speedup.
+- evaluations/s with 1 and 2 worker processes (``--workers``) and the speedup; with
+  ``--scaling ROUNDS``, only that, alternated, beside the same rates of raw physics (each task
+  ``RAW_STEPS`` mj_step of a standing robot, no Python per tick): the 2-worker scaling this
+  machine allows at all.
 
 Behavior, per setting (``--seeds`` seeds, 20 by default), each a mean over seeds:
 
@@ -263,6 +267,38 @@ def one_experiment(seed: int) -> float:
     return scenario.run(chain, params, np.random.default_rng(seed)).sim_time
 
 
+_RAW: tuple | None = None
+RAW_STEPS = 2_900  # about the physics steps of one S4 experiment (the speed table's "steps of the whole world")
+
+
+def init_raw_worker(payload: bytes) -> None:
+    """A world standing on constant servo targets: the physics alone, no Python per tick."""
+    global _RAW
+    world = SoccerWorld(pickle.loads(payload))
+    world.reset()
+    _RAW = (world.model, world.data, mujoco.MjData(world.model))
+    mujoco.mj_copyData(_RAW[2], world.model, world.data)
+    raw_experiment(0)
+
+
+def raw_experiment(seed: int) -> int:
+    m, d, start = _RAW
+    mujoco.mj_copyData(d, m, start)
+    mujoco.mj_step(m, d, RAW_STEPS)
+    return seed
+
+
+def raw_per_second(scene: SceneOptions, workers: int, n: int) -> float:
+    """Raw physics "experiments" (``RAW_STEPS`` mj_step each) per second with ``workers`` processes:
+    the ceiling of the 2-worker scaling on this machine, with no Python per tick to share."""
+    with ProcessPoolExecutor(max_workers=workers, initializer=init_raw_worker,
+                             initargs=(pickle.dumps(scene),)) as pool:
+        list(pool.map(raw_experiment, range(2 * workers)))
+        t = time.perf_counter()
+        list(pool.map(raw_experiment, range(n)))
+        return n / (time.perf_counter() - t)
+
+
 def evaluations_per_second(payload: bytes, workers: int, n: int) -> float:
     with ProcessPoolExecutor(max_workers=workers, initializer=init_worker, initargs=(payload,)) as pool:
         list(pool.map(one_experiment, range(20_000, 20_000 + 2 * workers)))  # every worker started (init_worker warms it)
@@ -357,8 +393,11 @@ def scaling(args) -> None:
         for _ in range(args.scaling):
             e1 = evaluations_per_second(payload, 1, args.workers)
             e2 = evaluations_per_second(payload, 2, args.workers)
+            r1 = raw_per_second(s, 1, args.workers)
+            r2 = raw_per_second(s, 2, args.workers)
             print(f"{k:4s} {args.new if k == 'new' else args.compare}: 1 worker {e1:.2f}/s, 2 workers {e2:.2f}/s: "
-                  f"{e2 / e1:.2f}×", flush=True)
+                  f"{e2 / e1:.2f}×; raw physics ({RAW_STEPS} steps standing) {r1:.2f}/s → {r2:.2f}/s: "
+                  f"{r2 / r1:.2f}× (the machine's ceiling)", flush=True)
     print(f"load average after {os.getloadavg()[0]:.2f}")
 
 
