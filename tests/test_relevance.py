@@ -223,9 +223,11 @@ def test_landscape_bench_runs_in_smoke_mode(capsys, tmp_path):
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     assert bench.main(["--seeds", "2", "--landscapes", "sep50-far", "--rows", "pg", "pgrc", "oracle",
-                       "cma-0.1", "random", "--write", str(tmp_path)]) == 0
+                       "cma-0.1", "random", "pgrc-session", "--write", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "| pgrc |" in out and "| cma-0.1 |" in out and "## Targets" in out
+    frontier = out.split("## Relevance rules: what they freeze and what it costs", 1)[1]
+    assert "| pgrc-session | " in frontier and "| pgrc | " in frontier  # each rule's freezing and cost
     doc = (tmp_path / "learning.md").read_text()
     assert sum(line.startswith("| oracle | 0.") for line in doc.splitlines()) == 1  # its row, once
     assert "σ0 sweep" in doc
