@@ -214,11 +214,11 @@ def experiment_speed(scenarios: dict[str, AttackLeft], chain, params, seeds) -> 
             a["wall"] += time.perf_counter() - t
             a["sim"] += trace.sim_time + sc.options.settle
             a["mj_step"] += step_time(sc._world)
-            sc._prefix_cache.clear()  # the recorded run must simulate what the timed run simulated
+            sc.clear_prefix_cache()  # the recorded run must simulate what the timed run simulated
             log = StepLog(sc._world)
             sc.run(chain, params, np.random.default_rng(seed))  # the same experiment, recorded
             log.detach()
-            sc._prefix_cache.clear()
+            sc.clear_prefix_cache()  # recycles the snapshots' MjData, as the cache's evictions do in learning
             replay, steps = log.replay()
             a["replay"] += replay
             a["steps"] += steps

@@ -106,3 +106,17 @@ def test_a_scenario_pickles_without_its_snapshots():
     sc = _scenario(AttackLeft, "cache")
     sc.run(STRATEGIES["S4"], _kicks(1, 0)[0], np.random.default_rng(1))
     assert len(pickle.loads(pickle.dumps(sc))._prefix_cache) == 0
+
+
+def test_clearing_the_cache_recycles_its_mjdata_and_changes_no_trace():
+    """``clear_prefix_cache`` (bench_world's, between a timed and a recorded run): the next
+    experiment simulates its prefix, into a recycled MjData, and gives the same trace."""
+    sc, fresh = _scenario(AttackLeft, "cache"), _scenario(AttackLeft, "cache")
+    chain, (p,) = STRATEGIES["S4"], _kicks(1, 5)
+    first = sc.run(chain, p, np.random.default_rng(6))
+    sc.clear_prefix_cache()
+    assert not sc._prefix_cache and sc._world._spare_data  # its MjData is kept for the next snapshot
+    spare = sc._world._spare_data[-1]
+    again = sc.run(chain, p, np.random.default_rng(6))
+    assert sc._prefix_cache and list(sc._prefix_cache.values())[0][0][0] is spare
+    assert _fingerprint(again) == _fingerprint(first) == _fingerprint(fresh.run(chain, p, np.random.default_rng(6)))

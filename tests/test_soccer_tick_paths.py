@@ -11,7 +11,7 @@ import random
 
 import numpy as np
 
-from pgrc_plugins.soccer.gait import GAIT_PARAMETERS, LATERAL_STRIDE_SCALE, TrotGait
+from pgrc_plugins.soccer.gait import GAIT_PARAMETERS, LATERAL_STRIDE_SCALE, TrotGait, leg_ik
 from pgrc_plugins.soccer.kick_motion import KickPlayer
 
 
@@ -99,3 +99,31 @@ def test_the_kick_player_commands_what_it_would_recompute_every_tick():
             fast.update(a, t)
             _plain_update(plain, b, t)
         assert a.log == b.log and (fast.stage, fast.event) == (plain.stage, plain.event)
+
+
+def _plain_step(gait: TrotGait, dt: float) -> list[float]:
+    """``TrotGait.step`` as ``_paw`` then ``leg_ik`` per leg (the plain code it inlines)."""
+    inc, out = dt / gait.period, []
+    for i in range(4):
+        old = gait.phase[i]
+        new = old + inc
+        if new >= 1.0:
+            new -= 1.0
+        gait.phase[i] = new
+        out.extend(leg_ik(gait.kin, i, *gait._paw(i, old, new, dt)))
+    return out
+
+
+def test_the_inlined_trot_step_gives_the_targets_of_paw_and_leg_ik():
+    rng = random.Random(2)
+    for _ in range(100):
+        fast = TrotGait()
+        fast.configure({p.name: rng.uniform(p.low, p.high) for p in GAIT_PARAMETERS})
+        plain = copy.deepcopy(fast)
+        for t in range(160):
+            if t % 25 == 0:
+                cmd = [rng.uniform(-1.3, 1.3) for _ in range(3)]
+                fast.command(*cmd)
+                plain.command(*cmd)
+            assert list(fast.step(0.008)) == _plain_step(plain, 0.008)
+            assert fast._offset == plain._offset and fast._liftoff == plain._liftoff and fast.phase == plain.phase

@@ -231,6 +231,14 @@ class AttackLeft(Scenario):
         seed = (repr(ss.entropy), tuple(ss.spawn_key), ss.n_children_spawned, repr(rng.bit_generator.state))
         return tuple(type(b).__name__ + ":" + b.name for b in behaviors[:-1]), values, seed
 
+    def clear_prefix_cache(self) -> None:
+        """Forget every cached prefix (the next experiments simulate theirs); their MjData serve the
+        next snapshots, as an evicted entry's do (``SoccerWorld.recycle``)."""
+        while self._prefix_cache:
+            _, (snap, _frames) = self._prefix_cache.popitem()
+            if self._world is not None:
+                self._world.recycle(snap)
+
     def _keep_prefix(self, key: Any, snap: Any, frames: Any = None) -> None:
         """Cache ``snap`` (and the prefix's recorded frames, or None) under ``key``, newest last."""
         old = self._prefix_cache.pop(key, None)
