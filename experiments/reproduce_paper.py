@@ -493,7 +493,35 @@ def against_start(runs: dict, algs: list[str], strategies: list[str]) -> list[st
             half = _half_ci95(diff)
             L.append(f"| {s} | {np.mean([y for _, y in d]):.3f} | {np.mean([x for x, _ in d]):.3f} | {diff.mean():+.3f} | "
                      f"± {fmt(half)} | {int((diff > 0).sum())}/{len(diff)} |")
-    return L + [""] + race_winners(runs, algs)
+    return L + [""] + race_winners(runs, algs) + handoff(runs, algs)
+
+
+def handoff(runs: dict, algs: list[str]) -> list[str]:
+    """What layers 1 and 2 hand to layer 3, from the layer-3 races (results.json ``race``: every
+    candidate on the same fresh seeds): ⁰X (the chain start), the layer-3 session's own start (⁰X
+    with the gait and control that layers 1–2 learned), and the optimizer's recommendation at the
+    session's end; medians over the run seeds, and the seeds whose layer-3 start is below ⁰X."""
+    L = ["What layers 1–2 hand to layer 3: the layer-3 race's means (its candidates on the same fresh seeds), "
+         "medians over the run seeds; *below ⁰X*: the seeds whose layer-3 start (⁰X with layers 1–2's gait "
+         "and control) is below ⁰X in that race:", "",
+         "| algorithm | strategy | ⁰X | layer-3 start | below ⁰X | recommendation at the end | chosen: ⁰X / other |",
+         "| --- | --- | --- | --- | --- | --- | --- |"]
+    for a in algs:
+        per: dict[str, list[dict]] = {}
+        for _, r in runs[a]:
+            for name, st in r["strategies"].items():
+                race = {c["candidate"]: c for c in (st.get("layers", {}).get("3", {}) or {}).get("race") or []}
+                if "chain start" in race:
+                    per.setdefault(name, []).append(race)
+        for name, races in sorted(per.items()):
+            med = lambda k: float(np.median([x[k]["fitness"] for x in races if k in x])) \
+                if any(k in x for x in races) else math.nan
+            below = sum(x["start"]["fitness"] < x["chain start"]["fitness"] for x in races if "start" in x)
+            n_start = sum("start" in x for x in races)
+            kept = sum(x["chain start"].get("chosen", False) for x in races)
+            L.append(f"| {ALG_LABEL.get(a, a)} | {name} | {fmt(med('chain start'))} | {fmt(med('start'))} | "
+                     f"{below}/{n_start} | {fmt(med('recommendation'))} | {kept} / {len(races) - kept} |")
+    return L + [""]
 
 
 def race_winners(runs: dict, algs: list[str]) -> list[str]:
