@@ -68,6 +68,10 @@ class SelectionConfig:
     evaluations: int = 0  # race: fresh evaluations per candidate; 0 = as many as max_share allows
     max_share: float = 0.25  # race: at most this share of a session's budget is reserved for it
     confidence: float = 0.95  # race: one-sided confidence a challenger must beat the incumbent at; 0 = best mean
+    # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
+    # when ⁰X scores better on the same fresh seeds (`handover_evaluations` each; pgrc.learner)
+    handover: bool = False
+    handover_evaluations: int = 6
 
 
 @dataclass
@@ -182,6 +186,9 @@ def validate(cfg: RunConfig) -> None:
     _need(_num(sel.confidence) and 0 <= sel.confidence < 1, "selection.confidence", sel.confidence,
           "must be in [0, 1) (0: the best mean, no test)")
     _need(_num(sel.max_share) and 0 <= sel.max_share < 1, "selection.max_share", sel.max_share, "must be in [0, 1)")
+    _need(isinstance(sel.handover, bool), "selection.handover", sel.handover, "must be true or false")
+    _need(_int(sel.handover_evaluations) and 2 <= sel.handover_evaluations <= 100, "selection.handover_evaluations",
+          sel.handover_evaluations, "must be an integer in [2, 100] (evaluations of each of the two starts)")
     f = cfg.faults
     _need(_num(f.max_failure_rate) and 0 <= f.max_failure_rate <= 1, "faults.max_failure_rate",
           f.max_failure_rate, "must be in [0, 1]")

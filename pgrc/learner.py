@@ -80,11 +80,14 @@ class Learner:
             x0 = parent.result_x
         else:
             x0 = self.x0.copy()
-        rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(sp.layer, sp.index, 1 << 20)))
         s = Session(sp, mask, self.plan.budgets[sp.id], self.plan.reserves[sp.id],
-                    self.plan.make_optimizer(x0, mask, rng), self.layer_terms[sp.layer], np.array(x0, float))
+                    self._optimizer(sp, x0, mask), self.layer_terms[sp.layer], np.array(x0, float))
         self.sessions[sp.id] = s
         return s
+
+    def _optimizer(self, sp: SessionPlan, x0: np.ndarray, mask: np.ndarray) -> Any:
+        rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(sp.layer, sp.index, 1 << 20)))
+        return self.plan.make_optimizer(x0, mask, rng)
 
     # -- evaluation ------------------------------------------------------------------------
 
@@ -189,6 +192,8 @@ class Learner:
         return res
 
     def _run_layer(self, sessions: list[Session]) -> None:
+        if self.cfg.selection.handover:
+            self._handover(sessions)
         # Iteration 0: the start point's center evaluation (the "before" of the learning curve).
         for s, rec in zip(sessions, self._evaluate([Request(s, s.optimizer.center, "center", 0) for s in sessions])):
             s.center_fitness = s.start_fitness = rec["fitness"]
@@ -205,6 +210,32 @@ class Learner:
             for s in stepping:
                 self._emit("iteration", self._iteration_record(s, steps[s.plan.id], clusters.get(s.plan.id, [])))
         self._race([s for s in sessions if s.mask.any()])
+
+    def _handover(self, sessions: list[Session]) -> None:
+        """``selection.handover`` (beyond the paper): a chain's last session, which scores every
+        term of its strategy, starts from ⁰X instead of the previous layers' result when ⁰X has the
+        higher mean over ``selection.handover_evaluations`` fresh evaluations each, on the same seeds
+        (counted against the session's budget). The earlier layers learned on their own terms (the
+        walk, the control), and what serves them can serve the last behavior worse
+        (docs/algorithm.md, "What a session returns")."""
+        n = self.cfg.selection.handover_evaluations
+        parents = {p.parent for p in self.plan.sessions()}
+        todo = [s for s in sessions if s.plan.parent and s.plan.id not in parents and s.mask.any()
+                and not np.allclose(s.x0, self.x0, atol=1e-12) and s.budget - s.reserve - s.used >= 2 * n + 2]
+        if not todo:
+            return
+        reqs = [Request(s, x, "handover", 0, seed_iteration=e) for s in todo for e in range(n) for x in (s.x0, self.x0)]
+        recs = self._evaluate(reqs)
+        for k, s in enumerate(todo):
+            mine = recs[2 * n * k : 2 * n * (k + 1)]
+            own = float(np.mean([r["fitness"] for r in mine[0::2]]))
+            chain = float(np.mean([r["fitness"] for r in mine[1::2]]))
+            keep = chain > own
+            s.handover = {"start": own, "chain start": chain, "evaluations": n,
+                          "kept": "chain start" if keep else "start"}
+            if keep:
+                s.x0 = self.x0.copy()
+                s.optimizer = self._optimizer(s.plan, s.x0, s.mask)
 
     def _can_iterate(self, s: Session) -> bool:
         reason = s.optimizer.stop_reason

@@ -126,6 +126,7 @@ def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -
                     "active": [n for n, m, a in zip(learner.space.names, s.mask, s.optimizer.active) if m and a],
                     "frozen": list(s.frozen),
                     "race": s.race,
+                    **({"handover": s.handover} if s.handover is not None else {}),
                 }
         done = [s for s in learner.sessions.values() if name in s.plan.strategies and s.plan.layer == len(chain)]
         best = done[0] if done else None

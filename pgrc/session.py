@@ -39,6 +39,7 @@ class Session:
     result_fitness: float = -math.inf  # its learning-time estimate (race mean, or the best noisy center)
     best_noisy: float = -math.inf  # the best noisy center (optimism of the paper's rule)
     race: list[dict[str, Any]] = field(default_factory=list)  # the raced candidates and their fresh means
+    handover: dict[str, Any] | None = None  # selection.handover: the two starts' means and the one kept
 
     @property
     def running(self) -> bool:

@@ -159,6 +159,9 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
     "cmaes bad sigma": (["algorithm=cmaes", "algorithm.sigma0=-1"], None, ["algorithm.sigma0", "(0, 1]"]),
     "unknown sink": (["sinks=[journal,nosuch]"], None, ["sink", "nosuch", "journal"]),
     "run dir under a file": (["hydra.run.dir=FILE/run"], None, ["hydra.run.dir", "is a file"]),
+    "hand-over not a bool": (["selection.handover=maybe"], None, ["selection.handover", "maybe", "bool"]),
+    "hand-over of one evaluation": (["selection.handover_evaluations=1"], None,
+                                    ["selection.handover_evaluations", "1", "[2, 100]"]),
 }
 
 

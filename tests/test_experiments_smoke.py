@@ -32,6 +32,8 @@ SMOKE: dict[str, tuple[list[str], str]] = {
     "bench_rerun.py": (["--repeats", "1", "scenario=synthetic", "budget.factor=2", "final.repeats=1"], "overhead"),
     "bench_world.py": (["--tiny"], "real-time factor"),  # --tiny writes no experiments/results/ file
     "check_resume.py": (["--tiny", "--points", "1"], "resumed runs identical"),
+    "handover.py": (["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "2", "--repeats", "1",
+                     "--workers", "1"], "last session started from ⁰X"),  # cwd: the test's directory
     "landscapes.py": ([], "heavy50-far"),  # the family's ground truth
     "layer1_learning.py": (["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], "f_WG default"),
     "measure_gait.py": (["--seeds", "1", "--seconds", "1"], "fast_approach"),

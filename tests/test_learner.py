@@ -266,3 +266,59 @@ def test_an_interrupted_run_keeps_its_journal_and_writes_its_results(tmp_path):
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["status"] == "interrupted" and saved["evaluations"] >= 10
     assert len(read_jsonl(tmp_path / "evaluations.jsonl")) >= 10
+
+
+# -- the hand-over to a chain's last session (selection.handover) ------------------------------
+
+
+def _chain_to_its_last_session(tmp_path, registry, handed):
+    """S1's sessions down to its last one, whose parent returned ``handed`` (None: ⁰X's own point
+    moved to the strategy's optimum); the leaf session is built from it as the learner does."""
+    from pgrc.config import SelectionConfig
+
+    cfg = config(strategies={"S1": PAPER["S1"]}, extra_parameters={},
+                 selection=SelectionConfig(handover=True, handover_evaluations=4))
+    learner = Learner(cfg, registry, tmp_path)
+    sessions = [learner._session(lp.sessions[0]) for lp in learner.layers]
+    truth = learner.scenario.ground_truth(learner.strategies, learner.space.names,
+                                          {"approach": 1.0, "control": 1.0, "kick": 1.0})
+    best = learner.space.to_unit([truth["strategies"]["S1"]["optimum"][n] for n in learner.space.names])
+    sessions[-2].result_x = best if handed is None else handed
+    leaf = learner._session(learner.layers[-1].sessions[0])
+    return learner, leaf
+
+
+def test_handover_starts_the_last_session_from_the_chain_start_when_it_does_better(tmp_path, registry):
+    learner, leaf = _chain_to_its_last_session(tmp_path, registry, handed=None)
+    bad = np.where(learner.x0 > 0.5, 0.0, 1.0)  # a parent's result far off every optimum
+    leaf.x0 = bad
+    leaf.optimizer = learner._optimizer(leaf.plan, bad, leaf.mask)
+    learner._handover([leaf])
+    h = leaf.handover
+    assert h["kept"] == "chain start" and h["chain start"] > h["start"] and h["evaluations"] == 4
+    assert np.array_equal(leaf.x0, learner.x0) and np.array_equal(leaf.optimizer.center, learner.x0)
+    assert leaf.used == 8  # both starts, 4 fresh evaluations each, on the session's budget
+
+
+def test_handover_keeps_the_previous_layers_result_when_it_does_better(tmp_path, registry):
+    learner, leaf = _chain_to_its_last_session(tmp_path, registry, handed=None)
+    handed = leaf.x0.copy()
+    learner._handover([leaf])
+    assert leaf.handover["kept"] == "start" and leaf.handover["start"] > leaf.handover["chain start"]
+    assert np.array_equal(leaf.x0, handed) and leaf.used == 8
+
+
+def test_handover_is_off_by_default_and_recorded_when_on(tmp_path):
+    from pgrc.config import SelectionConfig
+
+    off = run(config(budget=BudgetConfig(factor=2)), tmp_path / "off")
+    assert all("handover" not in layer for s in off["strategies"].values() for layer in s["layers"].values())
+    on = run(config(budget=BudgetConfig(factor=2), selection=SelectionConfig(handover=True)), tmp_path / "on")
+    for s in on["strategies"].values():
+        last = s["layers"][str(len(s["behaviors"]))]
+        assert last["handover"]["kept"] in ("start", "chain start") and last["evaluations"] <= last["budget"]
+    evals = read_jsonl(tmp_path / "on" / "evaluations.jsonl")
+    handover = [e for e in evals if e["role"] == "handover"]
+    assert handover and all(e["layer"] == 3 for e in handover)
+    seeds = [[x["seed"] for x in e["experiments"]] for e in handover[:2]]
+    assert seeds[0] == seeds[1]  # the two starts on the same seeds
