@@ -213,11 +213,12 @@ class Learner:
 
     def _handover(self, sessions: list[Session]) -> None:
         """``selection.handover`` (beyond the paper): a chain's last session, which scores every
-        term of its strategy, starts from ⁰X instead of the previous layers' result when ⁰X has the
-        higher mean over ``selection.handover_evaluations`` fresh evaluations each, on the same seeds
-        (counted against the session's budget). The earlier layers learned on their own terms (the
-        walk, the control), and what serves them can serve the last behavior worse
-        (docs/algorithm.md, "What a session returns")."""
+        term of its strategy, starts from ⁰X instead of the previous layers' result when ⁰X is
+        better with evidence: ``selection.handover_evaluations`` fresh evaluations of each on the
+        same seeds (counted against the session's budget), judged as the race judges a challenger
+        (``pgrc.race.decide`` at ``selection.confidence``; the previous layers' result is the
+        incumbent). The earlier layers learned on their own terms (the walk, the control), and what
+        serves them can serve the last behavior worse (docs/algorithm.md, "The hand-over")."""
         n = self.cfg.selection.handover_evaluations
         parents = {p.parent for p in self.plan.sessions()}
         todo = [s for s in sessions if s.plan.parent and s.plan.id not in parents and s.mask.any()
@@ -228,10 +229,11 @@ class Learner:
         recs = self._evaluate(reqs)
         for k, s in enumerate(todo):
             mine = recs[2 * n * k : 2 * n * (k + 1)]
-            own = float(np.mean([r["fitness"] for r in mine[0::2]]))
-            chain = float(np.mean([r["fitness"] for r in mine[1::2]]))
-            keep = chain > own
-            s.handover = {"start": own, "chain start": chain, "evaluations": n,
+            own, chain = ([float(e["fitness"]) for r in mine[i::2] for e in r["experiments"]] for i in (0, 1))
+            verdict = race.decide([np.array(own), np.array(chain)], self.cfg.selection.confidence)
+            keep = verdict.chosen == 1
+            s.handover = {"start": verdict.means[0], "chain start": verdict.means[1], "evaluations": n,
+                          "lower_bound": None if not math.isfinite(verdict.lower_bounds[1]) else verdict.lower_bounds[1],
                           "kept": "chain start" if keep else "start"}
             if keep:
                 s.x0 = self.x0.copy()
