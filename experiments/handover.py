@@ -5,8 +5,8 @@
     python experiments/handover.py --seeds 1 --budget-factor 1.2 --final-repeats 2 --repeats 1 --workers 1   # smoke
 
 ``selection.handover=true`` (docs/algorithm.md, "What a session returns") lets a chain's last
-session start from ⁰X instead of the result of the layers before it, when ⁰X scores better on the
-same fresh seeds. Both arms run ``experiment=paper`` with the same overrides as
+session start from ⁰X instead of the result of the layers before it, when ⁰X is better with
+evidence on the same fresh seeds (the race's test). Both arms run ``experiment=paper`` with the same overrides as
 ``reproduce_paper.py``'s nominal runs (``pg-s{seed}`` in ``--runs``: the same names, so its runs
 can be reused), the handover arm as ``pg-handover-s{seed}``. The table compares each strategy's
 final fresh-seed fitness (``final.repeats`` seeds, the same for both arms of a seed), its gain

@@ -69,7 +69,8 @@ class SelectionConfig:
     max_share: float = 0.25  # race: at most this share of a session's budget is reserved for it
     confidence: float = 0.95  # race: one-sided confidence a challenger must beat the incumbent at; 0 = best mean
     # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
-    # when ⁰X scores better on the same fresh seeds (`handover_evaluations` each; pgrc.learner)
+    # when ⁰X is better with evidence on the same fresh seeds (`handover_evaluations` each, the
+    # race's test at `confidence`; pgrc.learner)
     handover: bool = False
     handover_evaluations: int = 6
 
