@@ -220,8 +220,7 @@ class Learner:
         incumbent). The earlier layers learned on their own terms (the walk, the control), and what
         serves them can serve the last behavior worse (docs/algorithm.md, "The hand-over")."""
         n = self.cfg.selection.handover_evaluations
-        parents = {p.parent for p in self.plan.sessions()}
-        todo = [s for s in sessions if s.plan.parent and s.plan.id not in parents and s.mask.any()
+        todo = [s for s in sessions if s.plan.parent and self._ends_chain(s) and s.mask.any()
                 and not np.allclose(s.x0, self.x0, atol=1e-12) and s.budget - s.reserve - s.used >= 2 * n + 2]
         if not todo:
             return
@@ -238,6 +237,10 @@ class Learner:
             if keep:
                 s.x0 = self.x0.copy()
                 s.optimizer = self._optimizer(s.plan, s.x0, s.mask)
+
+    def _ends_chain(self, s: Session) -> bool:
+        """Whether ``s`` is a chain's last session (no session of a later layer starts from it)."""
+        return all(p.parent != s.plan.id for p in self.plan.sessions())
 
     def _can_iterate(self, s: Session) -> bool:
         reason = s.optimizer.stop_reason
@@ -305,11 +308,10 @@ class Learner:
         sel = self.cfg.selection
         if sel.rule != "race":
             return
-        parents = {p.parent for p in self.plan.sessions()}
         reqs, slots = [], []
         for s in sessions:
             room = s.budget - s.used
-            leaf = s.plan.id not in parents  # the chain's last session scores every term: ⁰X is its incumbent
+            leaf = self._ends_chain(s)  # the chain's last session scores every term: ⁰X is its incumbent
             cands = s.race_candidates(sel.candidates, self.x0 if leaf else None)
             if room < len(cands):
                 cands = cands[:room]

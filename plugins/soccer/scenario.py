@@ -235,20 +235,19 @@ class AttackLeft(Scenario):
         """Forget every cached prefix (the next experiments simulate theirs); their MjData serve the
         next snapshots, as an evicted entry's do (``SoccerWorld.recycle``)."""
         while self._prefix_cache:
-            _, (snap, _frames) = self._prefix_cache.popitem()
-            if self._world is not None:
-                self._world.recycle(snap)
+            self._drop_prefix(self._prefix_cache.popitem()[1])
+
+    def _drop_prefix(self, entry: Any) -> None:
+        """A cache entry that goes: its snapshot's MjData serves the next snapshot."""
+        if entry is not None and self._world is not None:
+            self._world.recycle(entry[0])
 
     def _keep_prefix(self, key: Any, snap: Any, frames: Any = None) -> None:
         """Cache ``snap`` (and the prefix's recorded frames, or None) under ``key``, newest last."""
-        old = self._prefix_cache.pop(key, None)
-        if old is not None and self._world is not None:
-            self._world.recycle(old[0])
+        self._drop_prefix(self._prefix_cache.pop(key, None))
         self._prefix_cache[key] = (snap, frames)
         while len(self._prefix_cache) > self.PREFIX_CACHE_SIZE:
-            _, old = self._prefix_cache.popitem(last=False)
-            if self._world is not None:
-                self._world.recycle(old[0])
+            self._drop_prefix(self._prefix_cache.popitem(last=False)[1])
 
     def _run_phase(
         self,
