@@ -34,6 +34,7 @@ SMOKE: dict[str, tuple[list[str], str]] = {
     "check_resume.py": (["--tiny", "--points", "1"], "resumed runs identical"),
     "handover.py": (["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "2", "--repeats", "1",
                      "--workers", "1"], "last session started from ⁰X"),  # cwd: the test's directory
+    "kick_learnability.py": (["--smoke", "--strategy", "S1", "--workers", "1"], "inert (d = 0 on every seed)"),
     "landscapes.py": ([], "heavy50-far"),  # the family's ground truth
     "layer1_learning.py": (["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], "f_WG default"),
     "measure_gait.py": (["--seeds", "1", "--seconds", "1"], "fast_approach"),
