@@ -259,7 +259,7 @@ def _exit_with_parent(parent: int) -> None:
 
 
 def _worker_main() -> None:
-    """A pool worker: ``python -c '...' JOBS_FD OUT_FD``; builds the world once, runs jobs until told to stop."""
+    """A pool worker: ``python -P -c '...' JOBS_FD OUT_FD``; builds the world once, runs jobs until told to stop."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's business: it stops us
     os.environ[WORKER_ENV] = "process"
     jobs = Connection(int(sys.argv[1]), writable=False)
@@ -316,7 +316,10 @@ class _PoolWorker:
         out_r, out_w = os.pipe()
         code = "from pgrc.evaluators import _worker_main; _worker_main()"
         try:
-            self.proc = subprocess.Popen([sys.executable, "-c", code, str(job_r), str(out_w)],
+            # -P: the working directory is not put first on the worker's sys.path, so a ./pgrc/ (or
+            # any module) in the directory pgrc was started from is never imported; the worker then
+            # takes the parent's sys.path, and imports what the parent would.
+            self.proc = subprocess.Popen([sys.executable, "-P", "-c", code, str(job_r), str(out_w)],
                                          pass_fds=(job_r, out_w), stdin=subprocess.DEVNULL, start_new_session=True)
         finally:
             os.close(job_r)

@@ -17,6 +17,7 @@ import collections
 import logging
 import os
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from typing import Any, Optional, Sequence
@@ -138,12 +139,16 @@ class RayEvaluator:
             kw: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.WARNING, log_to_driver=True)
             if o.address == "local":
                 kw["num_cpus"] = o.num_cpus
-            try:
-                ray.init(address=o.address, **kw)
-            except (ConnectionError, ValueError, RuntimeError) as exc:
-                first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                raise ConfigError(f"evaluator.address={o.address}: cannot connect to a Ray cluster ({first}); start "
-                                  "one with `ray start --head`, or use evaluator.address=local") from None
+            # Ray puts the driver's working directory first on every worker's sys.path unless the job
+            # has a working_dir of its own: give it an empty one, so that a ./pgrc/ (or any module) in
+            # the directory pgrc was started from is never imported by an actor.
+            with tempfile.TemporaryDirectory(prefix="pgrc-ray-") as empty:
+                try:
+                    ray.init(address=o.address, runtime_env={"working_dir": empty}, **kw)
+                except (ConnectionError, ValueError, RuntimeError, OSError) as exc:
+                    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                    raise ConfigError(f"evaluator.address={o.address}: cannot connect to a Ray cluster ({first}); "
+                                      "start one with `ray start --head`, or use evaluator.address=local") from None
             self._owns = True
         # else: a Ray driver or task already (Hydra's Ray launcher, a user's script): use its cluster.
         # A task blocked waiting on our actors lends its CPU to them, so this nests without deadlock.
