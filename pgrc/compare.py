@@ -251,23 +251,22 @@ def load_run(path: Path) -> Run:
     centers, last, bad = [], -1, 0
     journal = path / "evaluations.jsonl"
     if journal.is_file():
-        with journal.open(encoding="utf-8", errors="replace") as f:
-            for line in f:
-                if not line.strip():
-                    continue
-                try:
-                    e = json.loads(line)
-                except json.JSONDecodeError:  # e.g. the last line of an interrupted run
-                    bad += 1
-                    continue
-                index = e.get("index") if isinstance(e, dict) else None
-                if not isinstance(index, int) or isinstance(index, bool) or index < 0:
-                    bad += 1
-                    continue
-                last = max(last, index)
-                fit = e.get("fitness")
-                if e.get("role") == "center" and _is_number(fit):
-                    centers.append((index, float(fit)))
+        from .journal import read_chain, verify_run
+
+        try:  # an edited line, or a journal that is not the one the run ended with: refused
+            verify_run(path, results)
+            records = read_chain(journal)[0]
+        except PgrcError as exc:
+            raise BrokenRun(str(exc)) from None
+        for e in records:
+            index = e.get("index") if isinstance(e, dict) else None
+            if not isinstance(index, int) or isinstance(index, bool) or index < 0:
+                bad += 1
+                continue
+            last = max(last, index)
+            fit = e.get("fitness")
+            if e.get("role") == "center" and _is_number(fit):
+                centers.append((index, float(fit)))
     centers.sort()
     return Run(path, overrides, results, centers, last, bad)
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
+from . import runfiles
 from .errors import ConfigError, PgrcError
 from .experiment import Job, Outcome
 
@@ -44,38 +45,26 @@ class ResumeError(PgrcError):
 
 
 def read_prefix(path: str | Path) -> tuple[list[dict[str, Any]], int]:
-    """The records of a JSON-lines file up to its first torn or unreadable line, and their size
-    in bytes (a kill -9 can leave a last line half written)."""
-    path = Path(path)
-    if not path.exists():
-        return [], 0
-    records, size = [], 0
-    with open(path, "rb") as f:
-        for raw in f:
-            if not raw.endswith(b"\n"):
-                break
-            try:
-                rec = json.loads(raw)
-            except ValueError:
-                break
-            records.append(rec)
-            size += len(raw)
+    """The records of a journal file up to a torn last line (a kill -9 can leave one half
+    written), and their size in bytes; an edited line is refused (``journal.read_chain``)."""
+    from .journal import read_chain
+
+    records, size, _ = read_chain(path)
     return records, size
 
 
 def truncate_to_prefix(path: str | Path) -> int:
-    """Cut a JSON-lines file after its last whole record; return the number of records kept."""
+    """Cut a journal file after its last whole record; return the number of records kept."""
     records, size = read_prefix(path)
     path = Path(path)
     if path.exists() and path.stat().st_size != size:
-        with open(path, "r+b") as f:
-            f.truncate(size)
+        runfiles.truncate(path, size)
     return len(records)
 
 
 def holds_run(run_dir: str | Path) -> bool:
     run_dir = Path(run_dir)
-    return any((run_dir / f).exists() for f in RUN_FILES)
+    return any(os.path.lexists(run_dir / f) for f in RUN_FILES)  # a dangling link counts too
 
 
 def refusal(run_dir: str | Path) -> str:
@@ -256,27 +245,58 @@ def write_snapshot(cfg: Any, state: RunState) -> None:
     """run.json: the config, the provenance, the resumes (written atomically)."""
     state.run_dir.mkdir(parents=True, exist_ok=True)
     body = {"format": 1, "config": dataclasses.asdict(cfg), "provenance": state.provenance, "resumes": state.resumes}
-    tmp = state.run_dir / (SNAPSHOT + ".tmp")
     # infinities stay (Python's json writes and reads them; e.g. evaluator.wait_s=inf)
-    tmp.write_text(json.dumps(body, allow_nan=True, default=str) + "\n", encoding="utf-8")
-    os.replace(tmp, state.run_dir / SNAPSHOT)
+    runfiles.write_atomic(state.run_dir / SNAPSHOT, json.dumps(body, allow_nan=True, default=str) + "\n")
+
+
+def _interpolation(node: Any, where: str = "") -> str | None:
+    """The first value of a run file that OmegaConf would resolve (``${...}``), as ``key=value``."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            found = _interpolation(v, f"{where}.{k}" if where else str(k))
+            if found:
+                return found
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            found = _interpolation(v, f"{where}[{i}]")
+            if found:
+                return found
+    elif isinstance(node, str) and "${" in node:
+        return f"{where}={node!r}"
+    return None
 
 
 def read_snapshot(run_dir: str | Path) -> dict[str, Any]:
+    """run.json as data: nothing in it is resolved (a run writes its config resolved, so a
+    ``${...}`` in it was put there by hand and is refused), no link in the directory followed."""
     run_dir = Path(run_dir)
+    runfiles.check_run_dir(run_dir)
     path = run_dir / SNAPSHOT
+    raw: Any = None
     if path.exists():
         try:
-            return json.loads(path.read_text(encoding="utf-8"))
+            body = json.loads(path.read_text(encoding="utf-8"))
         except ValueError as exc:
             raise ResumeError(f"{path}: unreadable ({exc})") from None
-    hydra_cfg = run_dir / ".hydra" / "config.yaml"
-    if hydra_cfg.exists():
-        from omegaconf import OmegaConf
+        if not isinstance(body, dict) or not isinstance(body.get("config"), dict):
+            raise ResumeError(f"{path}: not a pgrc run file (no config object)")
+        raw = body
+    else:
+        hydra_cfg = run_dir / ".hydra" / "config.yaml"
+        if hydra_cfg.exists():
+            from omegaconf import OmegaConf
 
-        raw = OmegaConf.to_container(OmegaConf.load(hydra_cfg), resolve=True)
-        raw.pop("hydra", None)
-        return {"config": raw}
+            config = OmegaConf.to_container(OmegaConf.load(hydra_cfg), resolve=False)
+            if not isinstance(config, dict):
+                raise ResumeError(f"{hydra_cfg}: not a pgrc config")
+            config.pop("hydra", None)
+            raw, path = {"config": config}, hydra_cfg
+    if raw is not None:
+        found = _interpolation(raw["config"])
+        if found:
+            raise ResumeError(f"{path}: {found} is an interpolation; a run file is data and pgrc resolves nothing "
+                              f"in it (a run writes its config resolved: this value was edited in)")
+        return raw
     raise ResumeError(f"{run_dir} holds no pgrc run to resume (no {SNAPSHOT}, no .hydra/config.yaml)")
 
 
@@ -297,6 +317,21 @@ def load_config(run_dir: str | Path, overrides: Sequence[str] = ()) -> Any:
         return OmegaConf.to_object(merged)
     except Exception as exc:
         raise ResumeError(f"{run_dir}: its config no longer composes ({str(exc).splitlines()[0]})") from None
+
+
+def trusted_names(cfg: Any) -> list[str]:
+    """What a run file makes pgrc trust when the run continues: plugin modules it will import
+    (code), a Ray cluster it will connect to. Said before either happens."""
+    lines = []
+    if cfg.plugins:
+        lines.append(f"run.json names plugin modules {', '.join(map(str, cfg.plugins))}: importing them (they are code; "
+                     f"resume only runs whose plugins you trust)")
+    evaluator = cfg.evaluator if isinstance(cfg.evaluator, dict) else {}
+    if evaluator.get("name") == "ray" and evaluator.get("address", "local") != "local":
+        lines.append(f"run.json names the Ray cluster at {evaluator['address']}: connecting to it "
+                     f"(pgrc-resume RUN evaluator.address=local to stay on this machine)")
+    return lines
+
 
 
 def status_of(run_dir: Path) -> str:
@@ -348,7 +383,10 @@ def main(argv: Sequence[str] | None = None) -> None:
             continue
         try:
             cfg = load_config(d, args.overrides)
-            n = len(read_prefix(d / JOURNAL)[0])
+            n = len(read_prefix(d / JOURNAL)[0])  # the journal's chain checked: data first
+            read_prefix(d / ITERATIONS)
+            for line in trusted_names(cfg):  # said before the plugins are imported, the cluster joined
+                print(f"pgrc-resume: {d}: {line}", file=sys.stderr)
             print(f"pgrc-resume: {d}: {status}, {n} evaluations in the journal; replaying them, then going on",
                   file=sys.stderr)
             run(cfg, d, resume=True)

@@ -82,14 +82,26 @@ def test_broken_and_partial_runs_are_skipped_with_one_line_each(sweep, tmp_path,
     assert any(str(hollow) in s and "not a pgrc results.json (missing" in s for s in skipped)
 
 
-def test_a_garbled_journal_line_is_skipped_and_counted(sweep, tmp_path, capsys, monkeypatch):
+def test_a_torn_last_journal_line_is_left_out_quietly(sweep, tmp_path, capsys, monkeypatch):
     run = tmp_path / "run"
     shutil.copytree(sweep / "algorithm=pg,seed=0", run)
     with (run / "evaluations.jsonl").open("a") as f:
-        f.write('[1, 2]\n{"index": 10')  # not a record, then a line cut short
+        f.write('{"index": 10')  # a line cut short, as a kill -9 leaves it
     out, err = compare_lines(capsys, monkeypatch, run)
-    assert err == []
-    assert any(line.startswith("note: ") and "2 unreadable line(s)" in line for line in out)
+    assert err == [] and not any(line.startswith("note: ") for line in out)
+
+
+def test_a_line_added_to_the_journal_by_hand_is_refused_naming_it(sweep, tmp_path, capsys, monkeypatch):
+    run = tmp_path / "run"
+    shutil.copytree(sweep / "algorithm=pg,seed=0", run)
+    lines = (run / "evaluations.jsonl").read_text().count("\n")
+    with (run / "evaluations.jsonl").open("a") as f:
+        f.write('{"index": 10, "fitness": 9.0}\n')
+    with pytest.raises(SystemExit) as stop:
+        compare_lines(capsys, monkeypatch, run)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert stop.value.code == 2 and len(err) == 1
+    assert f"evaluations.jsonl line {lines + 1} carries no digest" in err[0]
 
 
 def test_a_stopped_run_is_left_out_with_a_line_or_counted_flagged(sweep, tmp_path, capsys, monkeypatch):

@@ -194,14 +194,20 @@ def plugin_run(tmp_path, monkeypatch) -> Path:
     return run
 
 
-def test_the_runs_plugins_are_loaded_and_the_recording_stays_in_the_run_directory(plugin_run):
+def test_the_plugins_named_by_the_user_are_loaded_and_the_recording_stays_in_the_run_directory(plugin_run):
     from rerun.chunk import RrdReader
 
-    path = replay(plugin_run, seed=1)
+    path = replay(plugin_run, seed=1, plugins=["replay_tiny_world"])
     assert path.parent == plugin_run and path.name == f"replay-{safe_name('../../escape')}-seed1.rrd"
     assert sorted(p.name for p in plugin_run.parent.parent.rglob("*.rrd")) == [path.name]
     entities = {c.entity_path for c in RrdReader(path).stream()}
     assert "/world/rollouts/0/0/robot/leg" in entities
+
+
+def test_replay_imports_no_module_the_run_file_names(plugin_run, capsys):
+    line = replay_error(capsys, plugin_run)
+    assert "replay_tiny_world" in line and "--plugin replay_tiny_world" in line
+    assert "replay_tiny_world" not in sys.modules
 
 
 def test_without_its_plugins_the_run_cannot_be_replayed_and_says_so(plugin_run, capsys):
@@ -216,10 +222,10 @@ def test_a_plugin_groups_bounds_are_checked(plugin_run, capsys):
     results = json.loads((plugin_run / "results.json").read_text())
     results["strategies"]["../../escape"]["params"]["leg.amplitude"] = -0.5
     (plugin_run / "results.json").write_text(json.dumps(results))
-    line = replay_error(capsys, plugin_run)
+    line = replay_error(capsys, plugin_run, "--plugin", "replay_tiny_world")
     assert "leg.amplitude=-0.5" in line and "[0, 1]" in line
     with pytest.raises(PgrcError, match="leg.amplitude"):
-        replay(plugin_run)
+        replay(plugin_run, plugins=["replay_tiny_world"])
 
 
 # -- the console script on the soccer world (slow tier) ---------------------------------------------

@@ -7,8 +7,10 @@ runs one experiment and writes ``replay-<strategy>-seed<seed>.rrd`` in the run d
 shows it in a viewer). The pieces are plain functions: ``read_results``, ``run_experiment``
 and ``replay_trace(scenario, chain_names, trace, rec)``, which logs a trace into any recording.
 
-A run directory is data, not trusted code paths: before anything runs, the run's ``plugins`` (the
-run config's ``plugins`` list) are imported as the run imported them, and every parameter of the
+A run directory is data, not trusted code paths: replay imports nothing a run file names. The
+installed plugins are loaded; a run that also imported plugin modules (its config's ``plugins``)
+is replayed only when the user names those modules (``--plugin MODULE``, ``plugins=`` here), and
+refused in one line otherwise. Before anything runs, every parameter of the
 groups the strategy's behaviors read must be in ``results.json`` and inside its group's bounds
 (``extra_parameters`` of the run config included). The recording's file name is built from the
 strategy name with anything but letters, digits and ``_ . + -`` replaced, so it always lands in
@@ -146,7 +148,7 @@ def _hydra_config(run_dir: Path) -> dict[str, Any] | None:
     from omegaconf import OmegaConf
 
     try:
-        loaded = OmegaConf.to_container(OmegaConf.load(config), resolve=True)
+        loaded = OmegaConf.to_container(OmegaConf.load(config), resolve=False)  # data: nothing resolved
     except Exception as exc:  # noqa: BLE001 - a broken or hand-edited file: one line
         raise PgrcError(f"replay: cannot read {config} ({type(exc).__name__}: {exc})") from None
     return loaded if isinstance(loaded, dict) else None
@@ -237,25 +239,34 @@ def replay(
     scenario: Scenario | None = None,
     params: Mapping[str, float] | None = None,
     registry: Any = None,
+    plugins: Sequence[str] = (),
 ) -> Path | None:
     """Re-run ``strategy``'s best parameters (default: the run's best strategy) with ``seed`` and
     write the recording (``mode="save"``: to ``out``, default ``<run_dir>/replay-<strategy>-seed<seed>.rrd``,
     returned) or stream it (``spawn``/``connect``). ``scenario`` and ``params`` override what
-    the run directory says; ``registry`` defaults to the installed plugins."""
+    the run directory says; ``registry`` defaults to the installed plugins and the modules the
+    caller names in ``plugins`` (never the modules the run file names)."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise PgrcError(f"replay: seed={seed!r} is invalid; give an integer >= 0")
     results = read_results(run_dir_or_results_json)
+    from pgrc.journal import verify_run
+
+    verify_run(results.run_dir, results.raw)  # results.json from an edited run is not replayed
     name, chain_names, learned = results.strategy(strategy)
     if registry is None:
         from pgrc.experiment import import_plugins
         from pgrc.plugins import load_registry
 
+        missing = [m for m in results.plugins if m not in plugins]
+        if missing:
+            raise PgrcError(f"replay: the run imported the plugin modules {', '.join(missing)}; pgrc-replay imports "
+                            f"nothing a run file names: pass --plugin {' --plugin '.join(missing)} if you trust them")
         try:
-            registry = load_registry(import_plugins(results.plugins))
+            registry = load_registry(import_plugins(list(plugins)))
         except PgrcError:
             raise
         except Exception as exc:  # a plugin module that raises or does not parse
-            raise PgrcError(f"replay: the run's plugins {results.plugins} failed to load: "
+            raise PgrcError(f"replay: the plugins {list(plugins)} failed to load: "
                             f"{type(exc).__name__}: {exc}") from None
     world = scenario.world if scenario is not None else registry.scenario(results.scenario).world
     values = params if params is not None else learned
@@ -295,12 +306,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("--mode", choices=("save", "spawn", "connect"), default="save")
     ap.add_argument("--out", default=None, help="save: the .rrd path (default RUN/replay-<strategy>-seed<seed>.rrd)")
     ap.add_argument("--url", default=None, help="connect: the viewer's gRPC url")
+    ap.add_argument("--plugin", action="append", default=[], metavar="MODULE",
+                    help="a plugin module to import (the run's own, if it used any: replay imports none by itself)")
     args = ap.parse_args(argv)
     if args.seed < 0:
         print(f"pgrc-replay: error: --seed {args.seed} is invalid; give an integer >= 0", file=sys.stderr)
         raise SystemExit(2)
     try:
-        path = replay(args.run, args.strategy, args.seed, args.mode, args.out, args.url)
+        path = replay(args.run, args.strategy, args.seed, args.mode, args.out, args.url, plugins=args.plugin)
     except PgrcError as exc:
         print(f"pgrc-replay: error: {exc}", file=sys.stderr)
         raise SystemExit(2)
