@@ -202,7 +202,9 @@ def terms_from(words: dict[str, Any], terms: Sequence[str]) -> dict[str, Any]:
 def append_answer(run_dir: Path, answer: dict[str, Any]) -> None:
     """One line appended to answers.jsonl and synced: journaled before it is used."""
     line = (json.dumps({**answer, "at": time.time()}, allow_nan=False) + "\n").encode()
-    fd = os.open(run_dir / ANSWERS, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    from . import runfiles
+
+    fd = runfiles.open_fd(run_dir / ANSWERS, os.O_WRONLY | os.O_APPEND | os.O_CREAT)  # never through a link
     try:
         os.write(fd, line)
         os.fsync(fd)
@@ -238,10 +240,10 @@ def read_answers(run_dir: Path) -> dict[int, dict[str, Any]]:
 
 def write_pending(run_dir: Path, entries: list[dict[str, Any]]) -> None:
     run_dir.mkdir(parents=True, exist_ok=True)
-    tmp = run_dir / (PENDING + ".tmp")
-    tmp.write_text(json.dumps({"pid": os.getpid(), "since": time.time(), "experiments": entries}, indent=1),
-                   encoding="utf-8")
-    os.replace(tmp, run_dir / PENDING)
+    from . import runfiles
+
+    runfiles.write_atomic(run_dir / PENDING,
+                          json.dumps({"pid": os.getpid(), "since": time.time(), "experiments": entries}, indent=1))
 
 
 def read_pending(run_dir: Path) -> dict[str, Any]:

@@ -53,4 +53,7 @@ class PlotSink(Sink):
             ax.set_ylabel("center fitness (line: best so far)")
             ax.legend(fontsize=7)
         fig.suptitle(f"pgrc · {results['algorithm']} · seed {results['seed']} · {results['scenario']}")
-        fig.savefig(self.path, dpi=110)
+        from . import runfiles
+
+        with runfiles.open_binary(self.path) as f:  # never through a link
+            fig.savefig(f, dpi=110, format="png")

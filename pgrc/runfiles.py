@@ -86,6 +86,15 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
     os.replace(tmp, path)
 
 
+def refuse_link(path: str | Path) -> None:
+    """For a file a library opens by name (Rerun's recording): refuse one that is a link now."""
+    path = Path(path)
+    if path.is_symlink():
+        raise _refuse(path, "is a symbolic link")
+    if path.is_file() and path.stat().st_nlink > 1:
+        raise _refuse(path, f"is a hard link shared with {path.stat().st_nlink - 1} other name(s)")
+
+
 def check_run_dir(run_dir: str | Path) -> None:
     """Refuse a run directory that holds a link (symbolic, or a hard link to a file elsewhere), in
     itself or in ``.hydra/``: a tool that continues a run writes nothing until this passes."""

@@ -56,6 +56,9 @@ def open_recording(
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
     if mode == "save":
+        from pgrc.runfiles import refuse_link
+
+        refuse_link(path)  # Rerun opens the file itself: a link there would be written through
         rec.save(path, default_blueprint=blueprint)
     elif mode == "spawn":
         rec.spawn(port=port, default_blueprint=blueprint)
