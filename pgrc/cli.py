@@ -6,6 +6,7 @@ a traceback; ``HYDRA_FULL_ERROR=1`` shows the traceback, as everywhere in Hydra.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from pathlib import Path
@@ -73,12 +74,13 @@ def precheck(argv: list[str]) -> None:
     keep = ("hydra.searchpath=", "hydra.run.dir=")
     overrides = [a for a in argv if not a.startswith("hydra.") or a.startswith(keep)]
     try:
-        with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
+        with initialize_config_module(CONFIG_MODULE, version_base="1.3"), _searchpath_warnings():
             cfg = compose("config", overrides=overrides, return_hydra_config=True)
             _check_overrides(argv, overrides, compose)
             run_dir = str(cfg.hydra.run.dir)
             cfg = compose("config", overrides=overrides)
             check_added_keys(cfg)
+            check_bools(cfg, overrides)
             run_cfg = OmegaConf.to_object(cfg)
             assert isinstance(run_cfg, RunConfig)
             validate(run_cfg)
@@ -94,6 +96,52 @@ def precheck(argv: list[str]) -> None:
         fail(describe_composition_error(exc))
     finally:
         GlobalHydra.instance().clear()
+
+
+@contextlib.contextmanager
+def _searchpath_warnings() -> Any:
+    """Hydra warns about a ``hydra.searchpath`` entry that does not exist and carries on; here it
+    is a bad input (the config options it was to add are missing)."""
+    import re
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for w in caught:
+        m = re.search(r"provider=hydra.searchpath in command-line, path=(\S+) is not available", str(w.message))
+        if m:
+            raise ConfigError(f"hydra.searchpath: {m.group(1).rstrip('.')} is not available (no such directory or "
+                              "package); give existing config directories, e.g. hydra.searchpath=[file://myconf]")
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+def check_bools(cfg: Any, overrides: list[str]) -> None:
+    """A true/false key given anything but true or false (``common_random_numbers=2``) is refused:
+    OmegaConf would take any non-zero number for true."""
+    import dataclasses
+    import typing
+
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    for o in OverridesParser.create().parse_overrides(overrides):
+        if o.is_sweep_override() or o.is_delete() or o.value_type is None:
+            continue
+        key = o.key_or_group
+        parent_key, _, name = key.rpartition(".")
+        parent = OmegaConf.select(cfg, parent_key, default=None) if parent_key else cfg
+        typ = OmegaConf.get_type(parent) if isinstance(parent, DictConfig) else None
+        if typ is None or not dataclasses.is_dataclass(typ):
+            continue
+        try:
+            hints = typing.get_type_hints(typ)
+        except Exception:
+            continue
+        declared = hints.get(name)
+        if declared is bool or (typing.get_origin(declared) is typing.Union and set(typing.get_args(declared)) == {bool, type(None)}):
+            value = o.value()
+            if not isinstance(value, bool) and not (value is None and declared is not bool):
+                raise ConfigError(f"{key}={o.get_value_element_as_str()} is invalid; must be true or false")
 
 
 def check_added_keys(cfg: Any, path: str = "") -> None:
@@ -141,6 +189,13 @@ def check_run_dir(path: str) -> None:
         raise ConfigError(f"hydra.run.dir={path}: {probe} is a file, not a directory; give a directory path")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ConfigError(f"hydra.run.dir={path}: {probe} is not writable; give a directory you can write to")
+    import tempfile
+
+    try:  # permissions are not everything (/proc, a read-only mount): try, and leave nothing
+        os.rmdir(tempfile.mkdtemp(prefix=".pgrc-probe-", dir=probe))
+    except OSError as exc:
+        raise ConfigError(f"hydra.run.dir={path}: cannot create a directory in {probe} ({exc.strerror}); "
+                          "give a directory you can write to") from None
 
 
 def _check_overrides(argv: list[str], overrides: list[str], compose: Any) -> None:
@@ -199,6 +254,9 @@ def describe_composition_error(exc: BaseException) -> str:
             valid = ", ".join(f.name for f in _dc.fields(obj))
         else:
             valid = _valid_keys(parent)
+        if parent == "sink_options":
+            return (f"unknown key '{key}'; a sink's options are added with '+{key}.KEY=VALUE' "
+                    "(the sinks and their options: pgrc-plugins)")
         if parent in ("strategies", "extra_parameters"):
             return (f"unknown key '{key}'; add one with '+{key}=[...]', or replace the whole set with "
                     f"'~{parent}' '+{parent}={{...}}'")
@@ -253,8 +311,38 @@ def _app(cfg: DictConfig) -> float | None:
 from .start import start_overrides  # noqa: E402
 
 
+#: the longest name a sweep's job directory may have (most file systems allow 255 bytes)
+NAME_MAX = 255
+
+
+def sweep_subdir(argv: list[str]) -> list[str]:
+    """A multirun names each job's directory by its overrides (``hydra.job.override_dirname``,
+    conf/config.yaml), readable while short; when some job's name would pass the file system's
+    limit, every job of the sweep is named by its number instead (``hydra.sweep.subdir=
+    ${hydra.job.num}``; each job's overrides stay in its ``.hydra/overrides.yaml``)."""
+    if not any(a in ("-m", "--multirun") for a in argv) or any(a.startswith("hydra.sweep.subdir=") for a in argv):
+        return argv
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        parsed = OverridesParser.create().parse_overrides([a for a in argv if not a.startswith("-")])
+    except Exception:
+        return argv  # Hydra says what is wrong with it
+    longest = 0
+    for o in parsed:
+        if o.key_or_group.startswith("hydra.") or o.is_delete():
+            continue
+        key = o.get_key_element()
+        values = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
+        longest += 1 + max(len(f"{key}={v}".encode()) for v in values)
+    if longest <= NAME_MAX:
+        return argv
+    return argv + ["hydra.sweep.subdir=${hydra.job.num}"]
+
+
 def main() -> None:
     sys.argv[1:] = start_overrides(sys.argv[1:])  # start.from=X, start.set.g.p=v (pgrc/start.py)
+    sys.argv[1:] = sweep_subdir(sys.argv[1:])
     register_configs(sys.argv[1:])
     precheck(sys.argv[1:])
     if "hydra/sweeper=optuna" in sys.argv and not any(a.startswith("hydra.sweeper.direction=") for a in sys.argv):

@@ -152,7 +152,7 @@ def as_plain(cfg: RunConfig) -> dict[str, Any]:
 
 def _need(cond: bool, key: str, value: Any, valid: str) -> None:
     if not cond:
-        raise ConfigError(f"{key}={value!r} is invalid; {valid}")
+        raise ConfigError(f"{key}{'' if value == '' else f'={value!r}'} is invalid; {valid}")
 
 
 def _int(v: Any) -> bool:
@@ -208,3 +208,8 @@ def validate(cfg: RunConfig) -> None:
         _need(all(_int(x) for x in cfg.layers), "layers", cfg.layers, "a list of layer numbers (1-based)")
     _need(isinstance(cfg.sinks, (list, tuple)) and all(isinstance(s, str) for s in cfg.sinks), "sinks", cfg.sinks,
           "a list of sink names, e.g. [journal, plots, progress, rerun]")
+    listed = f"sinks=[{','.join(cfg.sinks)}]"
+    twice = sorted({s for s in cfg.sinks if list(cfg.sinks).count(s) > 1})
+    _need(not twice, listed, "", f"'{twice[0] if twice else ''}' is listed twice; name each sink once")
+    _need("journal" in cfg.sinks, listed, "", "the journal is required (evaluations.jsonl, results.json, "
+          "best_params.yaml; pgrc-resume reads it): e.g. sinks=[journal] or [journal,plots,progress,rerun]")

@@ -31,7 +31,7 @@ from .plugins import Registry
 from .records import ROLE_CODES, EvaluationRecord, IterationRecord, experiment_seed  # noqa: F401 (re-exported)
 from .session import Session
 from .sinks import RunInfo, Sink
-from .start import resolve_start, write_best_params
+from .start import write_best_params
 
 
 @dataclass
@@ -53,8 +53,8 @@ class Learner:
         self.cfg, self.registry, self.run_dir = cfg, registry, Path(run_dir)
         self.sinks = [s for s in sinks if s is not None]
         self.space, self.strategies, self.scenario = self.plan.space, self.plan.strategies, self.plan.scenario
-        x0, self.start = resolve_start(cfg.start, self.space, getattr(self.scenario, "starts", None), list(self.strategies))
-        self.x0 = self.space.to_unit(x0)  # the first layer's sessions start here (pgrc/start.py)
+        self.start = self.plan.start_info
+        self.x0 = self.space.to_unit(self.plan.start)  # the first layer's sessions start here (pgrc/start.py)
         self.layers, self.layer_terms = self.plan.layers, self.plan.layer_terms
         self.contiguity = self.plan.contiguity  # T_c, None = off (or the optimizer cannot move its center)
         spec = RunnerSpec(self.plan.scenario_name, dict(self.plan.scenario_options), tuple(cfg.plugins),

@@ -16,11 +16,12 @@ from typing import Any
 import numpy as np
 
 from . import options as opts
-from .config import RunConfig, validate
+from .config import RunConfig, section, validate
 from .errors import ConfigError, PluginError
 from .layers import LayerPlan, SessionPlan, plan_layers, space_groups
 from .params import Parameter, ParameterGroup, ParameterSpace
 from .plugins import Registry
+from .start import resolve_start
 
 
 @dataclass
@@ -44,6 +45,8 @@ class Plan:
     budgets: dict[str, int] = field(default_factory=dict)  # session id -> evaluations
     reserves: dict[str, int] = field(default_factory=dict)  # session id -> evaluations kept for the race
     messages: list[str] = field(default_factory=list)  # notes for the user (e.g. a skipped extra group)
+    start: np.ndarray | None = None  # the raw start of every parameter (pgrc.start.resolve_start)
+    start_info: dict[str, Any] = field(default_factory=dict)  # what results.json records of it
 
     @property
     def contiguity(self) -> float | None:
@@ -82,9 +85,9 @@ def make_plan(cfg: RunConfig, registry: Registry) -> Plan:
     ev_opts = opts.options_of(ev_factory)
     if ev_opts is not None:
         ev_values = dataclasses.asdict(opts.build("evaluator", ev_opts, ev_values))
-    # the sinks
-    for name in cfg.sinks:
-        registry.sinks.get(name, hint=" in sinks (is its plugin installed?)")
+    if hasattr(ev_factory, "preflight"):  # e.g. evaluator=ray: is its cluster reachable at all
+        ev_factory.preflight(ev_values)
+    _check_sinks(cfg, registry)
     # the scenario
     sc_name, sc_values = opts.split("scenario", cfg.scenario)
     sc_options = dict(sc_values.pop("options", None) or {})
@@ -131,7 +134,23 @@ def make_plan(cfg: RunConfig, registry: Registry) -> Plan:
     _check_weights(cfg, registry, world)
     plan.layer_terms = {lp.layer: _terms_for(cfg, registry, world, plan, lp.layer) for lp in layers}
     _budgets(plan)
+    plan.start, plan.start_info = resolve_start(cfg.start, space, getattr(scenario, "starts", None), list(strategies))
     return plan
+
+
+def _check_sinks(cfg: RunConfig, registry: Registry) -> None:
+    """Every sink named is installed, and every ``sink_options.NAME`` is for a sink the run
+    builds and holds only keys of that sink's ``Options``."""
+    for name in cfg.sinks:
+        registry.sinks.get(name, hint=" in sinks (is its plugin installed?)")
+    for name, values in cfg.sink_options.items():
+        if name not in cfg.sinks:
+            raise ConfigError(f"sink_options.{name}: no sink '{name}' in sinks=[{', '.join(cfg.sinks)}]; "
+                              "options are for the sinks the run builds")
+        factory = registry.sinks.get(name)
+        if name == "rerun":  # its options are the rerun section's (rerun.KEY)
+            values = {**section(cfg.rerun, "rerun"), **dict(values or {})}
+        opts.build("rerun" if name == "rerun" else f"sink_options.{name}", opts.options_of(factory), values or {})
 
 
 def _check_optimizer(name: str, cls: Any) -> None:
@@ -224,3 +243,24 @@ def _budgets(plan: Plan) -> None:
                 f"budget.factor={cfg.budget.factor!r} is too small: session {sp.id} ({k} parameters) gets "
                 f"{budget} evaluations ({reserve} kept for selection), one iteration of '{plan.optimizer_name}' "
                 f"needs {need}; use budget.factor ≥ {((need + reserve) / k):.2g} or a smaller algorithm batch")
+    _check_race_evaluations(plan)
+
+
+def _check_race_evaluations(plan: Plan) -> None:
+    """``selection.evaluations`` per candidate must fit every learned session's race reserve
+    (it is never cut silently)."""
+    sel = plan.cfg.selection
+    if sel.rule != "race" or not sel.evaluations:
+        return
+    size = race_size(plan.cfg)
+    learned = [sp for sp in plan.sessions() if plan.mask(sp).any()]
+    if not learned:
+        return
+    tight = min(learned, key=lambda sp: plan.reserves[sp.id])
+    reserve = plan.reserves[tight.id]
+    if size * sel.evaluations > reserve:
+        raise ConfigError(
+            f"selection.evaluations={sel.evaluations!r} is too many: session {tight.id} races up to {size} "
+            f"candidates ({size * sel.evaluations} evaluations) but keeps {reserve} of its {plan.budgets[tight.id]} "
+            f"evaluations for it (selection.max_share={sel.max_share:g}); valid: 0 (as many as the reserve allows)"
+            + (f" or 1..{reserve // size}" if reserve >= size else "") + ", or a larger budget.factor")

@@ -109,12 +109,15 @@ class RayEvaluator:
             if self.workers is not None and not (isinstance(self.workers, int) and self.workers >= 1):
                 raise ConfigError(f"evaluator.workers={self.workers!r} is invalid; give an integer ≥ 1 or null "
                                   "(one actor per CPU)")
-            if not (isinstance(self.cpus_per_worker, (int, float)) and self.cpus_per_worker > 0):
-                raise ConfigError(f"evaluator.cpus_per_worker={self.cpus_per_worker!r} is invalid; give a number > 0")
+            if not (isinstance(self.cpus_per_worker, (int, float)) and 0 < self.cpus_per_worker < 1e6):
+                raise ConfigError(f"evaluator.cpus_per_worker={self.cpus_per_worker!r} is invalid; give a finite "
+                                  "number of CPUs > 0 (e.g. 1, or 0.5 for two actors per CPU)")
             _check_timeout("ray", self.timeout_s)
             _check_retries(self.retries)
-            if not (isinstance(self.start_timeout_s, (int, float)) and self.start_timeout_s > 0):
-                raise ConfigError(f"evaluator.start_timeout_s={self.start_timeout_s!r} is invalid; give seconds > 0")
+            if not (isinstance(self.start_timeout_s, (int, float)) and 0 < self.start_timeout_s < 1e7):
+                raise ConfigError(f"evaluator.start_timeout_s={self.start_timeout_s!r} is invalid; give finite "
+                                  "seconds > 0 (it bounds connecting to the cluster, then starting an actor)")
+            _endpoint(self.address)  # host:port and ray://host:port must parse
 
     MAX_START_FAILURES = 3
     # run() calls in flight per actor. 1: an actor that dies takes at most its running call with it.
@@ -123,8 +126,18 @@ class RayEvaluator:
     # so a death could re-run, and blame, an experiment that did nothing wrong.
     DEPTH = 1
 
+    @classmethod
+    def preflight(cls, options: dict[str, Any]) -> None:
+        """Before anything is written (``pgrc.planning``): a cluster address must answer a TCP
+        connection within ``start_timeout_s`` (Ray itself retries an unreachable one for minutes)."""
+        o = options if isinstance(options, cls.Options) else build_options(cls, dict(options))
+        where = _endpoint(o.address)
+        if where is not None:
+            _reachable(o.address, *where, o.start_timeout_s)
+
     def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
         self.options = o = build_options(type(self), options)
+        self.preflight(o)
         try:
             import ray
         except ImportError:
@@ -289,6 +302,44 @@ class RayEvaluator:
         if self._owns and self.ray.is_initialized():
             self.ray.shutdown()
             self._owns = False
+
+
+def _endpoint(address: str) -> tuple[str, int] | None:
+    """(host, port) of a cluster address; None for local and auto (no network to probe)."""
+    if address in ("local", "auto"):
+        return None
+    client = address.startswith("ray://")
+    rest = address[len("ray://"):] if client else address
+    host, sep, port = rest.rpartition(":")
+    if not sep:
+        host, port = rest, "10001" if client else "6379"
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ConfigError(f"evaluator.address={address!r} is invalid; give local, auto, host:port or ray://host:port")
+    return host.strip("[]"), int(port)
+
+
+def _reachable(address: str, host: str, port: int, timeout: float) -> None:
+    """Refuse, in ``timeout`` seconds at most, an address nothing answers on (name lookup included)."""
+    import socket
+    import threading
+
+    outcome: list[BaseException | None] = []
+
+    def connect() -> None:
+        try:
+            socket.create_connection((host, port), timeout=timeout).close()
+            outcome.append(None)
+        except OSError as exc:
+            outcome.append(exc)
+
+    probe = threading.Thread(target=connect, name="pgrc-ray-probe", daemon=True)
+    probe.start()
+    probe.join(timeout)
+    if not outcome or outcome[0] is not None:
+        why = f"no answer within evaluator.start_timeout_s={timeout:g} s" if not outcome else (
+            getattr(outcome[0], "strerror", None) or str(outcome[0]) or type(outcome[0]).__name__)
+        raise ConfigError(f"evaluator.address={address}: cannot reach a Ray cluster at {host}:{port} ({why}); "
+                          "start one with `ray start --head`, or use evaluator.address=local")
 
 
 def _summary(exc: BaseException) -> str:

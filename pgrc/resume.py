@@ -333,6 +333,41 @@ def trusted_names(cfg: Any) -> list[str]:
     return lines
 
 
+#: the run.json format this pgrc writes and reads
+SNAPSHOT_FORMAT = 1
+
+
+def check_resumable(run_dir: Path, cfg: Any) -> None:
+    """Before a word is said about replaying: ``run_dir`` holds a pgrc run (a run file or a
+    journal, not only ``.hydra/``), in a format and from a pgrc version this one can continue, and
+    its config still plans (``pgrc.planning``: unknown keys, bad values, plugins, start)."""
+    from . import __version__
+    from .experiment import import_plugins
+    from .planning import make_plan
+    from .plugins import load_registry
+
+    if not (run_dir / SNAPSHOT).is_file() and not (run_dir / JOURNAL).is_file():
+        raise ResumeError(f"{run_dir}: not a pgrc run (no {SNAPSHOT}, no {JOURNAL}); nothing to continue — "
+                          "start a run with pgrc hydra.run.dir=...")
+    snap = read_snapshot(run_dir)
+    if "format" in snap and snap["format"] != SNAPSHOT_FORMAT:
+        raise ResumeError(f"{run_dir / SNAPSHOT}: format {snap['format']!r} is not one this pgrc {__version__} "
+                          f"reads (format {SNAPSHOT_FORMAT}); resume it with the pgrc that wrote it")
+    made = ((snap.get("provenance") or {}).get("versions") or {}).get("pgrc")
+    if made is not None and _newer(str(made), __version__):
+        raise ResumeError(f"{run_dir / SNAPSHOT}: the run was made by pgrc {made}, newer than this pgrc "
+                          f"{__version__}; resume it with pgrc {made} or later")
+    make_plan(cfg, load_registry(import_plugins(cfg.plugins)))
+
+
+def _newer(version: str, than: str) -> bool:
+    from packaging.version import InvalidVersion, Version
+
+    try:
+        return Version(version) > Version(than)
+    except InvalidVersion:
+        raise ResumeError(f"{SNAPSHOT}: provenance.versions.pgrc={version!r} is not a version number") from None
+
 
 def status_of(run_dir: Path) -> str:
     """ok | interrupted | stopped | unfinished (no results.json yet)."""
@@ -387,6 +422,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             read_prefix(d / ITERATIONS)
             for line in trusted_names(cfg):  # said before the plugins are imported, the cluster joined
                 print(f"pgrc-resume: {d}: {line}", file=sys.stderr)
+            check_resumable(d, cfg)
             print(f"pgrc-resume: {d}: {status}, {n} evaluations in the journal; replaying them, then going on",
                   file=sys.stderr)
             run(cfg, d, resume=True)

@@ -77,13 +77,36 @@ def _split_source(source: str) -> tuple[str, str | None]:
     return source, None
 
 
-def _load_yaml(path: Path) -> Any:
+def _load_yaml(path: Path, source: str) -> Any:
     from omegaconf import OmegaConf
 
     try:
         return OmegaConf.to_container(OmegaConf.load(path))
     except Exception as exc:
-        raise ConfigError(f"start.from={path}: cannot read it ({exc})") from None
+        raise ConfigError(f"start.from={source}: {path} is not valid YAML ({_one_line(exc)})") from None
+
+
+def _one_line(exc: BaseException) -> str:
+    """A parser's message in one line: YAML's problem and where, not its context lines."""
+    mark, problem = getattr(exc, "problem_mark", None), getattr(exc, "problem", None)
+    if mark is not None and problem:
+        return f"{problem} at line {mark.line + 1}, column {mark.column + 1}"
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _results_entries(results: Path, source: str) -> tuple[dict[str, dict[str, Any]], str | None, dict[str, Any]]:
+    """A results.json's strategies ({name: {params, fitness}}), its best, and what else it says."""
+    try:
+        res = json.loads(results.read_text(encoding="utf-8"))
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"start.from={source}: {results} is not valid JSON ({exc})") from None
+    strategies = res.get("strategies") if isinstance(res, dict) else None
+    if not isinstance(strategies, dict) or not all(isinstance(e, dict) for e in strategies.values()):
+        raise ConfigError(f"start.from={source}: {results} is not a pgrc results.json (no 'strategies' mapping "
+                          "of strategy entries); valid: the directory of a finished pgrc run")
+    entries = {n: {"params": e.get("params"), "fitness": e.get("fitness")} for n, e in strategies.items()}
+    best = res.get("best")
+    return entries, best.get("strategy") if isinstance(best, dict) else None, {"scenario": res.get("scenario")}
 
 
 def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str, float], dict[str, Any]]:
@@ -91,24 +114,25 @@ def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str,
     best of the earlier run's strategies that this run learns, else its best overall."""
     where, strategy = _split_source(source)
     path = Path(where)
+    about: dict[str, Any] = {}
     if path.is_dir():
         results, best_params = path / "results.json", path / "best_params.yaml"
         if results.is_file():
-            try:
-                res = json.loads(results.read_text())
-            except ValueError as exc:
-                raise ConfigError(f"start.from={source}: {results} is not valid JSON ({exc})") from None
-            entries = {n: {"params": e.get("params"), "fitness": e.get("fitness")} for n, e in res.get("strategies", {}).items()}
-            best = (res.get("best") or {}).get("strategy")
+            entries, best, about = _results_entries(results, source)
         elif best_params.is_file():
-            entries, best = _best_params_entries(best_params, source)
+            entries, best, about = _best_params_entries(best_params, source)
+        elif (path / "run.json").is_file() or (path / "evaluations.jsonl").is_file():
+            raise ConfigError(f"start.from={source}: the run in {path} has not finished (no results.json); "
+                              f"finish it with 'pgrc-resume {path}', or start from a finished run")
         else:
-            raise ConfigError(f"start.from={source}: {path} holds neither results.json nor best_params.yaml")
+            raise ConfigError(f"start.from={source}: {path} holds neither results.json nor best_params.yaml; "
+                              "valid: default, a named start, RUN_DIR, RUN_DIR:STRATEGY, FILE.yaml")
     elif path.is_file() and path.suffix in (".yaml", ".yml"):
-        entries, best = _best_params_entries(path, source)
+        entries, best, about = _best_params_entries(path, source)
     else:
+        what = "no such file or directory" if not path.exists() else "not a run directory or a best_params.yaml"
         raise ConfigError(
-            f"start.from={source}: not a run directory or a best_params.yaml; valid: default, a named start, RUN_DIR, RUN_DIR:STRATEGY"
+            f"start.from={source}: {what}; valid: default, a named start, RUN_DIR, RUN_DIR:STRATEGY, FILE.yaml"
         )
     if strategy is None and learning:
         mine = [n for n in entries if n in learning and entries[n].get("fitness") is not None]
@@ -122,15 +146,23 @@ def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str,
     params = entries[name].get("params")
     if not params:
         raise ConfigError(f"start.from={source}: strategy {name} of that run has no parameters (did it stop early?)")
+    if not isinstance(params, dict):
+        raise ConfigError(f"start.from={source}: strategy {name}'s params are {type(params).__name__}, not a "
+                          "mapping of parameters to values")
     values = flatten_set(params)
-    return {k: v for k, v in values.items()}, {"run": str(path), "strategy": name, "fitness": entries[name].get("fitness")}
+    info = {"run": str(path), "strategy": name, "fitness": entries[name].get("fitness")}
+    if about.get("scenario"):
+        info["scenario"] = about["scenario"]
+    return {k: v for k, v in values.items()}, info
 
 
-def _best_params_entries(path: Path, source: str) -> tuple[dict[str, dict[str, Any]], str | None]:
-    data = _load_yaml(path)
-    if not isinstance(data, dict) or not isinstance(data.get("strategies"), dict):
-        raise ConfigError(f"start.from={source}: {path} is not a best_params.yaml (no 'strategies' section)")
-    return dict(data["strategies"]), data.get("best")
+def _best_params_entries(path: Path, source: str) -> tuple[dict[str, dict[str, Any]], str | None, dict[str, Any]]:
+    data = _load_yaml(path, source)
+    if (not isinstance(data, dict) or not isinstance(data.get("strategies"), dict)
+            or not all(isinstance(e, dict) for e in data["strategies"].values())):
+        raise ConfigError(f"start.from={source}: {path} is not a best_params.yaml (no 'strategies' section "
+                          "of strategy entries)")
+    return dict(data["strategies"]), data.get("best"), {"scenario": data.get("scenario")}
 
 
 def resolve_start(
@@ -163,7 +195,11 @@ def resolve_start(
             raise ConfigError(f"start.from={source_name}: unknown start; valid: {valid}")
         values, src = _from_run(source_name, strategies)
         info["source"] = {"kind": "run", **src}
-    loaded = _apply(raw, space, values, f"start.from={source_name}", strict_names=False)
+    try:
+        loaded = _apply(raw, space, values, "", strict_names=False)
+    except ConfigError as exc:
+        made = info["source"].get("scenario")
+        raise ConfigError(f"start.from={source_name}: {exc}" + (f" (that run's scenario: {made})" if made else "")) from None
     _apply(raw, space, info["set"], "start.set", strict_names=True)
     info["source"]["ignored"] = sorted(set(values) - set(loaded))  # names the space does not have (other groups)
     info["values"] = {n: float(v) for n, v in zip(space.names, raw)}
@@ -171,13 +207,15 @@ def resolve_start(
 
 
 def _apply(raw: np.ndarray, space: ParameterSpace, values: Mapping[str, Any], key: str, strict_names: bool) -> list[str]:
-    """Write ``values`` into ``raw``; a value outside its bounds (or, when strict, an unknown name) → ConfigError."""
+    """Write ``values`` into ``raw``; a value outside its bounds (or, when strict, an unknown name) → ConfigError.
+    ``key`` prefixes the names in messages (``start.set``; empty: the bare names)."""
     used = []
     for name, value in values.items():
+        where = f"{key}.{name}" if key else name
         if name not in space.names:
             if strict_names:
                 raise ConfigError(
-                    f"{key}.{name}: not a parameter of this run; valid: group.param of {', '.join(sorted({n.split('.')[0] for n in space.names}))}"
+                    f"{where}: not a parameter of this run; valid: group.param of {', '.join(sorted({n.split('.')[0] for n in space.names}))}"
                     f" (e.g. {space.names[0]})"
                 )
             continue
@@ -186,10 +224,12 @@ def _apply(raw: np.ndarray, space: ParameterSpace, values: Mapping[str, Any], ke
         try:
             v = float(value)
         except (TypeError, ValueError):
-            raise ConfigError(f"{key}.{name}={value!r} is invalid; a number in [{lo:.6g}, {hi:.6g}]") from None
+            raise ConfigError(f"{where}={value!r} is invalid; a number in [{lo:.6g}, {hi:.6g}]") from None
         tol = 1e-9 * (hi - lo)
-        if not math.isfinite(v) or not lo - tol <= v <= hi + tol:
-            raise ConfigError(f"{key}.{name}={value!r} is invalid; outside its bounds [{lo:.6g}, {hi:.6g}] (raw units)")
+        if not math.isfinite(v):
+            raise ConfigError(f"{where}={value!r} is invalid; a finite number in [{lo:.6g}, {hi:.6g}] (raw units)")
+        if not lo - tol <= v <= hi + tol:
+            raise ConfigError(f"{where}={value!r} is invalid; outside its bounds [{lo:.6g}, {hi:.6g}] (raw units)")
         raw[i] = min(hi, max(lo, v))
         used.append(name)
     return used
@@ -226,5 +266,7 @@ def write_best_params(run_dir: str | Path, results: Mapping[str, Any]) -> Path:
         "# Each strategy's best parameters, raw units (rad, m, s), grouped as the behaviors read them.\n"
         "# Start a run from them: pgrc start.from=RUN_DIR (the best strategy) or start.from=RUN_DIR:S4\n"
     )
-    path.write_text(header + OmegaConf.to_yaml(OmegaConf.create(best_params(results))))
+    from . import runfiles
+
+    runfiles.write_atomic(path, header + OmegaConf.to_yaml(OmegaConf.create(best_params(results))))
     return path

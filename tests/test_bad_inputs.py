@@ -1,0 +1,200 @@
+"""Every bad input is refused in one line, with exit code 2, before anything is written.
+
+Each case runs the installed console script as a user types it (``pgrc`` on the synthetic world
+with a small budget and a fixed ``hydra.run.dir``; ``pgrc-resume`` on a run directory whose files
+were changed) and checks: exit code 2, exactly one line on stderr (``pgrc: error: ...`` naming the
+key or file, the bad value and what is valid), no traceback, and that the run directory was not
+created (for ``pgrc-resume``: that no file of the run changed).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from conftest import command
+
+pytestmark = pytest.mark.slow  # console scripts as subprocesses
+
+SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2", "progress=false"]
+SOCCER = ["layers=[]", "final.repeats=1", "repeats=1", "rerun=off", "evaluator=serial", "progress=false"]
+
+
+def run(script: str, args: list[str], cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(command(script) + args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> Path:
+    """RUNS/syn: a finished synthetic run; RUNS/soccer: a finished soccer run (start points only);
+    and broken copies of the synthetic one."""
+    base = tmp_path_factory.mktemp("runs")
+    for name, args in (("syn", SMALL), ("soccer", SOCCER)):
+        proc = run("pgrc", args + [f"hydra.run.dir={base / name}"], base)
+        assert proc.returncode == 0, proc.stderr
+    syn = base / "syn"
+
+    def copy(name: str, results: str | None) -> Path:
+        d = base / name
+        shutil.copytree(syn, d)
+        (d / "best_params.yaml").unlink()
+        if results is None:
+            (d / "results.json").unlink()
+        else:
+            (d / "results.json").write_text(results)
+        return d
+
+    full = json.loads((syn / "results.json").read_text())
+    copy("truncated", (syn / "results.json").read_text()[:100])
+    copy("foreign", json.dumps({"hello": "world"}))
+    copy("list", json.dumps([1, 2, 3]))
+    copy("strategies_list", json.dumps({**full, "strategies": list(full["strategies"])}))
+    copy("unfinished", None)
+    (base / "regular").write_text("a regular file\n")
+    (base / "broken_best_params.yaml").write_text("strategies: {S1: [1,\n  bad: ::\n")
+    return base
+
+
+#: id: (arguments after SMALL, words the one line must contain); RUNS is the fixture's directory
+PGRC = {
+    # start.from
+    "start from a missing directory": (["start.from=RUNS/nope"], ["start.from=", "nope", "no such file", "RUN_DIR"]),
+    "start from a strategy the run lacks": (["start.from=RUNS/syn:S9"], ["S9", "its strategies: S1"]),
+    "start from a truncated results.json": (["start.from=RUNS/truncated"], ["truncated", "not valid JSON"]),
+    "start from a foreign results.json": (["start.from=RUNS/foreign"], ["foreign", "not a pgrc results.json"]),
+    "start from a results.json that is a list": (["start.from=RUNS/list"], ["list", "not a pgrc results.json"]),
+    "start from strategies that are a list": (["start.from=RUNS/strategies_list"], ["not a pgrc results.json"]),
+    "start from a regular file": (["start.from=RUNS/regular"], ["regular", "not a run directory"]),
+    "start from an unfinished run": (["start.from=RUNS/unfinished"], ["unfinished", "has not finished", "pgrc-resume"]),
+    "start from a broken best_params.yaml": (["start.from=RUNS/broken_best_params.yaml"],
+                                             ["broken_best_params.yaml", "not valid YAML", "line 2"]),
+    "start from a soccer run in synthetic": (["start.from=RUNS/soccer"], ["start.from=", "outside its bounds",
+                                                                          "scenario: attack_left"]),
+    "start from a synthetic run in soccer": (["scenario=attack_left", "start.from=RUNS/syn"],
+                                             ["outside its bounds", "scenario: synthetic"]),
+    "start from reference in synthetic": (["start.from=reference"], ["reference", "unknown start", "default"]),
+    "start from an unknown name": (["start.from=bogus"], ["bogus", "unknown start", "RUN_DIR"]),
+    # start.set
+    "start.set outside the window": (["start.set.gait.period=5"], ["start.set.gait.period=5", "[0.3, 0.8]"]),
+    "start.set unknown parameter": (["start.set.gait.bogus=1"], ["start.set.gait.bogus", "gait.period"]),
+    "start.set unknown group": (["start.set.bogus.x=1"], ["start.set.bogus.x", "control, gait, kick"]),
+    "start.set nan": (["start.set.gait.period=nan"], ["start.set.gait.period=nan", "finite"]),
+    "start.set a string": (["start.set.gait.period=abc"], ["start.set.gait.period='abc'", "a number"]),
+    "start.set a list": (["start.set.gait.period=[1,2]"], ["start.set.gait.period=[1, 2]", "a number"]),
+    # sinks
+    "no sinks": (["sinks=[]"], ["sinks=[]", "journal is required"]),
+    "no journal": (["sinks=[plots]"], ["sinks=[plots]", "journal is required"]),
+    "a sink twice": (["sinks=[journal,journal,plots]"], ["journal", "listed twice"]),
+    "options of a sink not built": (["+sink_options.nosuch.x=1"], ["sink_options.nosuch", "no sink 'nosuch'"]),
+    "options of the journal": (["+sink_options.journal.bogus=1"], ["sink_options.journal.bogus", "no options"]),
+    "options of the journal without +": (["sink_options.journal.bogus=1"], ["sink_options.journal", "+sink_options"]),
+    # engine keys
+    "a number for a bool": (["common_random_numbers=2"], ["common_random_numbers=2", "true or false"]),
+    "a number for a bool of a section": (["selection.handover=1"], ["selection.handover=1", "true or false"]),
+    "race evaluations beyond the reserve": (["selection.evaluations=100"],
+                                            ["selection.evaluations=100", "too many", "selection.max_share"]),
+    # Ray
+    "ray client address nothing answers": (["evaluator=ray", "evaluator.address=ray://127.0.0.1:1"],
+                                           ["evaluator.address=ray://127.0.0.1:1", "cannot reach", "local"]),
+    "ray address that does not resolve": (["evaluator=ray", "evaluator.address=bogus.invalid:6379",
+                                           "evaluator.start_timeout_s=20"], ["bogus.invalid:6379", "cannot reach"]),
+    "ray address that does not parse": (["evaluator=ray", "evaluator.address=host:port"],
+                                        ["evaluator.address='host:port'", "host:port or ray://host:port"]),
+    "ray infinite cpus per worker": (["evaluator=ray", "evaluator.cpus_per_worker=inf"],
+                                     ["evaluator.cpus_per_worker=inf", "finite"]),
+    # Hydra's keys
+    "run dir where nothing can be created": (["hydra.run.dir=/proc/pgrc-run"], ["hydra.run.dir=/proc/pgrc-run",
+                                                                                "cannot create"]),
+    "search path that does not exist": (["hydra.searchpath=[file:///nonexistent/pgrc-conf]"],
+                                        ["hydra.searchpath", "/nonexistent/pgrc-conf", "not available"]),
+}
+
+
+def one_line(proc: subprocess.CompletedProcess, prefix: str) -> str:
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith(prefix), lines[0]
+    return lines[0]
+
+
+@pytest.mark.parametrize("case", list(PGRC), ids=list(PGRC))
+def test_a_bad_input_is_refused_in_one_line_before_the_run_directory_exists(case, runs, tmp_path):
+    args, words = PGRC[case]
+    args = [a.replace("RUNS", str(runs)) for a in args]
+    run_dir = tmp_path / "run"
+    if not any(a.startswith("hydra.run.dir=") for a in args):
+        args.append(f"hydra.run.dir={run_dir}")
+    line = one_line(run("pgrc", SMALL + args, tmp_path), "pgrc: error: ")
+    for word in words:
+        assert word in line, f"{word!r} not in {line!r}"
+    assert not run_dir.exists() and not (tmp_path / "outputs").exists()
+
+
+def test_a_sweep_whose_job_names_would_be_too_long_names_its_jobs_by_number(tmp_path):
+    """Hydra names a job's directory by its overrides; past the file system's 255 bytes the
+    sweep falls back to job numbers (each job's overrides stay in .hydra/overrides.yaml)."""
+    strategies = [f"+strategies.S{i}=[fast_approach,rotational_carry,head_straight_kick]" for i in range(6, 12)]
+    proc = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'mr'}"] + SMALL + strategies,
+               tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in (tmp_path / "mr").iterdir() if p.is_dir()) == ["0", "1"]
+    short = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'short'}"] + SMALL, tmp_path)
+    assert short.returncode == 0, short.stderr
+    assert all("seed=" in p.name for p in (tmp_path / "short").iterdir() if p.is_dir())
+
+
+# -- pgrc-resume -----------------------------------------------------------------------------------
+
+
+def _edit_run_json(change):
+    def make(d: Path) -> None:
+        body = json.loads((d / "run.json").read_text())
+        change(body)
+        (d / "run.json").write_text(json.dumps(body))
+    return make
+
+
+RESUME = {  # id: (how the unfinished run is changed, words the one line must contain)
+    "run.json of a later format": (_edit_run_json(lambda b: b.update(format=99)), ["run.json", "format 99"]),
+    "run made by a newer pgrc": (_edit_run_json(lambda b: b["provenance"]["versions"].update(pgrc="9.9.9")),
+                                 ["9.9.9", "newer"]),
+    "unknown key of a plugin section": (_edit_run_json(lambda b: b["config"]["algorithm"].update(bogus=1)),
+                                        ["algorithm.bogus", "valid keys"]),
+    "unknown engine key": (_edit_run_json(lambda b: b["config"].update(bogus=1)), ["bogus"]),
+    "no workers": (_edit_run_json(lambda b: b["config"].update(evaluator={"name": "process", "workers": 0})),
+                   ["evaluator.workers=0", "≥ 1"]),
+}
+
+
+def _snapshot(d: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("case", list(RESUME), ids=list(RESUME))
+def test_pgrc_resume_refuses_a_bad_run_in_one_line_before_replaying(case, runs, tmp_path):
+    make, words = RESUME[case]
+    d = tmp_path / "run"
+    shutil.copytree(runs / "syn", d)
+    (d / "results.json").unlink()  # unfinished: pgrc-resume would continue it
+    make(d)
+    before = _snapshot(d)
+    line = one_line(run("pgrc-resume", [str(d)], tmp_path), "pgrc-resume: error: ")
+    for word in words:
+        assert word in line, f"{word!r} not in {line!r}"
+    assert _snapshot(d) == before
+
+
+def test_pgrc_resume_refuses_a_directory_that_holds_only_hydra_files(tmp_path):
+    d = tmp_path / "foreign"
+    (d / ".hydra").mkdir(parents=True)
+    cfg = run("pgrc", ["--cfg", "job"] + SMALL, tmp_path)
+    (d / ".hydra" / "config.yaml").write_text(cfg.stdout)
+    line = one_line(run("pgrc-resume", [str(d)], tmp_path), "pgrc-resume: error: ")
+    assert "not a pgrc run" in line and "run.json" in line
+    assert sorted(p.name for p in d.iterdir()) == [".hydra"]
