@@ -146,6 +146,8 @@ class Scorer:
             if t in terms:
                 if not isinstance(terms[t], (int, float)) or isinstance(terms[t], bool):
                     return f"term {t}={terms[t]!r} must be a number"
+                if not 0.0 <= float(terms[t]) <= 1.0:
+                    return f"term {t}={terms[t]!r} is outside [0, 1] (a fitness term scores from 0 to 1)"
                 continue
             missing = [k for k in entry["measurements"].get(t, []) if k not in meas]
             if missing:
@@ -199,17 +201,44 @@ def terms_from(words: dict[str, Any], terms: Sequence[str]) -> dict[str, Any]:
 # -- the files ----------------------------------------------------------------------------------
 
 
-def append_answer(run_dir: Path, answer: dict[str, Any]) -> None:
-    """One line appended to answers.jsonl and synced: journaled before it is used."""
-    line = (json.dumps({**answer, "at": time.time()}, allow_nan=False) + "\n").encode()
+class AnswerConflict(PgrcError):
+    """An answer that would silently replace or withdraw what is not there (pgrc-tell)."""
+
+
+def append_answer(run_dir: Path, answer: dict[str, Any], standing: str = "any") -> None:
+    """One line appended to answers.jsonl and synced: journaled before it is used.
+
+    ``standing`` says what the experiment's standing answer must be for the line to be written,
+    checked under an exclusive lock on the file so that of two concurrent tells exactly one wins:
+    ``any`` (no check), ``none`` (a first answer), ``some`` (an undo or a replacement)."""
+    import fcntl
+
     from . import runfiles
 
+    line = (json.dumps({**answer, "at": time.time()}, allow_nan=False) + "\n").encode()
     fd = runfiles.open_fd(run_dir / ANSWERS, os.O_WRONLY | os.O_APPEND | os.O_CREAT)  # never through a link
     try:
+        fcntl.flock(fd, fcntl.LOCK_EX)  # released when fd closes
+        if standing != "any":
+            held = read_answers(run_dir).get(int(answer["id"]))
+            held = held if held is not None and int(held.get("seed", -1)) == int(answer["seed"]) else None
+            if standing == "none" and held is not None:
+                raise AnswerConflict(f"experiment {answer['id']} is answered already ({_describe(held)}); "
+                                     "withdraw that answer with --undo first, or give --replace")
+            if standing == "some" and held is None:
+                raise AnswerConflict(f"experiment {answer['id']} has no answer to "
+                                     f"{'withdraw' if answer.get('undo') else 'replace'}")
         os.write(fd, line)
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+def _describe(answer: dict[str, Any]) -> str:
+    if answer.get("failed") is not None:
+        return "failed"
+    given = {**(answer.get("terms") or {}), **(answer.get("measurements") or {})}
+    return " ".join(f"{k}={v}" for k, v in given.items()) or "empty"
 
 
 def read_answers(run_dir: Path) -> dict[int, dict[str, Any]]:
@@ -497,8 +526,11 @@ def tell_main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("values", nargs="*", help="key=value: terms or measurements")
     ap.add_argument("--failed", metavar="REASON", nargs="?", const="", default=None,
                     help="the experiment failed (it counts with the failure penalty)")
-    ap.add_argument("--undo", action="store_true", help="withdraw the standing answer (before its batch is used)")
-    args = ap.parse_args(argv)
+    how = ap.add_mutually_exclusive_group()
+    how.add_argument("--undo", action="store_true", help="withdraw the standing answer (before its batch is used)")
+    how.add_argument("--replace", action="store_true",
+                     help="replace the standing answer (without it, an experiment answered already is refused)")
+    args = ap.parse_intermixed_args(argv)  # options before or after the key=value pairs
     d = _run_dir(args.run_dir)
     entries = read_pending(d).get("experiments", [])
     state = read_answers(d)
@@ -517,9 +549,10 @@ def tell_main(argv: Sequence[str] | None = None) -> None:
             _tell_fail(f"experiment {want} is not pending in {d} (pending: {ids}); an answer is final once its "
                        f"batch was used")
     if args.undo:
-        append_answer(d, {"id": entry["id"], "seed": entry["seed"], "undo": True, "by": "pgrc-tell"})
+        _tell_append(d, {"id": entry["id"], "seed": entry["seed"], "undo": True, "by": "pgrc-tell"}, "some")
         print(f"pgrc-tell: experiment {entry['id']}: answer withdrawn")
         return
+    standing = "some" if args.replace else "none"
     if args.failed is not None:
         answer = {"id": entry["id"], "seed": entry["seed"], "failed": args.failed}
     else:
@@ -532,7 +565,7 @@ def tell_main(argv: Sequence[str] | None = None) -> None:
     answer["by"] = "pgrc-tell"
     terms = answer.get("terms") or {}
     if answer.get("failed") is not None:
-        append_answer(d, answer)
+        _tell_append(d, answer, standing)
         print(f"pgrc-tell: experiment {entry['id']}: failed; journaled")
         return
     if not answer.get("measurements") and set(terms) == set(entry["terms"]):
@@ -549,8 +582,15 @@ def tell_main(argv: Sequence[str] | None = None) -> None:
             _tell_fail(f"experiment {entry['id']}: {problem}")
         fitness = scorer.outcome(Job(tuple(entry["chain"]), entry["params"], entry["terms"], entry["seed"]),
                                  answer).fitness
-    append_answer(d, answer)
+    _tell_append(d, answer, standing)
     print(f"pgrc-tell: experiment {entry['id']}: fitness {fitness:.4f}; journaled")
+
+
+def _tell_append(d: Path, answer: dict[str, Any], standing: str) -> None:
+    try:
+        append_answer(d, answer, standing)
+    except AnswerConflict as exc:
+        _tell_fail(str(exc))
 
 
 def _tell_scorer(d: Path) -> Scorer:

@@ -197,3 +197,55 @@ def test_a_bridge_run_stops_after_waiting_and_resumes_with_the_answers_given_mea
     records = [json.loads(l) for l in (d / "evaluations.jsonl").read_text().splitlines()]
     assert [x["fitness"] for x in records] == pytest.approx([0.55])
     assert [e["id"] for e in json.loads((d / "pending.json").read_text())["experiments"]] == [3, 4]
+
+
+@pytest.fixture
+def waiting(tmp_path):
+    """A bridge run stopped while experiments 1 and 2 (approach only) wait for answers."""
+    d = tmp_path / "run"
+    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", "evaluator.ask=bridge", "evaluator.wait_s=1",
+                                                  f"hydra.run.dir={d}"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 75, r.stderr
+    return d
+
+
+def tell(d: Path, *words: str) -> subprocess.CompletedProcess:
+    return subprocess.run(command("pgrc-tell") + [str(d), *words], capture_output=True, text=True, timeout=60)
+
+
+def refused(r: subprocess.CompletedProcess) -> str:
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("pgrc-tell: error: "), r.stderr
+    return lines[0]
+
+
+def test_pgrc_tell_refuses_scores_outside_the_unit_interval_and_answers_twice(waiting):
+    d = waiting
+    for score in ("5", "-1", "1e308"):
+        line = refused(tell(d, "1", f"approach={score}"))
+        assert f"approach={float(score)!r}" in line and "outside [0, 1]" in line
+    assert "no answer to withdraw" in refused(tell(d, "1", "--undo"))
+    assert "no answer to replace" in refused(tell(d, "1", "--replace", "approach=0.5"))
+    assert tell(d, "1", "approach=0.5").returncode == 0
+    line = refused(tell(d, "1", "approach=0.9"))
+    assert "answered already" in line and "approach=0.5" in line and "--undo" in line and "--replace" in line
+    assert tell(d, "1", "--replace", "approach=0.7").returncode == 0
+    assert tell(d, "1", "--undo").stdout.strip().endswith("answer withdrawn")
+    assert tell(d, "1", "approach=0.4").returncode == 0
+    answers = [json.loads(line) for line in (d / "answers.jsonl").read_text().splitlines()]
+    assert [(a.get("terms"), a.get("undo")) for a in answers] == [
+        ({"approach": 0.5}, None), ({"approach": 0.7}, None), (None, True), ({"approach": 0.4}, None)]
+
+
+def test_of_concurrent_tells_for_one_experiment_exactly_one_is_journaled(waiting):
+    d = waiting
+    procs = [subprocess.Popen(command("pgrc-tell") + [str(d), "2", f"approach=0.{k}"], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for k in range(1, 7)]
+    results = [(p.wait(timeout=60), p.stdout.read(), p.stderr.read()) for p in procs]
+    winners = [r for r in results if r[0] == 0]
+    assert len(winners) == 1 and "journaled" in winners[0][1], results
+    for code, _, err in results:
+        if code != 0:
+            assert code == 2 and len(err.strip().splitlines()) == 1 and "answered already" in err, err
+    answers = [json.loads(line) for line in (d / "answers.jsonl").read_text().splitlines()]
+    assert len(answers) == 1 and answers[0]["id"] == 2
