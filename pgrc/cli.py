@@ -298,6 +298,11 @@ def _app(cfg: DictConfig) -> float | None:
         if _full_error():
             raise
         fail(str(exc))
+    except OSError as exc:  # the run directory cannot be written (a full or read-only disk)
+        if _full_error():
+            raise
+        fail(f"cannot write the run directory {run_dir}: {' '.join(str(exc).split())}; once that is fixed, "
+             f"continue it with 'pgrc-resume {run_dir}'")
     except KeyboardInterrupt:
         from .interrupt import exit_code
 

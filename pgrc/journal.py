@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -105,6 +106,8 @@ class JournalSink(Sink):
     """:param resume: continue the files of an earlier part of the run instead of starting them.
     :param provenance: written into ``results.json`` under ``provenance``."""
 
+    required = True  # a run whose journal fails stops at once (pgrc.sinks.Sink.required)
+
     def __init__(self, run_dir: str | Path, resume: bool = False, provenance: dict[str, Any] | None = None) -> None:
         self.run_dir = Path(run_dir)
         self.resume = resume
@@ -141,9 +144,18 @@ class JournalSink(Sink):
             runfiles.write_atomic(self.run_dir / "scene.xml", xml)
 
     def _write(self, f: Any, name: str, record: dict[str, Any]) -> None:
-        line, self._chain[name] = chained(record, self._chain[name])
-        f.write(line + "\n")
-        f.flush()
+        """One whole line or none: a write that fails (a full disk) is cut back, so the file
+        still ends after its last whole record, and the error stops the run (``required``)."""
+        line, digest = chained(record, self._chain[name])
+        data, fd = memoryview((line + "\n").encode("utf-8")), f.fileno()
+        end = os.lseek(fd, 0, os.SEEK_END)
+        try:
+            while data:
+                data = data[os.write(fd, data):]
+        except OSError:
+            os.ftruncate(fd, end)
+            raise
+        self._chain[name] = digest
         self._lines[name] += 1
 
     def evaluation(self, record: dict[str, Any], traces: list) -> None:

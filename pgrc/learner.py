@@ -30,7 +30,7 @@ from .planning import make_plan
 from .plugins import Registry
 from .records import ROLE_CODES, EvaluationRecord, IterationRecord, experiment_seed  # noqa: F401 (re-exported)
 from .session import Session
-from .sinks import RunInfo, Sink
+from .sinks import RunInfo, Sink, SinkError
 from .start import write_best_params
 
 
@@ -144,16 +144,26 @@ class Learner:
             )
 
     def _emit(self, method: str, *args: Any) -> None:
+        failed: SinkError | None = None
         for sink in list(self.sinks):
             try:
                 getattr(sink, method)(*args)
-            except Exception as exc:  # a sink never stops learning
+            except Exception as exc:  # a sink never stops learning, unless learning needs it (the journal)
+                if getattr(sink, "required", False):
+                    failed = failed or SinkError(
+                        f"{_sink_name(sink)} failed in {method}: {_one_line(exc)}; the run stopped there (once "
+                        f"that is fixed, e.g. space freed, continue it with 'pgrc-resume {self.run_dir}')")
+                    if method != "close":
+                        raise failed from None
+                    continue
                 self.sinks.remove(sink)
                 for other in self.sinks:
                     try:
                         other.message(f"sink {type(sink).__name__} failed in {method} and was dropped: {exc}")
                     except Exception:
                         pass
+        if failed is not None:
+            raise failed from None
 
     # -- the algorithm -----------------------------------------------------------------------
 
@@ -172,7 +182,7 @@ class Learner:
                                       "last: see results.json")
         except TooManyFailures as exc:
             status, error = "stopped", str(exc)
-        except PgrcError as exc:  # a plugin broke its contract mid-run: record what was done, then say it
+        except PgrcError as exc:  # a plugin broke its contract, or the journal failed: record what was done, then say it
             status, error, fault = "failed", str(exc), exc
         except KeyboardInterrupt:
             status, error = "interrupted", "interrupted by the user"
@@ -181,8 +191,12 @@ class Learner:
         with interrupt.final_write():  # a first signal now lets the write finish
             res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
             res["start"] = self.start  # where learning started (pgrc/start.py)
-            self._emit("close", res)  # results.json is written whatever happened
-            write_best_params(self.run_dir, res)
+            try:
+                self._emit("close", res)  # results.json is written whatever happened (and space allows)
+                write_best_params(self.run_dir, res)
+            except (SinkError, OSError) as exc:
+                what = str(exc) if isinstance(exc, SinkError) else f"best_params.yaml: {_one_line(exc)}"
+                fault = fault or SinkError(f"{what}; {error or 'the run had ended'}")
         if status == "interrupted":
             raise KeyboardInterrupt
         if fault is not None:
@@ -382,3 +396,11 @@ class Learner:
                   for n, lo, hi, i in zip(self.space.names, self.space.low, self.space.high, self.space.init)}
         return RunInfo(self.run_dir, self.plan.optimizer_name, self.cfg.seed, self.scenario, self.strategies,
                        layers, params, getattr(self.plan.optimizer_options, "relevance_threshold", None))
+
+
+def _sink_name(sink: Sink) -> str:
+    return f"sink {type(sink).__name__}"
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__

@@ -53,7 +53,10 @@ class PlotSink(Sink):
             ax.set_ylabel("center fitness (line: best so far)")
             ax.legend(fontsize=7)
         fig.suptitle(f"pgrc · {results['algorithm']} · seed {results['seed']} · {results['scenario']}")
+        import io
+
         from . import runfiles
 
-        with runfiles.open_binary(self.path) as f:  # never through a link
-            fig.savefig(f, dpi=110, format="png")
+        png = io.BytesIO()
+        fig.savefig(png, dpi=110, format="png")
+        runfiles.write_atomic(self.path, png.getvalue())  # never through a link, never half written

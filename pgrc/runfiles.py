@@ -81,8 +81,12 @@ def write_atomic(path: str | Path, data: str | bytes) -> None:
         os.unlink(tmp)  # unlinking a link removes the link, not what it points to
     fd = open_fd(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL)
     raw = data.encode("utf-8") if isinstance(data, str) else data
-    with io.open(fd, "wb", closefd=True) as f:
-        f.write(raw)
+    try:
+        with io.open(fd, "wb", closefd=True) as f:
+            f.write(raw)
+    except BaseException:
+        os.unlink(tmp)  # a full disk leaves no half file behind
+        raise
     os.replace(tmp, path)
 
 

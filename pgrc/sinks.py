@@ -2,7 +2,8 @@
 
 The journal (``evaluations.jsonl``, ``iterations.jsonl``, ``results.json``) is a sink; so are
 Rerun and the progress display. A sink that raises is recorded in the log and dropped for the rest
-of the run: it never stops learning.
+of the run: it never stops learning — unless it is ``required`` (the journal): then the run stops at
+once, with status ``failed`` and the sink's error in results.json where it can still be written.
 """
 
 from __future__ import annotations
@@ -11,7 +12,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import PgrcError
 from .world import Scenario, Trace
+
+
+class SinkError(PgrcError):
+    """A required sink failed (e.g. the journal on a full disk): the run stops."""
 
 
 @dataclass
@@ -30,6 +36,9 @@ class RunInfo:
 
 class Sink:
     """Base class: every method is optional."""
+
+    #: a run cannot go on without this sink (the journal): its failure stops the run, status failed
+    required = False
 
     def record_rollouts(self, role: str) -> bool:
         """True if this sink wants the frames of the experiments of evaluations of ``role``
