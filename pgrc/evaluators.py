@@ -258,6 +258,14 @@ def _exit_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="pgrc-parent-watch", daemon=True).start()
 
 
+def _send(out: Connection, message: Any) -> None:
+    """A message to the parent; a parent gone (killed, kill -9) ends the worker quietly."""
+    try:
+        out.send(message)
+    except (BrokenPipeError, ConnectionResetError):
+        os._exit(0)
+
+
 def _worker_main() -> None:
     """A pool worker: ``python -P -c '...' JOBS_FD OUT_FD``; builds the world once, runs jobs until told to stop."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's business: it stops us
@@ -273,9 +281,9 @@ def _worker_main() -> None:
     try:
         runner = ExperimentRunner(spec)
     except BaseException as exc:
-        out.send(("init_failed", f"{type(exc).__name__}: {exc}"))
+        _send(out, ("init_failed", f"{type(exc).__name__}: {exc}"))
         return
-    out.send(("ready", os.getpid()))
+    _send(out, ("ready", os.getpid()))
     while True:
         try:
             msg = jobs.recv()
@@ -287,12 +295,12 @@ def _worker_main() -> None:
         try:
             outcome = runner.run(job)
         except PgrcError as exc:  # a plugin that breaks its contract: the parent stops the run with this line
-            out.send(("raise", i, exc))
+            _send(out, ("raise", i, exc))
             continue
         try:
-            out.send(("done", i, outcome))
+            _send(out, ("done", i, outcome))
         except Exception as exc:  # an outcome that cannot be pickled: Connection.send pickles first
-            out.send(("done", i, Outcome(job.seed, spec.failure_penalty, {}, outcome.sim_time, outcome.wall_time,
+            _send(out, ("done", i, Outcome(job.seed, spec.failure_penalty, {}, outcome.sim_time, outcome.wall_time,
                                          "failed", f"worker error: its outcome cannot be sent back "
                                                    f"({type(exc).__name__}: {exc})")))
 

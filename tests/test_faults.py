@@ -1,6 +1,6 @@
-"""A journal that cannot be written stops the run at once; pgrc-resume continues it identically.
+"""Faults of the machine: a disk that refuses a write, a main process killed under its workers.
 
-Two ways a disk refuses: a real full file system (a small tmpfs, mounted for the test: needs root,
+A journal that cannot be written stops the run at once; pgrc-resume continues it identically. Two ways a disk refuses: a real full file system (a small tmpfs, mounted for the test: needs root,
 else the test is skipped), and a file-size limit (``RLIMIT_FSIZE``: writes past it fail with
 EFBIG), under which results.json still fits and must say ``failed`` with the reason.
 """
@@ -10,7 +10,9 @@ from __future__ import annotations
 import json
 import os
 import resource
+import signal
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -104,3 +106,20 @@ def test_a_journal_that_cannot_grow_leaves_a_failed_results_json_and_resumes_ide
     assert journal(d) == journal(reference)
     assert not list(d.glob("*.tmp"))
     assert os.path.getsize(d / "learning_curves.png") > 0
+
+
+def test_workers_exit_quietly_when_the_main_process_is_killed(tmp_path):
+    """kill -9 of pgrc mid-run: its process-pool workers find their pipe broken and leave without
+    a word (their stderr is pgrc's)."""
+    d = tmp_path / "run"
+    p = subprocess.Popen(command("pgrc") + SMALL + ["evaluator=process", "evaluator.workers=2", "budget.factor=20",
+                                                    f"hydra.run.dir={d}"],
+                         cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (d / "evaluations.jsonl").exists() or (d / "evaluations.jsonl").read_bytes().count(b"\n") < 20:
+        assert p.poll() is None and time.monotonic() < deadline, p.stderr.read() if p.poll() is not None else ""
+        time.sleep(0.02)
+    os.kill(p.pid, signal.SIGKILL)  # the main process only: the workers see it go
+    p.wait()
+    err = p.stderr.read()  # EOF once every worker has exited too
+    assert err.strip() == "", err
