@@ -30,11 +30,11 @@ import tempfile
 import time
 from pathlib import Path
 
-IGNORED = {"wall_time", "provenance"}
+IGNORED = {"wall_time", "provenance", "chain", "digest"}  # the journal digests cover wall times
 
 
 def scrub(obj):
-    """Drop wall times and provenance (they differ between any two runs)."""
+    """Drop wall times, provenance and the digests over them (they differ between any two runs)."""
     if isinstance(obj, dict):
         return {k: scrub(v) for k, v in obj.items() if k not in IGNORED}
     if isinstance(obj, list):

@@ -32,7 +32,7 @@ def env(**extra: str) -> dict[str, str]:
     return {**os.environ, **extra}
 
 
-def scrub(obj, drop=("wall_time", "provenance", "summary", "sim_time", "evaluator")):
+def scrub(obj, drop=("wall_time", "provenance", "summary", "sim_time", "evaluator", "chain", "digest")):
     if isinstance(obj, dict):
         return {k: scrub(v, drop) for k, v in obj.items() if k not in drop}
     if isinstance(obj, list):

@@ -24,7 +24,7 @@ from pgrc.errors import ConfigError
 from pgrc.resume import ResumeError, load_config
 
 ROOT = Path(__file__).resolve().parent.parent
-IGNORED = {"wall_time", "provenance"}
+IGNORED = {"wall_time", "provenance", "chain", "digest"}  # the journal digests cover wall times
 
 
 def scrub(obj):
@@ -212,10 +212,17 @@ def test_a_replayed_iteration_that_differs_from_the_file_is_reported_once(refere
     ref, _ = reference
     d = tmp_path / "run"
     cut(ref, d, 80, 4)
-    it = lines(d / "iterations.jsonl")
-    rec = json.loads(it[1])
-    rec["center_fitness"] = -1.0  # as if another version of the code had written it
-    (d / "iterations.jsonl").write_bytes(it[0] + (json.dumps(rec) + "\n").encode() + b"".join(it[2:]))
+    from pgrc.journal import CHAIN, chained, genesis
+
+    # the file as another version of the code would have written it: line 2 differs, its chain intact
+    records = [json.loads(line) for line in lines(d / "iterations.jsonl")]
+    records[1]["center_fitness"] = -1.0
+    out, previous = [], genesis("iterations.jsonl")
+    for rec in records:
+        rec.pop(CHAIN)
+        line, previous = chained(rec, previous)
+        out.append(line + "\n")
+    (d / "iterations.jsonl").write_text("".join(out))
     run(small(), d, resume=True)
     err = capsys.readouterr().err
     assert err.count("iterations.jsonl line 2 differs from its replay") == 1

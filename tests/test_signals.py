@@ -73,7 +73,7 @@ def resumes_to(d: Path, ref: Path) -> None:
 
 def scrub(obj):
     if isinstance(obj, dict):
-        return {k: scrub(v) for k, v in obj.items() if k not in ("wall_time", "provenance")}
+        return {k: scrub(v) for k, v in obj.items() if k not in ("wall_time", "provenance", "chain", "digest")}
     if isinstance(obj, list):
         return [scrub(v) for v in obj]
     return obj
