@@ -49,12 +49,13 @@ def markers(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def ray_local(markers):
-    """One local Ray instance (2 CPUs) for the module; RayEvaluator reuses it."""
+    """One local Ray instance (2 CPUs) of the module's own, never a cluster already running on the
+    machine (`ray start`, RAY_ADDRESS); RayEvaluator reuses it."""
     import logging
 
     import ray  # the [test] extra installs it: a missing Ray fails here instead of skipping
 
-    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level=logging.WARNING)
     yield ray
     ray.shutdown()
 
