@@ -35,7 +35,7 @@ def marks(where: Path) -> list[str]:
 
 
 def run_pgrc(cwd: Path, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env = dict(os.environ)
     return subprocess.run(command("pgrc") + list(args), cwd=cwd, env=env, capture_output=True, text=True,
                           timeout=timeout)
 
