@@ -49,7 +49,7 @@ sys.exit(main())
 def run_once(mode: str, run_dir: Path, overrides: list[str], env: dict[str, str]) -> dict[str, float]:
     cpu_file = run_dir.parent / f"{run_dir.name}.cpu.json"
     env = dict(env, PGRC_BENCH_CPU=str(cpu_file))
-    cmd = [sys.executable, "-c", PGRC, f"rerun={mode}", f"hydra.run.dir={run_dir}", "progress=false", *overrides]
+    cmd = [sys.executable, "-P", "-c", PGRC, f"rerun={mode}", f"hydra.run.dir={run_dir}", "progress=false", *overrides]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
