@@ -115,6 +115,8 @@ def collect(world: str | None = None, extra_modules: Sequence[str] = ()) -> dict
             {"name": n, "behaviors": chain, "source": f"plugin {_plugin(s)}"} for _, n, chain, s in reg.strategies.items()
         ] + config_strategies(),
     }
+    for s in data["strategies"]:  # pgrc refuses a strategy with an unknown behavior: so does the listing
+        reg.check_strategy(s["name"], s["behaviors"], s["source"])
     for key, kind in (("optimizers", reg.optimizers), ("evaluators", reg.evaluators), ("sinks", reg.sinks)):
         data[key] = [{"name": n, "object": _qualname(t), "options": _options(t) if key != "sinks" or
                       _is_options(t) else {}, "plugin": _plugin(s), "doc": _doc(t)} for _, n, t, s in kind.items()]

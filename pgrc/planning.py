@@ -19,7 +19,7 @@ from . import options as opts
 from .config import RunConfig, section, validate
 from .errors import ConfigError, PluginError
 from .layers import LayerPlan, SessionPlan, plan_layers, space_groups
-from .params import Parameter, ParameterGroup, ParameterSpace
+from .params import Parameter, ParameterGroup, ParameterSpace, split_groups
 from .plugins import Registry
 from .start import resolve_start
 
@@ -129,6 +129,7 @@ def make_plan(cfg: RunConfig, registry: Registry) -> Plan:
     groups = _groups(cfg, registry, world, space_groups(strategies, groups_of), messages)
     eps = getattr(alg_options, "eps", 0.1)
     space = ParameterSpace.from_groups(groups, eps)
+    _check_world(sc_name, scenario, space, strategies, behavior_cls)
     plan = Plan(cfg, world, sc_name, sc_options, scenario, strategies, behavior_cls, layers, space, {},
                 alg_name, opt_cls, alg_options, ev_name, ev_factory, ev_values, messages=messages)
     _check_weights(cfg, registry, world)
@@ -151,6 +152,25 @@ def _check_sinks(cfg: RunConfig, registry: Registry) -> None:
         if name == "rerun":  # its options are the rerun section's (rerun.KEY)
             values = {**section(cfg.rerun, "rerun"), **dict(values or {})}
         opts.build("rerun" if name == "rerun" else f"sink_options.{name}", opts.options_of(factory), values or {})
+
+
+def _check_world(name: str, scenario: Any, space: ParameterSpace, strategies: dict[str, list[str]],
+                 behavior_cls: dict[str, type]) -> None:
+    """The world's own checks, before anything is written: the parameter windows it can realize,
+    and one cheap call of each chain at the initial point for the contracts it requires."""
+    def guarded(what: str, call: Any) -> None:
+        try:
+            call()
+        except (ConfigError, PluginError) as exc:
+            raise PluginError(f"{what}{exc}") from None
+        except Exception as exc:
+            raise PluginError(f"{what}scenario '{name}' failed to check it: {type(exc).__name__}: {exc}") from None
+
+    guarded("", lambda: scenario.check_parameters(space))
+    params = split_groups(space.as_dict(space.init_unit()))
+    for sname, chain in strategies.items():
+        classes = [behavior_cls[b] for b in chain]
+        guarded(f"strategies.{sname}: ", lambda: scenario.check_contract(classes, params))
 
 
 def _check_optimizer(name: str, cls: Any) -> None:

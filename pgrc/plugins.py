@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Sequence
 
 import pluggy
 
@@ -208,6 +208,18 @@ class Registry:
 
     def scenario(self, name: str) -> type:
         return self.scenarios.get(name)
+
+    def check_strategy(self, name: str, chain: Sequence[str], source: str) -> None:
+        """A strategy's behaviors all exist in one world, as ``pgrc`` requires when it plans a run
+        with it; else ``PluginError`` naming the first unknown one and the known ones."""
+        worlds = sorted({w for (w, _) in self.behaviors.entries})
+        known = {w: sum((w, b) in self.behaviors.entries for b in chain) for w in worlds}
+        if any(n == len(chain) for n in known.values()) or not worlds:
+            return
+        world = max(worlds, key=lambda w: known[w])
+        missing = next(b for b in chain if (world, b) not in self.behaviors.entries)
+        raise PluginError(f"strategy '{name}' ({source}) names unknown behavior '{missing}' in world '{world}'; "
+                          f"known: {_known(self.behaviors.names(world))}")
 
     def check_behavior_groups(self) -> None:
         """Every behavior's groups exist in its world."""

@@ -174,6 +174,20 @@ class Scenario(abc.ABC):
         raise ``PluginError`` naming the behavior and what it lacks (the soccer world: a kick
         without ``measurements``). Default: accept every chain."""
 
+    def check_parameters(self, space: Any) -> None:
+        """Refuse, at planning, a parameter window this world cannot realize: raise
+        ``PluginError`` naming the parameter, its window and the world's limit (the soccer world:
+        a keyframe joint's window outside its servo range). ``space`` is the run's
+        ``pgrc.params.ParameterSpace`` (``names``, ``low``, ``high`` in raw units). Default:
+        accept every window."""
+
+    def check_contract(self, chain: Sequence[type[Behavior]], params: GroupParams) -> None:
+        """Check, at planning, with one cheap call and no experiment, what this world requires
+        of the behaviors of ``chain`` (classes) at the start point ``params``: raise
+        ``PluginError`` naming the behavior and what it broke (the soccer world: a kick's
+        ``KickReport``, read from its ``measurements`` right after its ``start``). Default:
+        nothing to check."""
+
     def sim_time_bound(self, chain: Sequence[type[Behavior]]) -> float | None:
         """At most how many simulated seconds one experiment of ``chain`` (behavior classes) runs:
         the ``settle`` option (0 if none) plus every behavior's ``timeout``. Evaluators derive their

@@ -10,6 +10,7 @@ created (for ``pgrc-resume``: that no file of the run changed).
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -24,8 +25,12 @@ SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2
 SOCCER = ["layers=[]", "final.repeats=1", "repeats=1", "rerun=off", "evaluator=serial", "progress=false"]
 
 
+PLUGINS = str(Path(__file__).parent / "plugins")  # test plugins: plugins=[mute_kick], --plugin typo_strategy
+
+
 def run(script: str, args: list[str], cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run(command(script) + args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [PLUGINS, os.environ.get("PYTHONPATH")]))}
+    return subprocess.run(command(script) + args, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
 
 
 @pytest.fixture(scope="module")
@@ -106,6 +111,16 @@ PGRC = {
                                         ["evaluator.address='host:port'", "host:port or ray://host:port"]),
     "ray infinite cpus per worker": (["evaluator=ray", "evaluator.cpus_per_worker=inf"],
                                      ["evaluator.cpus_per_worker=inf", "finite"]),
+    # plugins and worlds
+    "a keyframe window outside the servo range": (
+        ["scenario=attack_left", "extra_parameters.kick=[{name:k4_fl_j1,low:0,high:2.618,init:1}]"],
+        ["kick.k4_fl_j1", "150°", "servo range of FL_J1", "130°"]),
+    "a kick that forgets its report": (
+        ["scenario=attack_left", "plugins=[mute_kick]", "~strategies",
+         "+strategies.S6=[fast_approach,rotational_carry,half_kick]"],
+        ["strategies.S6", "half_kick", "lack kick_progress", "KickReport"]),
+    "a strategy with an unknown behavior": (["plugins=[typo_strategy]", "strategies=S9"],
+                                            ["strategies.S9", "rotational_cary", "rotational_carry"]),
     # Hydra's keys
     "run dir where nothing can be created": (["hydra.run.dir=/proc/pgrc-run"], ["hydra.run.dir=/proc/pgrc-run",
                                                                                 "cannot create"]),
@@ -147,6 +162,11 @@ def test_a_sweep_whose_job_names_would_be_too_long_names_its_jobs_by_number(tmp_
     short = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'short'}"] + SMALL, tmp_path)
     assert short.returncode == 0, short.stderr
     assert all("seed=" in p.name for p in (tmp_path / "short").iterdir() if p.is_dir())
+
+
+def test_pgrc_plugins_refuses_a_strategy_with_an_unknown_behavior_as_pgrc_does(tmp_path):
+    line = one_line(run("pgrc-plugins", ["--plugin", "typo_strategy"], tmp_path), "pgrc-plugins: error: ")
+    assert "'S9'" in line and "typo_strategy" in line and "'rotational_cary'" in line and "rotational_carry" in line
 
 
 # -- pgrc-resume -----------------------------------------------------------------------------------

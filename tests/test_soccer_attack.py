@@ -305,7 +305,7 @@ def test_a_kick_report_round_trips_through_phase_data():
 
 
 @pytest.mark.parametrize("kick, evaluator, message", [
-    ("half_kick", "serial", "pgrc: error: kick 'half_kick': its measurements(world) lack kick_progress, "),
+    ("half_kick", "serial", "pgrc: error: strategies.S6: kick 'half_kick': its measurements(world) lack kick_progress, "),
     ("silent_kick", "process", "pgrc: error: strategies.S6: kick 'silent_kick' reports nothing: "),  # before any experiment
 ])
 def test_a_run_with_a_kick_that_breaks_the_report_contract_stops_with_one_line(tmp_path, kick, evaluator, message):

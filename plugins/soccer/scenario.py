@@ -153,6 +153,42 @@ class AttackLeft(Scenario):
                     "pgrc_plugins.behaviors.soccer.Kick, which reports them (docs/writing-plugins.md)"
                 )
 
+    def check_parameters(self, space: Any) -> None:
+        """A keyframe joint's window (``kick.kN_<joint>``) must lie inside the joint's servo range
+        (``robot.JOINT_RANGE_DEG``): the world would clip the rest, so the optimizer would search
+        values that all do the same."""
+        from .groups_attack import KICK_JOINTS
+        from .robot import joint_range
+
+        joints = dict(KICK_JOINTS)
+        for name, low, high in zip(space.names, space.low, space.high):
+            group, _, short = name.partition(".")
+            stage, _, suffix = short.partition("_")
+            if group != "kick" or not (stage[:1] == "k" and stage[1:].isdigit()) or suffix not in joints:
+                continue
+            lo, hi = joint_range(joints[suffix])
+            if low < lo - 1e-9 or high > hi + 1e-9:
+                raise PluginError(
+                    f"parameter {name}: its window [{math.degrees(low):.4g}°, {math.degrees(high):.4g}°] is outside "
+                    f"the servo range of {joints[suffix]} [{math.degrees(lo):.4g}°, {math.degrees(hi):.4g}°]; give "
+                    "it a window inside the range (docs/soccer-world.md)")
+
+    def check_contract(self, chain: Sequence[type[Behavior]], params: GroupParams) -> None:
+        """Each kick of ``chain`` reports its ``KickReport``: one call of its ``measurements``
+        right after its ``start`` at the start point, at planning, instead of at its first
+        experiment after layers 1–2 ran."""
+        rng = np.random.default_rng(0)
+        for cls in (c for c in chain if c.role == "kick"):
+            world = self.reset_world(params, rng)
+            behavior = cls()
+            ball_start = world.ball_position().copy()
+            behavior.start(world, {g: params[g] for g in cls.groups if g in params}, rng)
+            own = behavior.measurements(world)
+            if not isinstance(own, Mapping):
+                raise PluginError(f"behavior '{cls.name}': measurements(world) returned {type(own).__name__}; "
+                                  "it must return a mapping (a dict of JSON scalars and lists)")
+            KickReport.from_data({**phase_measurements(world, ball_start, cls.timeout), **own}, cls.name)
+
     def run(
         self,
         chain: Sequence[Behavior],
