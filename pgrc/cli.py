@@ -234,6 +234,12 @@ def describe_composition_error(exc: BaseException) -> str:
     while c is not None:
         chain.append(c)
         c = c.__cause__ or c.__context__
+    deletion = re.search(r"Error merging override ~(\S+)", str(exc))
+    if deletion and any("does not support deletion" in str(c) for c in chain):
+        key = deletion.group(1)
+        hint = (" (the weights come with the world, scenario=NAME; fitness.weights.TERM=0 turns a term off)"
+                if key == "fitness.weights" else "")
+        return f"~{key}: {key} is a key of pgrc's schema and cannot be deleted; set it instead{hint}"
     missing = next((c for c in chain if isinstance(c, MissingConfigException)), None)
     if missing is not None:
         m = re.search(r"Could not find '([^']+)'", str(missing))

@@ -84,8 +84,9 @@ class FaultConfig:
 
 @dataclass
 class FitnessConfig:
-    # K_WG, K_BC, K_BK of paper eq. 2: weight per fitness term
-    weights: dict[str, float] = field(default_factory=lambda: {"approach": 1.0, "control": 1.0, "kick": 1.0})
+    # K_WG, K_BC, K_BK of paper eq. 2: weight per fitness term; the scenario's world gives its
+    # terms' (Scenario.defaults), a term without one weighs 1
+    weights: dict[str, float] = field(default_factory=dict)
     # terms scored at each layer (by layer number, 1-based); empty = the terms of the roles it runs
     layers: dict[str, list[str]] = field(default_factory=dict)
 

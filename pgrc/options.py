@@ -68,6 +68,22 @@ def _named(opts: type | None, name: str, extra: list[tuple] = ()) -> type:
     return dataclasses.make_dataclass(f"{(opts or object).__name__}_{name}", fields, bases=bases)
 
 
+def world_defaults(scenario_cls: Any) -> dict[str, Any]:
+    """The run-config keys a scenario's world brings (``Scenario.defaults``), checked to be keys
+    a world may set: ``fitness`` (its ``weights``) and ``extra_parameters``."""
+    import copy
+
+    from .errors import PluginError
+
+    defaults = copy.deepcopy(dict(getattr(scenario_cls, "defaults", None) or {}))
+    allowed = {"fitness": {"weights"}, "extra_parameters": None}
+    for key, value in defaults.items():
+        if key not in allowed or (allowed[key] is not None and not set(value or {}) <= allowed[key]):
+            raise PluginError(f"scenario '{scenario_cls.name}': defaults.{key} is not a key a world may set; "
+                              "valid: fitness.weights, extra_parameters")
+    return defaults
+
+
 def register_schemas(registry: Any) -> None:
     """Store every plugin's options in Hydra's ConfigStore as its config-group option."""
     from hydra.core.config_store import ConfigStore
@@ -82,8 +98,11 @@ def register_schemas(registry: Any) -> None:
         opts = options_of(cls)
         if opts is None:
             continue
-        cs.store(group="scenario", name=name,
-                 node=_named(None, name, [("options", opts, dataclasses.field(default_factory=opts))]))
+        section = _named(None, name, [("options", opts, dataclasses.field(default_factory=opts))])
+        # at the top level: `scenario=NAME` also brings its world's defaults (Scenario.defaults:
+        # the fitness weights of its terms, its extra parameters), replaced with the scenario
+        cs.store(group="scenario", name=name, package="_global_",
+                 node={"scenario": section, **world_defaults(cls)})
     for _, name, factory, _ in registry.sinks.items():
         opts = options_of(factory)
         if opts is not None and name == "rerun":

@@ -146,6 +146,10 @@ class Scenario(abc.ABC):
     world: ClassVar[str]
     doc: ClassVar[str] = ""
     Options: ClassVar[type | None] = None
+    #: the run-config keys the world brings, below the user's: ``{"fitness": {"weights": {TERM: K}},
+    #: "extra_parameters": {GROUP: [...]}}`` (paper eq. 2's K; parameters no behavior reads). A run
+    #: of another world inherits none of them; a term without a weight weighs 1.
+    defaults: ClassVar[Mapping[str, Any]] = {}
 
     def __init__(self, **options: Any) -> None:
         from .options import build

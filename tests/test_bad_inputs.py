@@ -121,6 +121,8 @@ PGRC = {
         ["strategies.S6", "half_kick", "lack kick_progress", "KickReport"]),
     "a strategy with an unknown behavior": (["plugins=[typo_strategy]", "strategies=S9"],
                                             ["strategies.S9", "rotational_cary", "rotational_carry"]),
+    "deleting the fitness weights": (["~fitness.weights"], ["~fitness.weights", "cannot be deleted",
+                                                           "fitness.weights.TERM=0"]),
     # Hydra's keys
     "run dir where nothing can be created": (["hydra.run.dir=/proc/pgrc-run"], ["hydra.run.dir=/proc/pgrc-run",
                                                                                 "cannot create"]),
@@ -162,6 +164,22 @@ def test_a_sweep_whose_job_names_would_be_too_long_names_its_jobs_by_number(tmp_
     short = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'short'}"] + SMALL, tmp_path)
     assert short.returncode == 0, short.stderr
     assert all("seed=" in p.name for p in (tmp_path / "short").iterdir() if p.is_dir())
+
+
+def test_a_new_world_inherits_no_other_worlds_defaults(tmp_path):
+    """A world's fitness weights and extra parameters come with its scenario (Scenario.defaults):
+    a plugin's world runs without deleting the soccer world's keys one by one."""
+    d = tmp_path / "run"
+    proc = run("pgrc", SMALL + ["plugins=[tiny_world]", "scenario=tiny", "strategies=T1", f"hydra.run.dir={d}"],
+               tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    config = json.loads((d / "results.json").read_text())["config"]
+    assert config["fitness"]["weights"] == {} and config["extra_parameters"] == {}
+    import yaml
+
+    soccer = yaml.safe_load(run("pgrc", ["--cfg", "job"], tmp_path).stdout)  # attack_left's defaults
+    assert soccer["fitness"]["weights"] == {"approach": 1.0, "control": 1.0, "kick": 1.0}
+    assert [p["name"] for p in soccer["extra_parameters"]["kick"]] == ["unused"]
 
 
 def test_pgrc_plugins_refuses_a_strategy_with_an_unknown_behavior_as_pgrc_does(tmp_path):

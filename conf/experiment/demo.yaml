@@ -11,6 +11,3 @@ budget:
   factor: 3       # evaluations per session per layer = factor · k (paper 10)
 final:
   repeats: 5      # re-evaluate each strategy's best on 5 fresh seeds
-extra_parameters:
-  kick:           # the paper's 24th kick parameter, read by no kick (relevance must drop it)
-    - {name: unused, low: 0.0, high: 1.0, init: 0.5}

@@ -12,6 +12,3 @@ budget:
   factor: 10
 final:
   repeats: 10
-extra_parameters:
-  kick:
-    - {name: unused, low: 0.0, high: 1.0, init: 0.5}

@@ -20,7 +20,4 @@ budget:
   factor: 5         # 5·24 = 120 evaluations at layer 3
 final:
   repeats: 0        # no re-evaluation on the robot: the result is the best center learned
-extra_parameters:
-  kick:
-    - {name: unused, low: 0.0, high: 1.0, init: 0.5}
 # start=RUN_DIR (start.from=RUN_DIR): the simulated run whose S4 parameters start learning (pgrc/start.py)

@@ -77,6 +77,11 @@ class Synthetic(Scenario):
     world: ClassVar[str] = model.WORLD
     doc: ClassVar[str] = "analytic stand-in of attack_left: no physics, known optimum (tests, benchmarks)"
     Options: ClassVar[type] = SyntheticOptions
+    #: as the soccer world's (its stand-in): K = 1 per term (paper eq. 2), the paper's 24th kick parameter
+    defaults: ClassVar[dict[str, Any]] = {
+        "fitness": {"weights": {"approach": 1.0, "control": 1.0, "kick": 1.0}},
+        "extra_parameters": {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]},
+    }
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
