@@ -344,7 +344,10 @@ def sweep_subdir(argv: list[str]) -> list[str]:
         if o.key_or_group.startswith("hydra.") or o.is_delete():
             continue
         key = o.get_key_element()
-        values = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
+        try:
+            values = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
+        except Exception:  # a sweeper's interval or tag: its values are numbers drawn later
+            values = ["x" * 32]
         longest += 1 + max(len(f"{key}={v}".encode()) for v in values)
     if longest <= NAME_MAX:
         return argv
