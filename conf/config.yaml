@@ -11,6 +11,7 @@ defaults:
   - rerun: save           # off | save | spawn | connect
   - _self_                # the keys below, before the preset so that a preset can change them
   - experiment: demo      # a preset that sets budgets and repeats: demo | paper | ...
+  - optional experiment_algorithm: ${experiment}_${algorithm}  # what a preset sets for one optimizer
 
 seed: 0                   # run seed: every experiment's seed derives from it
 repeats: 2                # experiments per evaluation (paper: 2)

@@ -14,8 +14,8 @@ generation, the same way (``pgrc.cmaes.CMAES``). Random search (``pgrc.cmaes.Ran
 samples the box uniformly, 10 points a batch, and returns its best noisy point. The result of a row is its recommendation at the end — PG: the mean of its last 3 centers; CMA-ES: its
 mean — scored noise-free, as a fraction of the optimum (1).
 
-Rows: ``pg``; ``pgrc-paper`` (T_r = 0.03 on the unit gradient, λ = 0.8); ``pgrc`` (pgrc's
-evidence rule, the default); ``oracle`` (PG on the effective parameters only, from the start:
+Rows: ``pg``; ``pgrc-paper`` (T_r = 0.03 on the unit gradient, λ = 0.8, the fixed step);
+``pgrc`` (pgrc's evidence rule and adaptive step, the defaults); ``oracle`` (PG on the effective parameters only, from the start:
 what relevance can buy at most); ``cma-0.05`` … ``cma-0.3`` (σ0 sweep); ``random``. Extra rows
 for ablations of pgrc's rule: ``pgrc-noprobe`` (frozen parameters not perturbed, hence never
 re-admitted), ``pgrc-paperstep`` (the paper's step length, not kept per parameter),
@@ -25,8 +25,12 @@ re-admitted), ``pgrc-paperstep`` (the paper's step length, not kept per paramete
 ``pgrc-w6`` (6 iterations pooled), ``pgrc-k0.5`` (κ = 0.5), ``pgrc-w16`` and ``pgrc-w16-k0.5``
 (the whole session pooled, κ = 0.3 and 0.5), ``pgrc-session`` (the whole session pooled and an
 absolute test, |t| < 1 freezes: ``SessionEvidence``, a design study, not a pgrc option), ``pgrc-last`` and ``pg-last`` (the last
-center returned instead of the mean of the last 3), and ``oracle-step`` (the oracle with pgrc's
-per-parameter step length). ``--holdout`` draws every landscape afresh from the same construction
+center returned instead of the mean of the last 3), ``oracle-step`` (the oracle with pgrc's
+per-parameter step length), ``pg-adaptive`` (PG with pgrc's adaptive step,
+``algorithm.step_rule=adaptive``) and ``pgrc-fixed`` (pgrc's rule with PG's fixed step),
+``pgrc-exact`` and ``pgrc-exact-fixed`` (the no-effect parameters excluded from the start, as
+pgrc's learner excludes parameters no experiment reads: ``pgrc.exact``; a landscape's no-effect
+parameters are never read). ``--holdout`` draws every landscape afresh from the same construction
 (NAME/holdout): an out-of-sample check of choices made on the default draws.
 
 Columns: final fitness (median [IQR]); seeds reaching 90 % of the optimum and the median
@@ -71,8 +75,13 @@ PGRC_ROWS = {
     "pgrc-k0.5": {"relevance_ratio": 0.5},  # freeze below half the largest vouched-for slope
     "pgrc-w16": {"relevance_window": 16},  # the whole session pooled (13 iterations at this budget)
     "pgrc-w16-k0.5": {"relevance_window": 16, "relevance_ratio": 0.5},
+    "pgrc-fixed": {"step_rule": "fixed"},  # PG's fixed step η·ε (pgrc's default before the adaptive step)
 }
-EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["pgrc-session", "oracle-step", "pg-last"]
+#: rows whose no-effect parameters are excluded from the start, as pgrc's learner excludes what no
+#: experiment reads (pgrc.exact; a landscape's no-effect parameters are never read)
+EXACT_ROWS = {"pgrc-exact": {}, "pgrc-exact-fixed": {"step_rule": "fixed"}}
+EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["pgrc-session", "oracle-step", "pg-last", "pg-adaptive",
+                                                      *EXACT_ROWS]
 GRID = np.arange(1, BUDGET_FACTOR * 24 + 1)  # evaluations used (the start is the first)
 BEGIN, END = "<!-- bench_landscapes: begin -->", "<!-- bench_landscapes: end -->"
 BEGIN_HOLDOUT, END_HOLDOUT = "<!-- bench_landscapes holdout: begin -->", "<!-- bench_landscapes holdout: end -->"
@@ -119,11 +128,18 @@ def _pg_like(row: str, L: Landscape, rng: np.random.Generator):
         return PG(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA)
     if row == "pg-last":  # PG returning its last center (the paper's), not the mean of its last 3
         return PG(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, average=1)
+    if row == "pg-adaptive":  # PG with the adaptive step
+        return PG(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, step_rule="adaptive")
+    if row in EXACT_ROWS:
+        opt = PGRC(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, relevance_rule="evidence",
+                   **EXACT_ROWS[row])
+        opt.exclude([int(j) for j in np.flatnonzero(L.no_effect)])
+        return opt
     if row == "oracle":
         return PG(L.x0, eps, ~L.no_effect, rng, eta=ETA, policies_factor=LAMBDA)
     if row == "pgrc-paper":
         return PGRC(L.x0, eps, learn, rng, eta=ETA, policies_factor=LAMBDA, relevance_rule="paper",
-                    relevance_threshold=0.03, forgetting=0.8, relevance_warmup=0)
+                    relevance_threshold=0.03, forgetting=0.8, relevance_warmup=0, step_rule="fixed")
     if row == "oracle-step":  # the oracle with pgrc's per-parameter step length
         return PG(L.x0, eps, ~L.no_effect, rng, eta=ETA * math.sqrt((~L.no_effect).sum() / L.k),
                   policies_factor=LAMBDA)

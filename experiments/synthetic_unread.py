@@ -39,7 +39,7 @@ PAPER_RC = dict(relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0
 ROWS = {
     "pg": (AlgorithmConfig(name="pg"), True, 1.0),
     "pgrc": (AlgorithmConfig(name="pgrc", relevance_rule="evidence", **PAPER_RC), True, 1.0),
-    "pgrc-paper": (AlgorithmConfig(name="pgrc", relevance_rule="paper", **PAPER_RC), True, 1.0),
+    "pgrc-paper": (AlgorithmConfig(name="pgrc", relevance_rule="paper", step_rule="fixed", **PAPER_RC), True, 1.0),
     "oracle": (AlgorithmConfig(name="pg"), False, 36 / 24),
     "oracle-10": (AlgorithmConfig(name="pg"), False, 1.0),
 }

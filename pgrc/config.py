@@ -67,6 +67,11 @@ class SelectionConfig:
     candidates: int = 3  # race: the best centers raced, besides the incumbents and the recommendation
     evaluations: int = 0  # race: fresh evaluations per candidate; 0 = as many as max_share allows
     max_share: float = 0.25  # race: at most this share of a session's budget is reserved for it
+    budget: Optional[int] = None  # race: at most this many evaluations per session (null: max_share decides)
+    # race: count the evaluations of a candidate that no selection looked at (the start's, the
+    # hand-over's) as race evaluations instead of repeating them; where a seed cannot be replayed
+    # (a robot) it pairs nothing anyway (experiment=robot: true)
+    reuse: bool = False
     confidence: float = 0.95  # race: one-sided confidence a challenger must beat the incumbent at; 0 = best mean
     # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
     # when ⁰X is better with evidence on the same fresh seeds (`handover_evaluations` each, the
@@ -188,7 +193,10 @@ def validate(cfg: RunConfig) -> None:
     _need(_num(sel.confidence) and 0 <= sel.confidence < 1, "selection.confidence", sel.confidence,
           "must be in [0, 1) (0: the best mean, no test)")
     _need(_num(sel.max_share) and 0 <= sel.max_share < 1, "selection.max_share", sel.max_share, "must be in [0, 1)")
+    _need(sel.budget is None or (_int(sel.budget) and 2 <= sel.budget <= 100000), "selection.budget", sel.budget,
+          "must be null (selection.max_share decides) or an integer ≥ 2 (evaluations per session's race)")
     _need(isinstance(sel.handover, bool), "selection.handover", sel.handover, "must be true or false")
+    _need(isinstance(sel.reuse, bool), "selection.reuse", sel.reuse, "must be true or false")
     _need(_int(sel.handover_evaluations) and 2 <= sel.handover_evaluations <= 100, "selection.handover_evaluations",
           sel.handover_evaluations, "must be an integer in [2, 100] (evaluations of each of the two starts)")
     f = cfg.faults

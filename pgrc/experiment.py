@@ -12,7 +12,7 @@ import math
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 
@@ -55,6 +55,9 @@ class Outcome:
     error: str = ""
     trace: Trace | None = field(default=None, repr=False)
     retries: int = 0  # times the evaluator re-ran it (a dead worker, a time limit); same seed, same result
+    # the job's parameters (qualified names) that no behavior or world code read; None = not known
+    # (an evaluator that runs no behavior: a robot, a person). PG-RC freezes what a session never reads.
+    unread: tuple[str, ...] | None = None
 
     def record(self) -> dict[str, Any]:
         return {
@@ -66,6 +69,7 @@ class Outcome:
             "status": self.status,
             "error": self.error,
             "retries": self.retries,
+            **({"unread": list(self.unread)} if self.unread is not None else {}),
             # a world's own per-experiment figures (JSON scalars), e.g. {"goal": true, "ball_travel": 1.2}
             "summary": dict(self.trace.data.get("summary", {})) if self.trace is not None else {},
         }
@@ -90,6 +94,42 @@ def import_plugins(modules: tuple[str, ...] | list[str]) -> list[object]:
     return imported
 
 
+class ReadRecorder(Mapping):
+    """One parameter group as a behavior gets it: a read-only mapping that notes every key whose
+    value is read (``group[name]``, ``get``, ``items()``, ``values()``, ``dict(group)``) into
+    ``read``. Asking for the names (``keys()``, ``in``, ``len``) reads no value. A behavior that
+    reads its parameters by name reads exactly what it uses; one that copies a whole group reads
+    all of it (the safe side: a parameter read is never frozen as unread)."""
+
+    __slots__ = ("_values", "_group", "_read")
+
+    def __init__(self, values: dict[str, float], group: str, read: set[str]) -> None:
+        self._values, self._group, self._read = values, group, read
+
+    def __getitem__(self, key: str) -> float:
+        value = self._values[key]
+        self._read.add(f"{self._group}.{key}")
+        return value
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._values
+
+    def __reduce__(self) -> tuple:  # a copy (pickle, deepcopy) is a plain dict: reads stop being noted
+        return dict, (dict(self._values),)
+
+
+def recorded_groups(values: dict[str, float]) -> tuple[dict[str, ReadRecorder], set[str]]:
+    """``split_groups(values)`` with every group a ``ReadRecorder`` into one set of names read."""
+    read: set[str] = set()
+    return {g: ReadRecorder(v, g, read) for g, v in split_groups(values).items()}, read
+
+
 class ExperimentRunner:
     """Runs jobs in one process, with the scenario built once."""
 
@@ -111,7 +151,8 @@ class ExperimentRunner:
         start = time.perf_counter()
         try:
             chain = [self.registry.behavior(name, self.world)() for name in job.chain]
-            trace = self.scenario.run(chain, split_groups(job.params), np.random.default_rng(job.seed), job.record)
+            params, read = recorded_groups(job.params)
+            trace = self.scenario.run(chain, params, np.random.default_rng(job.seed), job.record)
         except PgrcError:  # a plugin that breaks its contract (a kick without its report): stop the run
             raise
         except Exception as exc:  # a behavior or the scenario raised: record it, go on
@@ -135,7 +176,9 @@ class ExperimentRunner:
         if not math.isfinite(fitness):
             bad = [n for n, v in terms.items() if not math.isfinite(v)]
             return self._failed(job, start, f"non-finite fitness from term(s) {bad}", trace=trace, terms=terms)
-        return Outcome(job.seed, fitness, terms, trace.sim_time, time.perf_counter() - start, "ok", "", trace)
+        unread = tuple(n for n in job.params if n not in read)
+        return Outcome(job.seed, fitness, terms, trace.sim_time, time.perf_counter() - start, "ok", "", trace,
+                       unread=unread)
 
     def _failed(
         self, job: Job, start: float, error: str, where: str = "", trace: Trace | None = None,

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from . import contiguity, interrupt, race, results
+from . import contiguity, exact, interrupt, race, results
 from .config import RunConfig
 from .errors import ConfigError, PgrcError, PluginError, TooManyFailures
 from .experiment import Job, Outcome, RunnerSpec
@@ -70,6 +70,10 @@ class Learner:
         self.failed_experiments = 0
         self.sessions: dict[str, Session] = {}
         self.adopted: dict[str, str] = {}  # this iteration's contiguity adoptions: session -> source session
+        # inert probes need experiments that replay their seed: common random numbers, a simulator
+        self.seeded = bool(getattr(self.plan.evaluator_factory, "replays_seeds", True))  # False: a robot, a person
+        self.replays = bool(cfg.common_random_numbers) and self.seeded
+        self.prevalence = exact.Prevalence()
 
     # -- sessions ----------------------------------------------------------------------------
 
@@ -82,8 +86,26 @@ class Learner:
             x0 = self.x0.copy()
         s = Session(sp, mask, self.plan.budgets[sp.id], self.plan.reserves[sp.id],
                     self._optimizer(sp, x0, mask), self.layer_terms[sp.layer], np.array(x0, float))
+        s.exact = self._exactness(s)
         self.sessions[sp.id] = s
         return s
+
+    def _exactness(self, s: Session) -> exact.Exactness | None:
+        """What the session's optimizer may be told exactly (``pgrc.exact``), and the frozen set of
+        ``start.from=RUN_DIR`` it starts with."""
+        kinds = frozenset(getattr(s.optimizer, "exact_relevance", ()))
+        if not self.replays:
+            kinds -= {"inert"}
+        if not kinds:
+            return None
+        o = self.plan.optimizer_options
+        rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(s.plan.layer, s.plan.index, 1 << 21)))
+        ex = exact.Exactness(list(self.space.names), s.mask.copy(), kinds, int(s.budget * float(o.inert_share)),
+                             int(o.inert_recheck), rng, self.prevalence)
+        source = self.start.get("source") or {}
+        if "transfer" in kinds and source.get("frozen"):
+            ex.transfer(s.optimizer, source["frozen"], str(source.get("run")))
+        return ex
 
     def _optimizer(self, sp: SessionPlan, x0: np.ndarray, mask: np.ndarray) -> Any:
         rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(sp.layer, sp.index, 1 << 20)))
@@ -95,7 +117,7 @@ class Learner:
         s = req.session
         it = s.iteration if req.seed_iteration is None else req.seed_iteration
         role, index = req.role, req.index
-        if self.cfg.common_random_numbers and role in ("policy", "center", "contiguity"):
+        if self.cfg.common_random_numbers and role in ("policy", "center", "contiguity", "probe"):
             role, index = "policy", 0  # what an iteration compares shares its seeds: policies, center, trials
         return experiment_seed(self.cfg.seed, s.plan.layer, s.plan.index, it, role, index, r)
 
@@ -116,6 +138,10 @@ class Learner:
                 rec = self._record(req.session, req.x, req.role, outs)
                 req.session.used += 1
                 records.append(rec)
+                if req.session.exact is not None:
+                    req.session.exact.note(outs, self.space.names)
+                if req.role == "center":  # what an inert probe compares with (pgrc.exact)
+                    req.session.center_ref = (np.array(req.x, float), req.session.iteration, rec["experiments"])
                 self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
                 self._count_failures(outs)
         return records
@@ -212,8 +238,10 @@ class Learner:
         for s, rec in zip(sessions, self._evaluate([Request(s, s.optimizer.center, "center", 0) for s in sessions])):
             s.center_fitness = s.start_fitness = rec["fitness"]
             s.consider(s.optimizer.center, rec["fitness"])
+            s.unselected.append((np.array(s.optimizer.center, float), [float(e["fitness"]) for e in rec["experiments"]]))
             if not s.mask.any():
                 s.stop_reason = "nothing to learn at this layer"
+        self._exact([s for s in sessions if s.running])
         while True:
             stepping = [s for s in sessions if s.running and self._can_iterate(s)]
             if not stepping:
@@ -223,7 +251,41 @@ class Learner:
             clusters = self._contiguity(stepping) if self.contiguity is not None else {}
             for s in stepping:
                 self._emit("iteration", self._iteration_record(s, steps[s.plan.id], clusters.get(s.plan.id, [])))
+            self._exact(stepping)
         self._race([s for s in sessions if s.mask.any()])
+
+    def _exact(self, sessions: list[Session]) -> None:
+        """Exact relevance (``pgrc.exact``): exclude what no experiment read, include what was read
+        since; then, under common random numbers, the rounds of inert probes at each center."""
+        todo = [s for s in sessions if s.exact is not None]
+        for s in todo:
+            self._apply(s, *s.exact.unread_changes())
+        while True:
+            probes = []
+            for s in todo:
+                ref = s.center_ref
+                if ref is None or not np.array_equal(ref[0], s.optimizer.center):
+                    continue  # the center moved (contiguity) since its evaluation: probe at the next one
+                room = s.budget - s.reserve - s.used - s.optimizer.batch_size() - int(bool(s.optimizer.evaluates_center))
+                probes += [(s, p) for p in s.exact.plan(ref[0], s.optimizer.eps, s.optimizer.active, s.iteration, room)]
+            if not probes:
+                break
+            recs = self._evaluate([Request(s, p.x, "probe", k, seed_iteration=s.center_ref[1])
+                                   for k, (s, p) in enumerate(probes)])
+            for (s, p), rec in zip(probes, recs):
+                self._apply(s, *s.exact.result(p, exact.same_outcomes(rec["experiments"], s.center_ref[2])))
+
+    def _apply(self, s: Session, out: list[int], back: list[int]) -> None:
+        """Tell the optimizer what exact relevance found, and the run."""
+        if out:
+            s.optimizer.exclude(out)
+            s.frozen += [self.space.names[j] for j in out]
+            why = ", ".join(sorted({s.exact.frozen[j] for j in out}))
+            self._emit("message", f"{s.plan.id}: froze {', '.join(self.space.names[j] for j in out)} ({why})")
+        if back:
+            s.optimizer.include(back)
+            self._emit("message", f"{s.plan.id}: re-admitted {', '.join(self.space.names[j] for j in back)} "
+                                  "(read, or in effect again)")
 
     def _handover(self, sessions: list[Session]) -> None:
         """``selection.handover`` (beyond the paper): a chain's last session, which scores every
@@ -243,6 +305,8 @@ class Learner:
         for k, s in enumerate(todo):
             mine = recs[2 * n * k : 2 * n * (k + 1)]
             own, chain = ([float(e["fitness"]) for r in mine[i::2] for e in r["experiments"]] for i in (0, 1))
+            for i, x in ((0, s.x0), (1, self.x0)):  # per evaluation: what the race may count where seeds pair nothing
+                s.unselected += [(np.array(x, float), [float(e["fitness"]) for e in r["experiments"]]) for r in mine[i::2]]
             verdict = race.decide([np.array(own), np.array(chain)], self.cfg.selection.confidence)
             keep = verdict.chosen == 1
             s.handover = {"start": verdict.means[0], "chain start": verdict.means[1], "evaluations": n,
@@ -251,6 +315,8 @@ class Learner:
             if keep:
                 s.x0 = self.x0.copy()
                 s.optimizer = self._optimizer(s.plan, s.x0, s.mask)
+                if s.exact is not None:
+                    s.exact.restore(s.optimizer)
 
     def _ends_chain(self, s: Session) -> bool:
         """Whether ``s`` is a chain's last session (no session of a later layer starts from it)."""
@@ -325,34 +391,44 @@ class Learner:
         reqs, slots = [], []
         for s in sessions:
             room = s.budget - s.used
+            if sel.budget is not None:  # the user's cap on the race (an expensive evaluator)
+                room = min(room, int(sel.budget))
             leaf = self._ends_chain(s)  # the chain's last session scores every term: ⁰X is its incumbent
             cands = s.race_candidates(sel.candidates, self.x0 if leaf else None)
-            if room < len(cands):
-                cands = cands[:room]
+            reused = [self._reusable(s, x) for _, x in cands]
+            evals = self._race_evaluations([len(r) for r in reused], room, sel.evaluations)
+            while len(cands) >= 2 and evals < 1:  # too little room for every candidate: the best ones first
+                cands, reused = cands[:-1], reused[:-1]
+                evals = self._race_evaluations([len(r) for r in reused], room, sel.evaluations)
             if len(cands) < 2:
                 continue
-            evals = room // len(cands) if not sel.evaluations else min(sel.evaluations, room // len(cands))
-            first = len(reqs)
+            new = [max(0, evals - len(r)) for r in reused]
+            where: list[list[int]] = [[] for _ in cands]
             for e in range(evals):  # seed by seed: a world can reuse what the candidates of one seed share
-                reqs += [Request(s, x, "race", 0, seed_iteration=e) for _, x in cands]
+                for c, (_, x) in enumerate(cands):
+                    if e < new[c]:
+                        where[c].append(len(reqs))
+                        reqs.append(Request(s, x, "race", 0, seed_iteration=e))
+            s.race_cost = {"evaluations": sum(new), "experiments": sum(new) * self.cfg.repeats,
+                           "reused": sum(min(len(r), evals) for r in reused)}
             for ci, (label, x) in enumerate(cands):
-                slots.append((s, ci, label, x, [first + e * len(cands) + ci for e in range(evals)], evals))
+                slots.append((s, ci, label, x, where[ci], new[ci], reused[ci][:evals]))
         if not reqs:
             return
         recs = self._evaluate(reqs)
         by_session: dict[str, list[dict[str, Any]]] = {}
-        for s, ci, label, x, where, evals in slots:
+        for s, ci, label, x, where, evals, old in slots:
             rs = [recs[i] for i in where]
-            exps = [float(e["fitness"]) for r in rs for e in r["experiments"]]
+            exps = [f for o in old for f in o] + [float(e["fitness"]) for r in rs for e in r["experiments"]]
             by_session.setdefault(s.plan.id, []).append(
-                {"label": label, "x": x, "experiments": exps, "evaluations": evals, "session": s})
+                {"label": label, "x": x, "experiments": exps, "evaluations": evals, "reused": len(old), "session": s})
         for sid, cands in by_session.items():
             s = cands[0]["session"]
             v = race.decide([c["experiments"] for c in cands], sel.confidence)
             best = cands[v.chosen]
             s.result_x, s.result_fitness = np.array(best["x"], float), v.means[v.chosen]
             s.race = [{"candidate": c["label"], "fitness": v.means[i], "evaluations": c["evaluations"],
-                       "advantage": v.advantages[i], "lower_bound": None if math.isnan(v.lower_bounds[i]) else
+                       "reused": c["reused"], "advantage": v.advantages[i], "lower_bound": None if math.isnan(v.lower_bounds[i]) else
                        v.lower_bounds[i], "chosen": i == v.chosen, "params": self.space.as_dict(c["x"])}
                       for i, c in enumerate(cands)]
             if not v.tested:
@@ -360,8 +436,33 @@ class Learner:
             else:
                 why = (" (no challenger beat it)" if v.chosen == 0 else
                        f" (+{v.advantages[v.chosen]:.4f} over the {cands[0]['label']})")
+            cost = s.race_cost
+            spent = (f"; the race cost {cost['evaluations']} evaluations ({cost['experiments']} experiments)"
+                     + (f", {cost['reused']} earlier evaluations reused" if cost["reused"] else ""))
             self._emit("message", f"{sid}: returns its {best['label']}{why}: race mean {v.means[v.chosen]:.4f} "
-                                  f"over {len(best['experiments'])} experiments; {cands[0]['label']} {v.means[0]:.4f}")
+                                  f"over {len(best['experiments'])} experiments; {cands[0]['label']} {v.means[0]:.4f}"
+                                  + spent)
+
+    def _reusable(self, s: Session, x: np.ndarray) -> list[list[float]]:
+        """The earlier evaluations of ``x`` the race may count as its own (``selection.reuse``): only
+        those no selection looked at (the start's, the hand-over's; a center's learning evaluation
+        chose it, so it is optimistic). They were made on other seeds: where seeds can be replayed
+        their pairs pair nothing (valid, less powerful); on a robot no seed pairs anything anyway."""
+        if not self.cfg.selection.reuse:
+            return []
+        return [f for y, f in s.unselected if np.allclose(y, x, atol=1e-12) and len(f) == self.cfg.repeats]
+
+    @staticmethod
+    def _race_evaluations(reused: list[int], room: int, per_candidate: int) -> int:
+        """Evaluations per candidate (reused ones included): ``selection.evaluations`` if given, else
+        as many as ``room`` new evaluations allow."""
+        def cost(e: int) -> int:
+            return sum(max(0, e - r) for r in reused)
+
+        e = 0
+        while cost(e + 1) <= room and e < (per_candidate or 10000):
+            e += 1
+        return e
 
     def _iteration_record(self, s: Session, step: Any, cluster: list[str]) -> dict[str, Any]:
         names = [n for n, m in zip(self.space.names, s.mask) if m]

@@ -289,6 +289,9 @@ class ManualEvaluator:
     """Experiments scored outside pgrc: a person at the terminal, or a robot bridge through pgrc-ask and
     pgrc-tell (docs/robot-in-the-loop.md)."""
 
+    #: a robot or a person cannot replay an experiment's seed: PG-RC probes no parameter for inertness
+    replays_seeds = False
+
     @dataclass
     class Options:
         ask: str = "auto"  # terminal | bridge | auto (terminal when stdin is a terminal)

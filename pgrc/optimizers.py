@@ -82,6 +82,11 @@ class Optimizer(abc.ABC):
     accepts_center: ClassVar[bool] = False
     #: the T_c of contiguity for this optimizer (None: no contiguity); PG-RC reads it from its options
     contiguity_threshold: Optional[float] = None
+    #: what the learner may tell it of parameters with no effect (``exclude``/``include``):
+    #: "unread" (no experiment of the session read them), "inert" (under common random numbers, a
+    #: perturbation changed no paired experiment), "transfer" (the frozen set of ``start.from=RUN_DIR``).
+    #: Empty: nothing (PG, CMA-ES); PG-RC with pgrc's rule: its options' choice.
+    exact_relevance: frozenset[str] = frozenset()
 
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:
@@ -137,6 +142,14 @@ class Optimizer(abc.ABC):
         """Continue from ``x`` (contiguity); only called when ``accepts_center`` is True."""
         raise NotImplementedError(f"optimizer '{self.name}' cannot move its center")
 
+    def exclude(self, indices: list[int]) -> None:
+        """Stop learning these parameters: the learner knows they have no effect (``exact_relevance``)."""
+        raise NotImplementedError(f"optimizer '{self.name}' takes no exact relevance")
+
+    def include(self, indices: list[int]) -> None:
+        """Learn these excluded parameters again (read after all, or come into effect)."""
+        raise NotImplementedError(f"optimizer '{self.name}' takes no exact relevance")
+
     def state(self) -> dict[str, Any]:
         """A snapshot to continue from later (default: the instance's attributes, generator
         included, pickled now, so later in-place changes do not leak into it)."""
@@ -166,8 +179,19 @@ class PG(Optimizer):
         # the recommendation: the mean of the last `average` centers since the session's start or
         # the last jump (contiguity); 1 = the center itself, as the paper returns it
         average: int = 3
+        # the step's length η·ε: fixed (the paper) | adaptive (beyond the paper: a multiplier m of η,
+        # halved when the step direction turns back (g·g_prev < 0), ×1.25 when it agrees (> 0),
+        # within [step_min, step_max]; docs/algorithm.md, "The step")
+        step_rule: str = "fixed"
+        step_min: float = 0.5  # adaptive: the smallest m (the step m·η·ε; 0.5·3·0.1 = 0.15 of Δ)
+        step_max: float = 2.0  # adaptive: the largest m (2·3·0.1 = 0.6 of Δ while successive steps agree)
 
         def __post_init__(self) -> None:
+            check(self.step_rule in ("fixed", "adaptive"), "step_rule", self.step_rule, "valid: fixed, adaptive")
+            check(finite(self.step_min) and 0 < self.step_min <= 1, "step_min", self.step_min,
+                  "must be in (0, 1] (the smallest multiplier of η; default 0.5)")
+            check(finite(self.step_max) and self.step_min <= self.step_max <= 10, "step_max", self.step_max,
+                  f"must be in [step_min={self.step_min}, 10] (the largest multiplier of η; default 2)")
             check(isinstance(self.average, int) and not isinstance(self.average, bool)
                   and 1 <= self.average <= 100, "average", self.average,
                   "must be an integer in [1, 100] (centers averaged into the recommendation; 1 = the center)")
@@ -187,6 +211,8 @@ class PG(Optimizer):
         self.policies_factor = float(self.options.policies_factor)  # Λ
         self._pending: np.ndarray | None = None  # signs of the asked policies, (p, n) in {-1, 0, 1}
         self._trail: list[np.ndarray] = [self.x.copy()]  # the last `average` centers (recommendation)
+        self.step_scale = 1.0  # m: the adaptive step's multiplier of η (1 with the fixed step)
+        self._last_direction: np.ndarray | None = None  # g of the last step taken (adaptive step)
 
     # -- the protocol ----------------------------------------------------------------------
 
@@ -256,7 +282,8 @@ class PG(Optimizer):
         direction = self._step(gradient)
         self._trail = (self._trail + [self.x.copy()])[-int(self.options.average):]
         relevance, frozen = self._update_relevance(direction, signs, f)
-        return Step(gradient, direction, relevance, self._active.copy(), frozen)
+        info = {"step_scale": self.step_scale} if self.options.step_rule == "adaptive" else {}
+        return Step(gradient, direction, relevance, self._active.copy(), frozen, info=info)
 
     def set_center(self, x: np.ndarray) -> None:
         """Continue from another point (contiguity, Fig. 1 line 33); inactive parameters included."""
@@ -280,13 +307,30 @@ class PG(Optimizer):
         return A
 
     def _step(self, A: np.ndarray) -> np.ndarray:
-        """g = A/|A|; u_j ← u_j + η·ε_j·g_j, clipped to the box (lines 21–22)."""
+        """g = A/|A|; u_j ← u_j + m·η·ε_j·g_j, clipped to the box (lines 21–22; m = 1 with the paper's
+        fixed step, else ``_adapt``'s multiplier)."""
         norm = float(np.linalg.norm(A))
         if norm == 0.0:
             return np.zeros_like(A)
         g = A / norm
-        self.x = np.clip(self.x + self.eta * self.eps * g, 0.0, 1.0)
+        if self.options.step_rule == "adaptive":
+            self._adapt(g)
+        self.x = np.clip(self.x + self.step_scale * self.eta * self.eps * g, 0.0, 1.0)
         return g
+
+    def _adapt(self, g: np.ndarray) -> None:
+        """The adaptive step (beyond the paper): m ← m/2 when g turns back on the last step taken
+        (g·g_prev < 0: the last one overshot, or the center is where noise decides), m ← 1.25·m when
+        they agree (> 0: still climbing), within [step_min, step_max]; then this step is m·η·ε."""
+        if self._last_direction is not None:
+            c = float(g @ self._last_direction)
+            if c < 0:
+                self.step_scale *= 0.5
+            elif c > 0:
+                self.step_scale *= 1.25
+            o = self.options
+            self.step_scale = float(min(max(self.step_scale, o.step_min), o.step_max))
+        self._last_direction = g.copy()
 
     def _update_relevance(self, g: np.ndarray, signs: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, list[int]]:
         """Plain PG keeps every parameter; PG-RC overrides this."""
@@ -346,6 +390,15 @@ class PGRC(PG):
         evidence_threshold: float = 0.5  # chi2 decision: freeze when R_j ≤ this (1 = the no-effect level)
         evidence_keep: float = 4.6  # chi2 decision: keep for good when R_j ≥ this
         evidence_readmit: float = 6.9  # chi2 decision: re-admit a frozen parameter when R_j ≥ this
+        # pgrc's rule, what can be known exactly (docs/algorithm.md, "What has no effect, exactly"):
+        relevance_unread: bool = True  # freeze a parameter no experiment of the session read
+        relevance_inert: bool = True  # common random numbers: freeze one whose perturbation changes no experiment
+        inert_share: float = 0.1  # at most this share of a session's budget on inert probes
+        inert_recheck: int = 5  # iterations between re-checks of the inert parameters (0: never)
+        relevance_transfer: bool = True  # start.from=RUN_DIR: start with that run's frozen set
+        # pgrc's step is adaptive (PG's default: fixed): with what has no effect excluded, PG's fixed step
+        # jitters wider around the optimum (docs/algorithm.md, "The step"); the paper's rule keeps it fixed
+        step_rule: str = "adaptive"
         # T_c on C = 1/(1 + d), d in normalized units; null = contiguity off. The paper's 0.002 was in raw
         # units; C > 0.75 ⇔ d < 1/3 ≈ one step (η·ε = 0.3): sessions within one step are contiguous.
         contiguity_threshold: Optional[float] = 0.75
@@ -382,6 +435,13 @@ class PGRC(PG):
                   self.evidence_keep, f"must be > evidence_threshold={self.evidence_threshold}")
             check(finite(self.evidence_readmit) and self.evidence_readmit > self.evidence_threshold,
                   "evidence_readmit", self.evidence_readmit, f"must be > evidence_threshold={self.evidence_threshold}")
+            for key in ("relevance_unread", "relevance_inert", "relevance_transfer"):
+                check(isinstance(getattr(self, key), bool), key, getattr(self, key), "must be true or false")
+            check(finite(self.inert_share) and 0 < self.inert_share <= 0.5, "inert_share", self.inert_share,
+                  "must be in (0, 0.5] (the share of a session's budget inert probes may use; default 0.1)")
+            r = self.inert_recheck
+            check(finite(r) and int(r) == r and 0 <= r <= 1000, "inert_recheck", r,
+                  "must be an integer in [0, 1000] (iterations between re-checks; 0 = never; default 5)")
             c = self.contiguity_threshold
             check(c is None or (finite(c) and 0 < c <= 1), "contiguity_threshold", c,
                   "must be in (0, 1] (T_c on C = 1/(1+d)) or null to switch contiguity off")
@@ -403,22 +463,48 @@ class PGRC(PG):
         self._kept = np.zeros(self.x.size, bool)  # chi2 decision: shown relevant, never frozen again
         self._history: list[tuple[np.ndarray, np.ndarray]] = []  # (signs, fitness) of recent iterations
         self.readmitted: list[int] = []  # the parameters the last tell() re-admitted
+        # parameters the learner showed to have no effect (unread, inert): neither stepped nor perturbed
+        self._excluded = np.zeros(self.x.size, bool)
+        if self._evidence_rule:
+            self.exact_relevance = frozenset(k for k, on in (("unread", o.relevance_unread), ("inert", o.relevance_inert),
+                                                             ("transfer", o.relevance_transfer)) if on)
 
     @property
     def _evidence_rule(self) -> bool:
         return self.relevance_rule == "evidence"
 
+    @property
+    def _learnable(self) -> np.ndarray:
+        """The session's parameters less those excluded as having no effect: the k of the evidence rule."""
+        return self.learn & ~self._excluded
+
+    def exclude(self, indices: list[int]) -> None:
+        """Exact relevance: these parameters have no effect (``pgrc.exact``); they leave the active set
+        and are no longer perturbed, and p and the step scale count without them."""
+        idx = [int(j) for j in indices if self.learn[int(j)]]
+        self._excluded[idx] = True
+        self.active = self.active & ~self._excluded
+
+    def include(self, indices: list[int]) -> None:
+        """Exact relevance: these excluded parameters are read or in effect again: active again."""
+        idx = [int(j) for j in indices if self._excluded[int(j)]]
+        self._excluded[idx] = False
+        active = self.active.copy()
+        active[idx] = True
+        self.active = active
+
     def num_policies(self) -> int:
         """p = max(2, round(Λ·|J|)); with the evidence rule's ``relevance_policies="all"``, |J| is
-        the session's learned count: the policies freed by freezing are spent on repeats."""
+        the session's learned count (less what was excluded as having no effect): the policies
+        freed by freezing are spent on repeats."""
         if self._evidence_rule and self.options.relevance_policies == "all" and self.active.any():
-            return max(2, int(round(self.policies_factor * int(self.learn.sum()))))
+            return max(2, int(round(self.policies_factor * int(self._learnable.sum()))))
         return super().num_policies()
 
     def ask(self) -> list[np.ndarray]:
         """PG's policies; with the evidence rule's probe, frozen parameters are perturbed too."""
         points = super().ask()
-        shadow = self.learn & ~self.active
+        shadow = self._learnable & ~self.active
         if self._evidence_rule and self.options.relevance_probe and shadow.any() and points:
             idx = np.flatnonzero(shadow)
             self._pending[:, idx] = self.rng.integers(-1, 2, size=(self._pending.shape[0], idx.size))
@@ -467,10 +553,10 @@ class PGRC(PG):
         frozen: list[int] = []
         if self.iteration > self.relevance_warmup and self.options.relevance_decision == "relative":
             self.active, frozen, self.readmitted = relevance.decide_relative(
-                ev, self.active, self.learn, float(self.options.relevance_ratio),
+                ev, self.active, self._learnable, float(self.options.relevance_ratio),
                 z=float(self.options.relevance_confidence))
         elif self.iteration > self.relevance_warmup:
             self.active, self._kept, frozen, self.readmitted = relevance.decide(
-                ev.E, self.active, self.learn, self._kept, self._thresholds)
+                ev.E, self.active, self._learnable, self._kept, self._thresholds)
         return ev.level, frozen
 

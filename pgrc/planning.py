@@ -252,6 +252,8 @@ def _budgets(plan: Plan) -> None:
         if k and cfg.selection.rule == "race":
             share = int(cfg.selection.max_share * budget)
             reserve = share if not cfg.selection.evaluations else min(race_size(cfg) * cfg.selection.evaluations, share)
+            if cfg.selection.budget is not None:  # the user's cap on the race (an expensive evaluator)
+                reserve = min(reserve, int(cfg.selection.budget))
         plan.budgets[sp.id], plan.reserves[sp.id] = budget, reserve
         if not k:
             continue

@@ -217,6 +217,8 @@ class ProgressSink(Sink):
             self.out.print(f"[red]{results.get('status')}:[/] {results.get('error')}", soft_wrap=True)
         self.out.print(f"{results['evaluations']} evaluations, {results['experiments']} experiments, "
                        f"{results['wall_time']:.1f} s")
+        if _costs(results):
+            self.out.print(_costs(results), soft_wrap=True)
         self.out.print(f"run directory: {self.run_dir}", soft_wrap=True)
 
     def _plain_summary(self, results: dict[str, Any]) -> None:
@@ -237,4 +239,18 @@ class ProgressSink(Sink):
             print(wrap(f"{results.get('status')}: {results.get('error')}"), file=out)
         print(f"{results['evaluations']} evaluations, {results['experiments']} experiments, "
               f"{results['wall_time']:.1f} s", file=out)
+        if _costs(results):
+            print(wrap(_costs(results)), file=out)
         print(f"run directory: {self.run_dir}", file=out, flush=True)
+
+
+def _costs(results: dict[str, Any]) -> str:
+    """What of the run's evaluations went to the end-of-session races and the inert probes ("" if none)."""
+    race, probes = results.get("race") or {}, results.get("probes") or 0
+    parts = []
+    if race.get("evaluations") or race.get("reused"):
+        parts.append(f"of which the races {race['evaluations']} evaluations ({race['experiments']} experiments)"
+                     + (f", and they reused {race['reused']} earlier ones" if race.get("reused") else ""))
+    if probes:
+        parts.append(f"{'and ' if parts else 'of which '}the inert probes {probes} evaluations")
+    return "; ".join(parts)

@@ -18,7 +18,8 @@ import numpy as np
 from .errors import PgrcError
 
 #: every role an evaluation can have, with its code in the experiment seed
-ROLE_CODES = {"policy": 0, "center": 1, "contiguity": 2, "final": 3, "race": 4, "start": 5, "handover": 6}
+ROLE_CODES = {"policy": 0, "center": 1, "contiguity": 2, "final": 3, "race": 4, "start": 5, "handover": 6,
+              "probe": 7}
 
 
 def experiment_seed(run_seed: int, layer: int, session: int, iteration: int, role: str, index: int, repeat: int) -> int:
@@ -37,7 +38,7 @@ class EvaluationRecord:
     session: str  # "L1.S0", or "final"
     strategies: list[str]
     iteration: int
-    role: str  # policy | center | contiguity | race | final | start | handover
+    role: str  # policy | center | contiguity | race | final | start | handover | probe
     params: dict[str, float]  # raw units
     fitness: float
     terms: dict[str, float]

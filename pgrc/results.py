@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from . import exact
 from .config import as_plain
 from .experiment import Job
 from .records import experiment_seed
@@ -107,6 +108,11 @@ def _num(v: float) -> float | None:
     return v if v is not None and math.isfinite(v) else None
 
 
+def _rule(learner: Any) -> str:
+    """What froze a parameter the optimizer itself froze: pgrc's evidence rule or the paper's."""
+    return "paper" if getattr(learner.plan.optimizer_options, "relevance_rule", "") == "paper" else "evidence"
+
+
 def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -> dict[str, Any]:
     strategies = {}
     for name, chain in learner.strategies.items():
@@ -125,7 +131,11 @@ def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -
                     "stop": s.stop_reason,
                     "active": [n for n, m, a in zip(learner.space.names, s.mask, s.optimizer.active) if m and a],
                     "frozen": list(s.frozen),
+                    # the parameters frozen at the end and where each one's evidence came from (pgrc.exact)
+                    "frozen_by": exact.frozen_by(s, learner.space.names, _rule(learner)),
+                    "probes": s.exact.probes if s.exact is not None else 0,
                     "race": s.race,
+                    "race_cost": dict(s.race_cost),  # its new evaluations and experiments, and those reused
                     **({"handover": s.handover} if s.handover is not None else {}),
                 }
         done = [s for s in learner.sessions.values() if name in s.plan.strategies and s.plan.layer == len(chain)]
@@ -164,6 +174,10 @@ def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -
         "evaluations": learner.index,
         "experiments": learner.experiments,
         "failed_experiments": learner.failed_experiments,
+        # what the end-of-session races and the inert probes took of those (pgrc.learner, pgrc.exact)
+        "race": {k: sum(s.race_cost.get(k, 0) for s in learner.sessions.values())
+                 for k in ("evaluations", "experiments", "reused")},
+        "probes": sum(s.exact.probes for s in learner.sessions.values() if s.exact is not None),
         "wall_time": wall,
         "best": {
             "strategy": best_name,

@@ -99,7 +99,7 @@ def _outcome(e: dict[str, Any], failure_penalty: float) -> CachedOutcome:
     return CachedOutcome(int(e["seed"]), failure_penalty if fitness is None else float(fitness),
                          dict(e.get("terms") or {}), float(e.get("sim_time") or 0.0),
                          float(e.get("wall_time") or 0.0), str(e.get("status", "ok")), str(e.get("error", "")),
-                         None, stored=e)
+                         None, unread=tuple(e["unread"]) if isinstance(e.get("unread"), list) else None, stored=e)
 
 
 class ReplayEvaluator:

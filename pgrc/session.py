@@ -40,6 +40,13 @@ class Session:
     best_noisy: float = -math.inf  # the best noisy center (optimism of the paper's rule)
     race: list[dict[str, Any]] = field(default_factory=list)  # the raced candidates and their fresh means
     handover: dict[str, Any] | None = None  # selection.handover: the two starts' means and the one kept
+    # evaluations no selection looked at (the start's, the hand-over's): (point, experiments' fitness);
+    # where seeds cannot be replayed (a robot) the race counts them instead of repeating them
+    unselected: list[tuple[np.ndarray, list[float]]] = field(default_factory=list)
+    race_cost: dict[str, int] = field(default_factory=dict)  # the race's new evaluations, experiments, reused
+    exact: Any = None  # pgrc.exact.Exactness: what has no effect, exactly (None: the optimizer takes none)
+    center_ref: tuple[np.ndarray, int, list[dict[str, Any]]] | None = None  # the center's last evaluation:
+    # (point, seed iteration, experiments), what an inert probe is compared with
 
     @property
     def running(self) -> bool:

@@ -104,9 +104,22 @@ def _results_entries(results: Path, source: str) -> tuple[dict[str, dict[str, An
     if not isinstance(strategies, dict) or not all(isinstance(e, dict) for e in strategies.values()):
         raise ConfigError(f"start.from={source}: {results} is not a pgrc results.json (no 'strategies' mapping "
                           "of strategy entries); valid: the directory of a finished pgrc run")
-    entries = {n: {"params": e.get("params"), "fitness": e.get("fitness")} for n, e in strategies.items()}
+    entries = {n: {"params": e.get("params"), "fitness": e.get("fitness"), "frozen": _frozen_by(e)}
+               for n, e in strategies.items()}
     best = res.get("best")
     return entries, best.get("strategy") if isinstance(best, dict) else None, {"scenario": res.get("scenario")}
+
+
+def _frozen_by(entry: dict[str, Any]) -> dict[str, str]:
+    """A strategy's frozen parameters over its layers, with their evidence (results.json
+    ``layers.N.frozen_by``; pgrc.exact): what a session started from this run starts with."""
+    out: dict[str, str] = {}
+    layers = entry.get("layers")
+    for layer in (layers.values() if isinstance(layers, dict) else ()):
+        frozen = layer.get("frozen_by") if isinstance(layer, dict) else None
+        if isinstance(frozen, dict):
+            out.update({str(k): str(v) for k, v in frozen.items()})
+    return out
 
 
 def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str, float], dict[str, Any]]:
@@ -151,6 +164,8 @@ def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str,
                           "mapping of parameters to values")
     values = flatten_set(params)
     info = {"run": str(path), "strategy": name, "fitness": entries[name].get("fitness")}
+    if entries[name].get("frozen"):
+        info["frozen"] = entries[name]["frozen"]  # its frozen set and evidence (pgrc.exact, transfer)
     if about.get("scenario"):
         info["scenario"] = about["scenario"]
     return {k: v for k, v in values.items()}, info

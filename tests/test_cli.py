@@ -76,9 +76,10 @@ def test_every_config_option_composes_and_validates(group, option):
 def test_pgrc_paper_is_pgrc_with_the_papers_relevance_rule():
     ours, paper = compose(["algorithm=pgrc"]).algorithm, compose(["algorithm=pgrc_paper"]).algorithm
     assert (ours.relevance_rule, paper.relevance_rule, paper.relevance_warmup) == ("evidence", "paper", 0)
+    assert (ours.step_rule, paper.step_rule) == ("adaptive", "fixed")  # the paper's fixed step η·ε
     assert paper.relevance_threshold == 0.03 and paper.forgetting == 0.8
     ours, paper = dataclasses.asdict(ours), dataclasses.asdict(paper)
-    same = {k: v for k, v in ours.items() if k not in ("relevance_rule", "relevance_warmup")}
+    same = {k: v for k, v in ours.items() if k not in ("relevance_rule", "relevance_warmup", "step_rule")}
     assert same == {k: v for k, v in paper.items() if k in same}
 
 

@@ -19,5 +19,9 @@ repeats: 2          # every parameter set evaluated twice, the fitness averaged 
 budget:
   factor: 5         # 5·24 = 120 evaluations at layer 3
 final:
-  repeats: 0        # no re-evaluation on the robot: the result is the best center learned
+  repeats: 0        # no re-evaluation on the robot: the result is the race's (docs/robot-in-the-loop.md)
+common_random_numbers: false  # a robot cannot replay an experiment's seed (so no inert probes either)
+selection:
+  budget: 12        # the end-of-session race: at most 12 robot evaluations (24 experiments)
+  reuse: true       # it counts the start's evaluation instead of repeating it
 # start=RUN_DIR (start.from=RUN_DIR): the simulated run whose S4 parameters start learning (pgrc/start.py)
