@@ -59,11 +59,63 @@ def _full_error() -> bool:
     return os.environ.get("HYDRA_FULL_ERROR") == "1"
 
 
+MULTIRUN_FLAGS = ("-m", "--multirun")
+
+
 def precheck(argv: list[str]) -> None:
-    """Compose the config once with the public compose API, so a bad override fails with one
-    line (Hydra's own messages span several). Multiruns and Hydra's flags are left to Hydra."""
-    if any(a.startswith("-") for a in argv) or any("," in a.split("=", 1)[-1] and not a.split("=", 1)[-1].startswith(("[", "{")) for a in argv):
+    """Compose the config with the public compose API, so a bad override fails with one line
+    (Hydra's own messages span several), before Hydra creates a directory. A multirun (``-m``)
+    is checked job by job for every value a sweep lists (each swept key's values in turn, the
+    others at their first value: linear in the sweep's size, not its product); a sweeper's
+    interval is left to the sweeper. Hydra's other flags (``--help``, ``--cfg``, ...) are Hydra's."""
+    flags = [a for a in argv if a.startswith("-")]
+    if any(a not in MULTIRUN_FLAGS for a in flags):
         return
+    rest = [a for a in argv if not a.startswith("-")]
+    if flags:
+        jobs = sweep_samples(rest)
+        if jobs is None:
+            return  # Hydra says what is wrong with the sweep's syntax
+        for job in jobs:
+            _precheck_job(job, multirun=True)
+        return
+    if any("," in a.split("=", 1)[-1] and not a.split("=", 1)[-1].startswith(("[", "{")) for a in argv):
+        return  # a sweep without -m: Hydra's own message
+    _precheck_job(argv, multirun=False)
+
+
+def sweep_samples(argv: list[str]) -> list[list[str]] | None:
+    """The override lists of the jobs that together use every value of every enumerable sweep
+    (``seed=0,1,2 algorithm=pg,pgrc`` → 4 jobs: the first of each, then each further value)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(argv)
+    except Exception:
+        return None
+    base, sweeps = [], []
+    for raw, o in zip(argv, parsed):
+        if not o.is_sweep_override():
+            base.append(raw)
+            continue
+        try:
+            values = list(o.sweep_string_iterator())
+        except Exception:  # an interval or a tag: values a sweeper draws later
+            continue
+        if not values:
+            continue
+        sweeps.append((len(base), f"{o.get_key_element()}=", values))
+        base.append(f"{o.get_key_element()}={values[0]}")
+    jobs = [base]
+    for i, key, values in sweeps:
+        for v in values[1:]:
+            job = list(base)
+            job[i] = key + v
+            jobs.append(job)
+    return jobs
+
+
+def _precheck_job(argv: list[str], multirun: bool) -> None:
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
 
@@ -75,9 +127,10 @@ def precheck(argv: list[str]) -> None:
     overrides = [a for a in argv if not a.startswith("hydra.") or a.startswith(keep)]
     try:
         with initialize_config_module(CONFIG_MODULE, version_base="1.3"), _searchpath_warnings():
-            cfg = compose("config", overrides=overrides, return_hydra_config=True)
+            run_dir = None  # a multirun's jobs get their directories from the sweep
+            if not multirun:
+                run_dir = str(compose("config", overrides=overrides, return_hydra_config=True).hydra.run.dir)
             _check_overrides(argv, overrides, compose)
-            run_dir = str(cfg.hydra.run.dir)
             cfg = compose("config", overrides=overrides)
             check_added_keys(cfg)
             check_bools(cfg, overrides)
@@ -85,7 +138,8 @@ def precheck(argv: list[str]) -> None:
             assert isinstance(run_cfg, RunConfig)
             validate(run_cfg)
             check_plan(run_cfg)
-        check_run_dir(run_dir)
+        if run_dir is not None:
+            check_run_dir(run_dir)
     except PgrcError as exc:
         if _full_error():
             raise

@@ -153,6 +153,26 @@ def test_a_bad_input_is_refused_in_one_line_before_the_run_directory_exists(case
     assert not run_dir.exists() and not (tmp_path / "outputs").exists()
 
 
+MULTIRUN = {  # id: (sweep overrides, words the one line must contain)
+    "a bad group option in the second value": (["seed=0,1", "algorithm=pg,pgrcc"], ["pgrcc", "known:"]),
+    "a bad value among a sweep's values": (["seed=0,1", "algorithm.eta=2,-1"], ["algorithm.eta=-1", "(0, 100]"]),
+    "a bad value in a range": (["seed=range(-1,2)"], ["seed"]),
+    "a bad fixed value of a sweep": (["seed=0,1", "common_random_numbers=2"], ["common_random_numbers=2"]),
+}
+
+
+@pytest.mark.parametrize("case", list(MULTIRUN), ids=list(MULTIRUN))
+def test_a_bad_input_of_a_multirun_is_refused_before_the_sweep_directory_exists(case, tmp_path):
+    """Every value a sweep lists is checked (each swept key's values in turn), before Hydra
+    creates the sweep's directory or starts a job."""
+    args, words = MULTIRUN[case]
+    sweep = tmp_path / "mr"
+    line = one_line(run("pgrc", ["-m", *args, f"hydra.sweep.dir={sweep}"] + SMALL, tmp_path), "pgrc: error: ")
+    for word in words:
+        assert word in line, f"{word!r} not in {line!r}"
+    assert not sweep.exists() and not (tmp_path / "multirun").exists()
+
+
 def test_a_sweep_whose_job_names_would_be_too_long_names_its_jobs_by_number(tmp_path):
     """Hydra names a job's directory by its overrides; past the file system's 255 bytes the
     sweep falls back to job numbers (each job's overrides stay in .hydra/overrides.yaml)."""
