@@ -18,8 +18,10 @@ scenario's prefix cache restores them. F is eq. 2 with unit weights (layer 3's t
    friction, servo bias and noise), so F is a deterministic function of the kick. On ``--lines``
    lines through ⁰X (random unit directions in the normalized kick coordinates, fixed seeds),
    |F(x_{i+1}) − F(x_i)| between points 0.05 half-widths apart (a window's half-width is 0.5 in
-   normalized units; ¼ ε at ε = 0.1·Δ), and |Δ| of the ball's launch velocity (the kick's peak ball
-   speed) and final travel between points 0.0025 half-widths apart: median per line. A smooth
+   normalized units; ¼ ε at ε = 0.1·Δ), and |Δ| of the ball's launch velocity (its horizontal speed
+   after the last control tick in which the robot pushed it), final travel and direction (its
+   angle error to the goal, what f_BK's precision reads) between points 0.0025 half-widths apart:
+   median per line. A smooth
    world gives small jumps at fine steps; contact chaos does not shrink with the step.
 3. **Per-parameter effects at ε**: d_j = F(⁰X + ε e_j) − F(⁰X − ε e_j) on ``--t-seeds`` common seeds
    (the same seed on both sides), for each of the 23 kick parameters: mean d, its t = mean/se, and
@@ -85,12 +87,13 @@ def _kick_figures(outcome) -> dict[str, Any]:
     data = kick.data if kick is not None and kick.outcome in ("done", "timeout") else None
     row = {"F": outcome.fitness, "f_BK": outcome.terms.get("kick", 0.0), "status": outcome.status}
     if data is None:
-        row.update(travel=math.nan, launch=math.nan, goal=False, striker="", klass="no kick")
+        row.update(travel=math.nan, launch=math.nan, direction=math.nan, goal=False, striker="", klass="no kick")
         return row
     travel, head = float(data["kick_travel"]), bool(data["head_strike"])
     klass = ("goal" if data["goal"] else "miss" if travel < MISS_TRAVEL
              else "head hit" if head else "non-head strike")
-    row.update(travel=travel, launch=float(data["kick_peak_speed"]), goal=bool(data["goal"]),
+    row.update(travel=travel, launch=float(data["kick_launch_speed"]), goal=bool(data["goal"]),
+               direction=math.degrees(float(data["kick_angle_error"])),
                striker=data.get("striker", ""), klass=klass)
     return row
 
@@ -170,7 +173,7 @@ def line_jumps(study: Study, lines: list[np.ndarray], points: int, step_half_wid
     for rows in study.run(tasks):
         jump = lambda key: [abs(b[key] - a[key]) for a, b in zip(rows, rows[1:])]  # noqa: E731
         out.append({
-            "F": jump("F"), "launch": jump("launch"), "travel": jump("travel"),
+            "F": jump("F"), "launch": jump("launch"), "travel": jump("travel"), "direction": jump("direction"),
             "strikers": sorted({r["striker"] for r in rows}), "goals": sum(r["goal"] for r in rows),
         })
     return out
@@ -237,7 +240,8 @@ def report(strategy: str, noise: dict, coarse: list, fine: list, effects: list, 
     for i, (c, f) in enumerate(zip(coarse, fine)):
         print(f"  line {i}: F at 0.05 hw {median(c['F']):.4f} (max {max(c['F']):.3f}, goals {c['goals']}, "
               f"strikers {','.join(c['strikers'])}); at 0.0025 hw: launch {median(f['launch']):.4f} m/s, "
-              f"travel {median(f['travel']):.4f} m (max {max(f['travel']):.3f}; strikers {','.join(f['strikers'])})")
+              f"travel {median(f['travel']):.4f} m (max {max(f['travel']):.3f}), direction {median(f['direction']):.2f}° "
+              f"(strikers {','.join(f['strikers'])})")
     f_medians = ", ".join(f"{median(c['F']):.3f}" for c in coarse)
     travel_medians = ", ".join(f"{median(f['travel']):.3f}" for f in fine)
     print(f"  F at 0.05 hw, the lines' medians: {f_medians}; travel at 0.0025 hw: {travel_medians} m")
@@ -248,6 +252,10 @@ def report(strategy: str, noise: dict, coarse: list, fine: list, effects: list, 
         print(f"  {e['name']:10} mean d {e['mean']:+.4f}  t {e['t']:+6.2f}{'  inert' if e['inert'] else ''}")
     print(f"  |t| > 3: {len(strong)} of {len(effects)} ({', '.join(e['name'] for e in strong) or 'none'})")
     print(f"  inert (d = 0 on every seed): {len(inert)} ({', '.join(inert) or 'none'})")
+    report_gradient(grad)
+
+
+def report_gradient(grad: dict) -> None:
     z = grad["z"]
     big = [n for n, v in z.items() if abs(v) > 2]
     print(f"PG's gradient at ε {grad['eps']}, {grad['repeats']} experiments per policy, CRN on, "
@@ -263,6 +271,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--eps", type=float, default=0.1, help="PG's ε (fraction of Δ) for the gradient's z")
     ap.add_argument("--repeats", type=int, default=2, help="experiments per policy for the gradient's z")
     ap.add_argument("--iterations", type=int, default=None, help="gradient estimates (default 30; smoke 2)")
+    ap.add_argument("--gradient-only", action="store_true", help="section 4 alone (compare protocols)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--first-seed", type=int, default=50_000, help="the fresh seeds of sections 1 and 3")
     ap.add_argument("--out", default="outputs/kick_learnability", help="directory of <strategy>.json")
@@ -276,18 +285,24 @@ def main(argv: list[str] | None = None) -> None:
     wall = time.perf_counter()
     study = Study(args.strategy, args.workers)
     try:
-        noise = noise_at_start(study, list(range(args.first_seed, args.first_seed + sd_seeds)))
-        lines = directions(study, n_lines)
-        coarse = line_jumps(study, lines, coarse_pts, 0.05)
-        fine = line_jumps(study, lines, fine_pts, 0.0025)
-        effects = parameter_effects(study, list(range(args.first_seed + 1000, args.first_seed + 1000 + t_seeds)))
+        if args.gradient_only:
+            noise = coarse = fine = effects = None
+        else:
+            noise = noise_at_start(study, list(range(args.first_seed, args.first_seed + sd_seeds)))
+            lines = directions(study, n_lines)
+            coarse = line_jumps(study, lines, coarse_pts, 0.05)
+            fine = line_jumps(study, lines, fine_pts, 0.0025)
+            effects = parameter_effects(study, list(range(args.first_seed + 1000, args.first_seed + 1000 + t_seeds)))
         grad = gradient_z(study, iterations, args.eps, args.repeats)
     finally:
         study.close()
-    report(args.strategy, noise, coarse, fine, effects, grad)
+    if args.gradient_only:
+        report_gradient(grad)
+    else:
+        report(args.strategy, noise, coarse, fine, effects, grad)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{args.strategy}.json"
+    path = out / (f"{args.strategy}-gradient-eps{args.eps}-r{args.repeats}.json" if args.gradient_only else f"{args.strategy}.json")
     path.write_text(json.dumps({"strategy": args.strategy, "smoke": args.smoke, "noise": noise, "coarse": coarse,
                                 "fine": fine, "effects": effects, "gradient": grad,
                                 "wall_s": time.perf_counter() - wall}, indent=1))

@@ -217,7 +217,7 @@ def test_absurd_scenario_options_are_refused_in_one_line(key, value, valid):
 
 def test_options_defaults_are_the_documented_ones():
     o = AttackLeft().options
-    assert (o.ball_distance, o.friction_noise, o.settle, o.goal_line) == (0.5, 0.1, 0.2, 0.8)  # goal_line: docs/soccer-world.md, "Goal distance"
+    assert (o.ball_distance, o.friction_noise, o.settle, o.goal_line) == (0.5, 0.1, 0.2, 2.5)  # goal_line: docs/soccer-world.md, "Goal distance"
     assert AttackLeft(settle=5.0, friction_noise=0.99).options.settle == 5.0  # the bounds themselves are valid
 
 
@@ -253,3 +253,37 @@ def test_plugin_modules_import_without_mujoco():
         "assert 'mujoco' not in sys.modules, 'plugin discovery imported mujoco'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_striking_head_geoms_meet_the_ball_through_soft_damped_contact_pairs_the_chin_through_the_balls_own(world):
+    """docs/soccer-world.md, "A kick a learner can climb": skull and head front have explicit
+    pairs with the ball (20 ms, damping ratio 1, friction 0.2, sliding only); the chin keeps the
+    ball's contact (6 ms, 0.4, friction 0.5), which traps it."""
+    m = world.model
+    names = [m.pair(i).name for i in range(m.npair)]
+    assert names == ["ball_skull", "ball_head_front"]
+    for i in range(m.npair):
+        assert tuple(m.pair_solref[i]) == pytest.approx((0.020, 1.0))
+        assert tuple(m.pair_solimp[i][:3]) == pytest.approx((0.5, 0.95, 0.01))
+        assert m.pair_friction[i][0] == pytest.approx(0.2) and m.pair_dim[i] == 3
+    chin = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "chin")
+    assert chin not in set(m.pair_geom1) | set(m.pair_geom2)
+
+
+def test_the_head_ball_pairs_friction_follows_the_experiments_friction_scale_and_a_snapshot_restores_it(world):
+    world.reset(gait=default_gait(), friction_scale=1.1)
+    assert world.model.pair_friction[:, 0] == pytest.approx([0.22, 0.22])
+    snap = world.snapshot()
+    world.reset(gait=default_gait(), friction_scale=0.9)
+    assert world.model.pair_friction[:, 0] == pytest.approx([0.18, 0.18])
+    world.restore(snap)
+    assert world.model.pair_friction[:, 0] == pytest.approx([0.22, 0.22])
+    world.reset(gait=default_gait())
+    assert world.model.pair_friction[:, 0] == pytest.approx([0.2, 0.2])
+
+
+def test_without_pairs_the_scene_is_the_world_before_the_calmer_contact():
+    from pgrc_plugins.soccer.field import HeadBallContact, SceneOptions, scene_xml
+
+    assert "<pair" not in scene_xml(SceneOptions(head_contact=HeadBallContact(geoms=())))
+    assert "<pair" not in scene_xml(SceneOptions(), robot=False)  # the coasting ball's model has no robot

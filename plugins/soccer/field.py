@@ -140,6 +140,43 @@ def _ball_xml(f: FieldGeometry, pos: tuple[float, float]) -> str:
     </body>"""
 
 
+@dataclass(frozen=True)
+class HeadBallContact:
+    """The contact of the striking head geoms with the ball, as explicit MuJoCo contact pairs.
+
+    Without them the ball's own contact (``FieldGeometry.ball_solref_*``, priority 2) wins every
+    robot–ball contact: stiff (6 ms), bouncy (damping ratio 0.4) and with the carpet's sliding
+    friction 0.5 — the kick's outcome then jumped between kicks 0.0025 half-widths apart (contact
+    chaos: docs/soccer-world.md, "A kick a learner can climb"). The pairs give ``geoms`` (the skull
+    and the head front, what a head kick strikes with) a softer (20 ms), critically damped contact
+    with a wide impedance transition, and the sliding friction of hard plastic on the ball's hard
+    shell (0.2, no rolling or spin friction): most of the chaos was stick–slip while the head front
+    presses the ball into the carpet. The chin keeps the ball's own contact, which traps it (with
+    0.2 the trap fails). The pairs' friction is scaled per experiment like the ball's
+    (``SoccerWorld.reset``'s ``friction_scale``). ``geoms=()``: no pairs (the world before).
+    """
+
+    geoms: tuple[str, ...] = ("skull", "head_front")
+    solref_time: float = 0.020  # s: time constant (10 timesteps; 10 ms left the launch jumping 0.02–0.09 m)
+    solref_damping: float = 1.0  # damping ratio: critically damped, the hit does not bounce off the head
+    solimp: tuple[float, float, float] = (0.5, 0.95, 0.01)  # d0, d_width, width (m): soft on first touch
+    condim: int = 3  # sliding friction only: a hard head on a hard shell has no rolling or spin friction
+    friction: float = 0.2  # sliding: hard plastic on hard plastic (the ball's 0.5 is for the carpet)
+
+
+def _pairs_xml(f: FieldGeometry, c: HeadBallContact) -> str:
+    """``<contact>`` with one ``<pair>`` per head geom of ``c`` and the ball ("" when none)."""
+    if not c.geoms:
+        return ""
+    friction = f"{c.friction:g} {c.friction:g} 0.003 {f.ball_roll_friction:g} {f.ball_roll_friction:g}"
+    imp = " ".join(f"{v:g}" for v in c.solimp)
+    pairs = "".join(
+        f'    <pair name="ball_{g}" geom1="{g}" geom2="ball" condim="{c.condim}" friction="{friction}" '
+        f'solref="{c.solref_time:g} {c.solref_damping:g}" solimp="{imp}"/>\n' for g in c.geoms
+    )
+    return f"\n  <contact>\n{pairs}  </contact>"
+
+
 PROBES = ("sensor", "python")
 SETTLES = ("restore", "simulate")
 COASTS = ("ball", "world")
@@ -198,6 +235,7 @@ class SceneOptions:
     impratio: float = 10.0
     tolerance: float = 1e-8  # solver tolerance (MuJoCo's default)
     lines: bool = True  # draw the field lines (visual only)
+    head_contact: HeadBallContact = _field(default_factory=HeadBallContact)
     speed: SpeedSettings = _field(default_factory=SpeedSettings)
 
 
@@ -211,6 +249,7 @@ def scene_xml(opts: SceneOptions = SceneOptions(), robot: bool = True) -> str:
     lines = _lines_xml(f) if opts.lines and robot else ""
     body = robot_body_xml(opts.robot) if robot else ""
     actuators = robot_actuator_xml(opts.robot) if robot else ""
+    pairs = _pairs_xml(f, opts.head_contact) if robot else ""
     sensors = f"\n  <sensor>\n{robot_ball_sensors_xml()}\n  </sensor>" if robot and opts.speed.probe == "sensor" else ""
     return f"""<mujoco model="pgrc_soccer">
   <compiler angle="radian" autolimits="true"/>
@@ -242,7 +281,7 @@ def scene_xml(opts: SceneOptions = SceneOptions(), robot: bool = True) -> str:
     <geom name="floor" type="plane" pos="{cx} {cy} 0" size="{floor_half[0]:.3f} {floor_half[1]:.3f} 0.05" material="carpet" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001"/>
 {lines}{_goal_xml(f, 'goal_opp', f.goal_center, -1, 'goal_opp')}{_goal_xml(f, 'goal_own', f.own_goal_center, 1, 'goal_own')}{_walls_xml(f)}{_ball_xml(f, (0.5, 0.0))}{body}
     <camera name="overview" pos="{cx + 0.2:.3f} -1.6 1.3" xyaxes="1 0 0 0 0.6 0.8" fovy="45"/>
-  </worldbody>
+  </worldbody>{pairs}
   <actuator>
 {actuators}
   </actuator>{sensors}

@@ -120,6 +120,8 @@ class BallWatch:
     impulse: dict = None  # geom name -> Σ|Δv| credited (m/s)
     first_contact: str = ""
     hardest: tuple = (0.0, "")  # (Δv the robot gave, m/s; the geom that pushed most) of the hardest-hit tick
+    launch_speed: float = 0.0  # m/s: the ball's horizontal speed after the last tick the robot pushed it
+    head_gap: float = math.inf  # m: the closest the skull or head front came to the ball (0: it touched)
     _v: tuple = None  # the ball's (v_x, v_y) at the last update
     _mass: float = 0.0
 
@@ -129,6 +131,8 @@ class BallWatch:
             self.peak_speed = s
         if not self.goal and world.ball_in_goal():
             self.goal, self.goal_time = True, world.time - self.t0
+        if self.head_gap > 0.0:
+            self.head_gap = min(self.head_gap, world.head_ball_gap())
         self._credit(world)
 
     def _credit(self, world) -> None:
@@ -158,6 +162,7 @@ class BallWatch:
         for g, p in push.items():
             self.impulse[g] = self.impulse.get(g, 0.0) + given * p / total
         top = max(push, key=push.get)
+        self.launch_speed = math.hypot(*v)
         if given > self.hardest[0]:
             self.hardest = (given, top)
         if not self.first_contact and given > HIT_DV:
@@ -224,6 +229,8 @@ class BallWatch:
             "kick_goal_distance": math.hypot(gx - self.start[0], gy - self.start[1]),
             "kick_angle_error": abs(err),
             "kick_peak_speed": self.peak_speed,
+            "kick_launch_speed": self.launch_speed,
+            "kick_head_gap": self.head_gap if math.isfinite(self.head_gap) else 0.3,
             "kick_end_speed": ball_speed(world),
             "goal": self.goal,
             "striker": self.striker,

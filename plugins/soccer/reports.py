@@ -1,7 +1,8 @@
 """What a kick of the soccer world must report: ``KickReport``, read by f_BK (the ``kick`` term).
 
 No mujoco import. A soccer kick reports through ``Behavior.measurements(world)``: the mapping it
-returns must hold the six ``KickReport`` keys of ``KickReport.KEYS`` (``KickReport(...).data()``
+returns must hold the six required ``KickReport`` keys of ``KickReport.KEYS`` (``kick_head_gap`` is
+optional) (``KickReport(...).data()``
 makes them). The ``attack_left`` scenario checks that when the kick phase ends, so a kick that
 forgets one fails at its first experiment with one line naming the kick and the missing keys
 (``PluginError``), not with a ``KeyError`` inside the fitness term. The public kick base
@@ -34,6 +35,10 @@ class KickReport:
     angle_error: float  # rad in [0, π]: angle between b₁ − b₀ and u (π if the ball did not move)
     goal: bool  # the ball crossed the goal line between the posts during the kick
     head_strike: bool  # the robot geom that hit the ball hardest is a head geom (neck, skull, head_front, chin)
+    head_gap: float = 0.0  # m: the closest the skull or head front came to the ball (0: it touched); optional
+
+    #: fields a kick may leave out of its data, with the value they then take
+    OPTIONAL = {"head_gap": 0.0}
 
     #: Phase.data key of each field (the names the kick phase's data and evaluations.jsonl use).
     KEYS = {
@@ -43,6 +48,7 @@ class KickReport:
         "angle_error": "kick_angle_error",
         "goal": "goal",
         "head_strike": "head_strike",
+        "head_gap": "kick_head_gap",
     }
 
     def data(self) -> dict[str, Any]:
@@ -53,7 +59,7 @@ class KickReport:
     def from_data(cls, data: Mapping[str, Any], behavior: str = "the kick") -> "KickReport":
         """The report in a kick phase's data; ``PluginError`` naming ``behavior`` and every missing
         or non-numeric key."""
-        missing = [key for key in cls.KEYS.values() if key not in data]
+        missing = [key for name, key in cls.KEYS.items() if key not in data and name not in cls.OPTIONAL]
         if missing:
             raise PluginError(
                 f"kick '{behavior}': its measurements(world) lack {', '.join(missing)} of the soccer world's "
@@ -62,7 +68,8 @@ class KickReport:
             )
         values = {}
         for f in fields(cls):
-            key, v = cls.KEYS[f.name], data[cls.KEYS[f.name]]
+            key = cls.KEYS[f.name]
+            v = data.get(key, cls.OPTIONAL.get(f.name))
             if f.type == "bool":
                 if not isinstance(v, (bool, np.bool_, int)):
                     raise PluginError(f"kick '{behavior}': KickReport {key}={v!r} must be a bool")

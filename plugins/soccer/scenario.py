@@ -45,7 +45,7 @@ class AttackLeftOptions:
     servo_bias: float = 0.01  # σ (rad) of each servo's calibration error, per experiment, in [0, 0.2]
     servo_noise: float = 0.005  # σ (rad) of each servo's target noise, per tick, in [0, 0.1]
     settle: float = 0.2  # s of standing before the first behavior starts, in [0, 5]
-    goal_line: float = 0.8  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0), in [0.5, 5]; docs/soccer-world.md, "Goal distance"
+    goal_line: float = 2.5  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0), in [0.5, 5]; docs/soccer-world.md, "Goal distance"
 
     #: (low, high, high open, what) per option.
     RANGES = {

@@ -138,6 +138,7 @@ class SoccerWorld:
         self._ids()
         self._servo_arrays()
         self._base_friction = self.model.geom_friction.copy()
+        self._base_pair_friction = self.model.pair_friction.copy()  # field.HeadBallContact's pairs
 
     # -- setup --------------------------------------------------------------------------------
 
@@ -154,6 +155,7 @@ class SoccerWorld:
         geom = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)  # noqa: E731
         self.paw_geoms = np.array([geom(f"{leg}_paw") for leg in LEGS])
         self.floor_geom, self.ball_geom = geom("floor"), geom("ball")
+        self.head_geoms = tuple(geom(n) for n in ("skull", "head_front"))  # the striking geoms: head_ball_gap
         root = m.body_rootid[m.geom_bodyid]
         self.robot_geom = root == self.trunk_id  # geoms of the robot (bool per geom id)
         self.geom_names = [m.geom(i).name or f"geom{i}" for i in range(m.ngeom)]
@@ -189,10 +191,10 @@ class SoccerWorld:
     #: shares them instead of copying them
     _CONSTANT_KEYS = frozenset({
         "substeps", "goal_center", "ready_x", "trunk_id", "ball_id", "body_names", "root_qpos", "ball_qpos",
-        "root_qvel", "ball_qvel", "joint_qpos", "paw_geoms", "floor_geom", "ball_geom", "robot_geom",
+        "root_qvel", "ball_qvel", "joint_qpos", "paw_geoms", "floor_geom", "ball_geom", "head_geoms", "robot_geom",
         "geom_names", "_force6", "chin_site", "_no_warnings", "_qvel_abs", "_inline_noise", "_goal_box",
         "_ball_radius", "_low", "_high", "_max_delta", "_min_delta", "_head_low", "_head_high",
-        "_probe_sensor", "_base_friction", "_coast_geoms", "_spare_data",
+        "_probe_sensor", "_base_friction", "_base_pair_friction", "_coast_geoms", "_spare_data",
     })
 
     def _state_keys(self) -> list[str]:
@@ -213,7 +215,7 @@ class SoccerWorld:
         data = spare.pop() if spare else mujoco.MjData(self.model)
         mujoco.mj_copyData(data, self.model, self.data)
         state = {k: getattr(self, k) for k in self._state_keys()}
-        model = (self.model.geom_friction.copy(), int(self.model.opt.disableflags))
+        model = (self.model.geom_friction.copy(), self.model.pair_friction.copy(), int(self.model.opt.disableflags))
         return data, model, copy.deepcopy((state, others))
 
     def recycle(self, snap: tuple) -> None:
@@ -225,9 +227,10 @@ class SoccerWorld:
     def restore(self, snap: tuple) -> tuple:
         """Put the world back in a ``snapshot``'s state (the snapshot stays reusable); returns fresh
         copies of the ``others`` it was taken with."""
-        data, (friction, flags), frozen = snap
+        data, (friction, pair_friction, flags), frozen = snap
         mujoco.mj_copyData(self.data, self.model, data)
         self.model.geom_friction[:] = friction
+        self.model.pair_friction[:] = pair_friction
         self.model.opt.disableflags = flags
         state, others = copy.deepcopy(frozen)
         for k, v in state.items():
@@ -268,7 +271,7 @@ class SoccerWorld:
         """Start an experiment: robot standing at ``robot_pose``, ball at rest, clock at 0.
 
         ``friction_scale`` multiplies the sliding friction of paws, floor and ball (and the ball's
-        rolling friction); ``servo_bias`` (15,) is added to every servo target; ``servo_noise`` is
+        rolling friction), in the head–ball contact pairs too; ``servo_bias`` (15,) is added to every servo target; ``servo_noise`` is
         the σ (rad) of fresh Gaussian noise per tick, drawn from ``rng``.
         """
         if servo_noise > 0 and rng is None:
@@ -383,6 +386,9 @@ class SoccerWorld:
         for g in (*self.paw_geoms, self.floor_geom, self.ball_geom):
             f[g, 0] *= scale
         f[self.ball_geom, 2] *= scale
+        pf = self.model.pair_friction  # the head–ball pairs: the ball's sliding and rolling friction
+        pf[:] = self._base_pair_friction
+        pf[:, (0, 1, 3, 4)] *= scale
 
     # -- commands -----------------------------------------------------------------------------
 
@@ -745,6 +751,13 @@ class SoccerWorld:
         """The ball center past the opponent goal line, between the posts (``ballcontrol.in_goal``)."""
         b, (gx, gy, half) = self._ball, self._goal_box
         return b[1] > gy and abs(b[0] - gx) < half
+
+    def head_ball_gap(self, limit: float = 0.3) -> float:
+        """The smallest distance (m) between the head's striking geoms (skull, head front) and the
+        ball, 0 when they touch, at most ``limit`` (f_BK's closeness for a kick that misses; the
+        chin, which holds the ball when a kick starts, does not count)."""
+        m, d = self.model, self.data
+        return max(0.0, min(mujoco.mj_geomDistance(m, d, g, self.ball_geom, limit, None) for g in self.head_geoms))
 
     def chin_gap(self) -> float:
         """max(0, |chin tip − ball center| − ball radius) (m), ``ballcontrol.chin_gap``."""
