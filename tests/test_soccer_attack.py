@@ -152,8 +152,8 @@ def test_a_ball_rolled_into_the_goal_is_a_goal_in_the_summary_and_in_f_bk(params
     assert {"goal", "ball_travel", "ball_progress", "angle_error_deg", "peak_speed", "striker", "head_strike"} <= set(summary)
     assert summary["striker"] == "" and summary["head_strike"] is False  # nobody of the robot touched it
     assert summary["angle_error_deg"] < 5 and summary["ball_progress"] > 0.3
-    # f_BK: not a head strike (h = 0.5) but progress, precision and the goal's 0.30 all count
-    assert KickTerm().score(trace) > 0.5 * (0.30 + 0.25)
+    # f_BK: nobody struck it, but its progress to the goal line and its aim count in full
+    assert KickTerm().score(trace) > 0.6
 
 
 def test_a_skipped_kick_records_no_goal(params):
@@ -183,10 +183,10 @@ def _kick_trace(head_strike: bool) -> Trace:
     return trace
 
 
-def test_a_kick_not_struck_by_the_head_scores_half():
+def test_the_striking_body_part_is_reported_but_does_not_change_f_bk():
     head, paw = KickTerm().score(_kick_trace(True)), KickTerm().score(_kick_trace(False))
     assert head > 0.3
-    assert paw == pytest.approx(0.5 * head)
+    assert paw == head
 
 
 @pytest.mark.parametrize("name", ["S1", "S2", "S3"])
