@@ -161,18 +161,19 @@ def test_a_skipped_kick_records_no_goal(params):
     assert trace.data["summary"]["goal"] is False
 
 
-def test_spanning_kick_is_stronger_and_less_precise_than_the_straight_kick(reference):
-    """B6 (S2) vs B5 (S1) from the same control end states (seeds 0-9): the ball goes farther and
-    faster, and its direction errs more (measured: travel 1.21 vs 0.89 m, peak 1.33 vs 1.01 m/s,
-    angle error 26.1° vs 8.4°), with the reference kick and the goal line at 1.5 m (a goal nearer
-    stops the ball in its net and cuts the travel short)."""
+def test_spanning_kick_is_less_precise_than_the_straight_kick_and_no_longer_stronger(reference):
+    """B6 (S2) vs B5 (S1) from the same control end states (seeds 0-9), the goal far (5 m) so that no
+    net stops the ball. With the calmer head–ball contact (docs/soccer-world.md, "A kick a learner
+    can climb") the pan sweep's side push slides on the ball (friction 0.2): B6 errs more in
+    direction but rolls the ball less far (measured: angle error 12.2° vs 9.1°, travel 2.11 vs
+    2.39 m, peak 1.55 vs 1.70 m/s; before the change it went farther, 1.21 vs 0.89 m)."""
     seeds = range(10)
-    kick = {name: [AttackLeft(goal_line=1.5).run(STRATEGIES[name], reference, np.random.default_rng(s)).phase("kick").data for s in seeds]
+    kick = {name: [AttackLeft(goal_line=5.0).run(STRATEGIES[name], reference, np.random.default_rng(s)).phase("kick").data for s in seeds]
             for name in ("S1", "S2")}
     mean = lambda name, key: np.mean([d[key] for d in kick[name]])  # noqa: E731
-    assert mean("S2", "kick_travel") > mean("S1", "kick_travel") + 0.1
-    assert mean("S2", "kick_peak_speed") > mean("S1", "kick_peak_speed")
-    assert mean("S2", "kick_angle_error") > mean("S1", "kick_angle_error") + math.radians(5)
+    assert mean("S2", "kick_angle_error") > mean("S1", "kick_angle_error") + math.radians(2)
+    assert mean("S2", "kick_travel") < mean("S1", "kick_travel")
+    assert mean("S1", "kick_travel") > 2.0 and mean("S2", "kick_peak_speed") > 1.3  # both strong head kicks
 
 
 def _kick_trace(head_strike: bool) -> Trace:
