@@ -1,0 +1,113 @@
+"""PG (or any algorithm) at a protocol preset, over run seeds: its gains over ⁰X and the gap it closes.
+
+    python experiments/learn_protocol.py --experiment learn --seeds 10          # pgrc's protocol
+    python experiments/learn_protocol.py --experiment paper --seeds 10          # the paper's
+    python experiments/learn_protocol.py --experiment learn --seeds 1 --budget-factor 0.5 \\
+        --final-repeats 2 --out /tmp/lp                                          # a smoke run
+
+Each run is a normal pgrc run (``pgrc experiment=E algorithm=A seed=S evaluator=process``, its
+directory under ``--out``). Its result per strategy is re-evaluated on the run's own final seeds
+(``final.repeats`` fresh seeds, ``pgrc.learner``'s), and ⁰X (``start.from=default``) and the
+reference kick (``start.from=reference``) are evaluated on the same seeds, so every comparison is
+paired. Printed: per strategy the median gain F/F(⁰X) − 1 over the run seeds, the share of runs
+worse than their start, the share of the gap from ⁰X to the reference that the result closes
+((F − F(⁰X)) / (F(ref) − F(⁰X)), per run, median), and over all (strategy, seed) pairs the median
+gain and the share worse; the wall time of each run (``--workers`` workers; on a shared machine an
+upper bound). ``--reuse`` keeps finished runs. Figures go to ``--out``/summary.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from reproduce_paper import Evaluate, compose, run_once, start_values, summarize  # noqa: E402
+
+from pgrc.records import experiment_seed  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--experiment", default="learn", help="the preset: learn | paper | ...")
+    ap.add_argument("--algorithm", default="pg")
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--budget-factor", type=float, default=None, help="default: the preset's (10)")
+    ap.add_argument("--final-repeats", type=int, default=None, help="default: the preset's (10)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--set", action="append", default=[], help="another override (repeatable)")
+    ap.add_argument("--out", type=Path, default=Path("outputs/learn_protocol"))
+    ap.add_argument("--reuse", action="store_true")
+    args = ap.parse_args(argv)
+    overrides = [f"experiment={args.experiment}", f"algorithm={args.algorithm}", "evaluator=process",
+                 f"evaluator.workers={args.workers}", *args.set]
+    if args.budget_factor is not None:
+        overrides.append(f"budget.factor={args.budget_factor}")
+    if args.final_repeats is not None:
+        overrides.append(f"final.repeats={args.final_repeats}")
+    base = compose(overrides)
+    strategies = list(base.strategies)
+    label = f"{args.experiment}-{args.algorithm}" + "".join(f"-{s.replace('=', '').replace('.', '')}" for s in args.set)
+    walls, rows = [], {s: [] for s in strategies}
+    x0, ref = start_values(compose(overrides), "default"), start_values(compose(overrides), "reference")
+    ev = Evaluate("attack_left", {}, args.workers)
+    try:
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
+            t0 = time.perf_counter()
+            run_dir, res = run_once(f"{label}-s{seed}", overrides + [f"seed={seed}"], args.out, args.reuse)
+            walls.append(res.get("wall_time") or time.perf_counter() - t0)
+            cache_path = run_dir / "starts_on_final_seeds.json"
+            cache = json.loads(cache_path.read_text()) if cache_path.is_file() else {}
+            for si, s in enumerate(strategies):
+                e = res["strategies"][s]
+                if e.get("reevaluation") is None:
+                    continue
+                n = len(e["reevaluation"]["experiments"])
+                fs = [experiment_seed(res["seed"], 0, si, 0, "final", 0, r) for r in range(n)]
+                for name, point in (("default", x0), ("reference", ref)):
+                    if f"{s}:{name}" not in cache:
+                        cache[f"{s}:{name}"] = ev(base.strategies[s], point, fs)
+                learned = summarize(e["reevaluation"]["experiments"])
+                st, rf = summarize(cache[f"{s}:default"]), summarize(cache[f"{s}:reference"])
+                gap = rf["F"] - st["F"]
+                rows[s].append({"seed": seed, "F": learned["F"], "start": st["F"], "reference": rf["F"],
+                                "gain": learned["F"] / st["F"] - 1.0,
+                                "closed": (learned["F"] - st["F"]) / gap if abs(gap) > 1e-9 else None,
+                                "goals": learned["goals"], "start_goals": st["goals"], "n": n})
+            cache_path.write_text(json.dumps(cache))
+    finally:
+        ev.close()
+    report(args, strategies, rows, walls)
+
+
+def report(args, strategies, rows, walls) -> None:
+    print(f"\n{args.algorithm} at experiment={args.experiment}{' ' + ' '.join(args.set) if args.set else ''}, "
+          f"{args.seeds} run seeds from {args.first_seed}:")
+    print("| strategy | median F | median F(⁰X) | median F(ref) | median gain | worse than ⁰X | median gap closed | goals (learned / ⁰X) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    med = lambda xs: statistics.median(xs) if xs else float("nan")  # noqa: E731
+    for s in strategies:
+        r = rows[s]
+        closed = [x["closed"] for x in r if x["closed"] is not None]
+        print(f"| {s} | {med([x['F'] for x in r]):.3f} | {med([x['start'] for x in r]):.3f} | {med([x['reference'] for x in r]):.3f} "
+              f"| {med([x['gain'] for x in r]):+.1%} | {sum(x['gain'] < 0 for x in r)}/{len(r)} | {med(closed):+.0%} "
+              f"| {sum(x['goals'] for x in r)} / {sum(x['start_goals'] for x in r)} of {sum(x['n'] for x in r)} |")
+    pairs = [x for s in strategies for x in rows[s]]
+    print(f"all {len(pairs)} (strategy, seed) pairs: median gain {med([x['gain'] for x in pairs]):+.1%}, "
+          f"worse than ⁰X {sum(x['gain'] < 0 for x in pairs) / max(1, len(pairs)):.0%}, median gap closed "
+          f"{med([x['closed'] for x in pairs if x['closed'] is not None]):+.0%}")
+    print(f"wall time per run: median {med(walls):.1f} s (min {min(walls):.1f}, max {max(walls):.1f}; "
+          f"{args.workers} workers, a shared machine: upper bounds)")
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"summary-{args.experiment}-{args.algorithm}.json").write_text(
+        json.dumps({"rows": rows, "walls": walls, "args": {k: str(v) for k, v in vars(args).items()}}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,40 @@
+"""experiment=learn, pgrc's own protocol for the soccer world, beside experiment=paper (the paper's)."""
+
+from __future__ import annotations
+
+import pytest
+from hydra import compose as hydra_compose, initialize_config_module
+from hydra.core.global_hydra import GlobalHydra
+from omegaconf import OmegaConf
+
+import pgrc.cli
+
+
+def compose(overrides):
+    pgrc.cli.register_configs()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+            return OmegaConf.to_object(hydra_compose("config", overrides=overrides))
+    finally:
+        GlobalHydra.instance().clear()
+
+
+@pytest.mark.parametrize("algorithm", ["pg", "pgrc", "cmaes"])
+def test_the_learn_preset_is_the_papers_budget_with_common_random_numbers(algorithm):
+    learn, paper = compose(["experiment=learn", f"algorithm={algorithm}"]), compose(["experiment=paper", f"algorithm={algorithm}"])
+    assert list(learn.strategies) == ["S1", "S2", "S3", "S4", "S5"] == list(paper.strategies)
+    assert learn.budget.factor == paper.budget.factor == 10  # the paper's 10·k evaluations per layer
+    assert learn.common_random_numbers is True and paper.common_random_numbers is False
+    assert (learn.repeats, learn.algorithm.eps, learn.final.repeats) == (2, 0.1, 10)  # docs/paper-reproduction.md
+    assert [p["name"] for p in learn.extra_parameters["kick"]] == ["unused"]  # the paper's 24th kick parameter
+
+
+def test_a_bad_value_on_top_of_the_learn_preset_is_refused_in_one_line():
+    from pgrc.config import validate
+    from pgrc.errors import ConfigError
+
+    cfg = compose(["experiment=learn", "repeats=0"])
+    with pytest.raises(ConfigError, match=r"^repeats=0 is invalid") as err:
+        validate(cfg)
+    assert "\n" not in str(err.value)
