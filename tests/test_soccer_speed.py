@@ -49,7 +49,8 @@ def test_an_unknown_speed_choice_names_the_valid_ones():
 
 def test_the_ball_only_scene_has_no_robot_and_the_python_probe_no_sensors():
     assert 'name="trunk"' not in scene_xml(SceneOptions(), robot=False)
-    assert "<contact" in scene_xml(SceneOptions()) and "<contact" not in scene_xml(SceneOptions(speed=REFERENCE_SPEED))
+    sensors = '<contact name="ball_'  # the contact sensors (the head–ball pairs are <pair name="ball_...)
+    assert sensors in scene_xml(SceneOptions()) and sensors not in scene_xml(SceneOptions(speed=REFERENCE_SPEED))
 
 
 @pytest.mark.parametrize("chain", ["FR", "S1"])
@@ -72,7 +73,10 @@ def test_the_sensor_probe_credits_the_same_striker_as_the_python_probe(params, c
 
 
 def test_a_coasting_ball_ends_where_the_whole_world_would_have_rolled_it(params):
-    """Same end tick, travel within 1 mm (measured: 0.1 mm), same goal, peak speed and striker."""
+    """End within 2 ticks, travel within 3 mm, same goal, peak speed and striker (measured on S4 seed
+    0 with the calmer head–ball contact: a 2.45 m roll, 2.0 mm apart, the coasted ball judged at
+    rest 2 ticks later, at 0.0486 against 0.0482 m/s; 0.1 mm on the 0.7 m rolls before: the solver
+    with the robot's constraints differs in the last digits, and a longer roll adds them up)."""
     ends = []
     for coast in ("world", "ball"):
         sc = scenario(SpeedSettings(probe="sensor", settle="simulate", coast=coast))
@@ -81,15 +85,15 @@ def test_a_coasting_ball_ends_where_the_whole_world_would_have_rolled_it(params)
     (world_kick, world_trace, n_world), (ball_kick, ball_trace, n_ball) = ends
     assert n_world == 0 and n_ball > 50  # the ball coasted most of its roll
     assert ball_kick.outcome == world_kick.outcome == "done"
-    assert ball_kick.end_time == pytest.approx(world_kick.end_time, abs=1e-9)
-    assert ball_kick.data["kick_travel"] == pytest.approx(world_kick.data["kick_travel"], abs=1e-3)
+    assert ball_kick.end_time == pytest.approx(world_kick.end_time, abs=2 * 0.008 + 1e-9)
+    assert ball_kick.data["kick_travel"] == pytest.approx(world_kick.data["kick_travel"], abs=3e-3)
     for key in ("goal", "striker", "kick_peak_speed"):
         assert ball_kick.data[key] == world_kick.data[key]
     # the recording holds every tick, the coasted ones with the ball moving on
-    assert len(ball_trace.frames.time) == len(world_trace.frames.time)
+    assert abs(len(ball_trace.frames.time) - len(world_trace.frames.time)) <= 2
     assert np.all(np.diff(ball_trace.frames.time) > 0)
     ball = ball_trace.frames.extra["ball"]
-    assert np.linalg.norm(ball[-1, :2] - world_trace.frames.extra["ball"][-1, :2]) < 1e-3
+    assert np.linalg.norm(ball[-1, :2] - world_trace.frames.extra["ball"][-1, :2]) < 3e-3
 
 
 def test_a_restored_settle_gives_the_same_trace_whether_or_not_it_was_cached(params):
