@@ -42,9 +42,8 @@ from pgrc.evaluators import ProcessEvaluator, SerialEvaluator  # noqa: E402
 from pgrc.experiment import Job, RunnerSpec  # noqa: E402
 from pgrc.journal import read_jsonl  # noqa: E402
 from pgrc.learner import experiment_seed  # noqa: E402
-from pgrc.params import ParameterSpace  # noqa: E402
 from pgrc.plugins import load_registry  # noqa: E402
-from pgrc.start import StartConfig, resolve_start  # noqa: E402
+from pgrc.start import StartConfig  # noqa: E402
 
 KICK_ORDER = [f"k{k}_{j}" for k in (1, 2, 3) for j in ("tilt1", "pan", "tilt2", "fl_j1", "fl_j3", "fr_j1", "fr_j3")] + [
     "hold_1", "hold_2", "unused"]

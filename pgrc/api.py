@@ -83,7 +83,6 @@ def run(cfg: RunConfig, run_dir: str | Path, registry: Registry | None = None,
 
 def run_from_config(cfg: Any, run_dir: str | Path) -> dict[str, Any]:
     """Run from a composed Hydra/OmegaConf config (``conf/``)."""
-    from omegaconf import OmegaConf
 
     return run(to_run_config(cfg), run_dir)
 

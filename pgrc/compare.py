@@ -34,7 +34,6 @@ scored with the terms of its layer, so the curve steps up at each layer.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import statistics
 import sys

@@ -18,9 +18,5 @@ class PluginError(PgrcError):
     """A plugin that cannot be registered or found."""
 
 
-class ExperimentError(PgrcError):
-    """A fault during one experiment (diverging simulation, fall is *not* one)."""
-
-
 class TooManyFailures(PgrcError):
     """The share of failed experiments passed ``max_failure_rate``."""

@@ -538,6 +538,3 @@ class ProcessEvaluator:
         for w in self._pool:
             w.stop()
         self._pool = []
-
-
-EVALUATORS = {"serial": SerialEvaluator, "process": ProcessEvaluator}

@@ -610,32 +610,3 @@ def _tell_scorer(d: Path) -> Scorer:
 def _tell_fail(message: str) -> None:
     print(f"pgrc-tell: error: {message}", file=sys.stderr)
     raise SystemExit(2)
-
-
-# -- a start point from an earlier run ---------------------------------------------------------
-
-
-def start_point(source: str, space: Any, strategies: Sequence[str]) -> Any:
-    """The unit-space start of a session of ``strategies`` from an earlier run's ``results.json``
-    (or its run directory): the params of the first of these strategies the file holds, else its
-    best; parameters it lacks keep their initial values (paper §5: the robot starts from the
-    simulator's result)."""
-    import numpy as np
-
-    path = Path(source)
-    if path.is_dir():
-        path = path / "results.json"
-    try:
-        res = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"start={source!r}: cannot read a results.json there ({exc})") from None
-    params = next((res["strategies"][s]["params"] for s in strategies
-                   if (res.get("strategies") or {}).get(s, {}).get("params")), None)
-    params = params or (res.get("best") or {}).get("params")
-    if not params:
-        raise ConfigError(f"start={source!r}: the results hold no learned parameters")
-    raw = space.to_raw(space.init_unit()).astype(float)
-    for i, n in enumerate(space.names):
-        if n in params and params[n] is not None:
-            raw[i] = float(params[n])
-    return np.clip(space.to_unit(raw), 0.0, 1.0)

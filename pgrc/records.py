@@ -17,9 +17,9 @@ import numpy as np
 
 from .errors import PgrcError
 
-#: every role an evaluation can have, with its code in the experiment seed
-ROLE_CODES = {"policy": 0, "center": 1, "contiguity": 2, "final": 3, "race": 4, "start": 5, "handover": 6,
-              "probe": 7}
+#: every role an evaluation can have, with its code in the experiment seed (codes are never reused:
+#: 5 was a role no evaluation had)
+ROLE_CODES = {"policy": 0, "center": 1, "contiguity": 2, "final": 3, "race": 4, "handover": 6, "probe": 7}
 
 
 def experiment_seed(run_seed: int, layer: int, session: int, iteration: int, role: str, index: int, repeat: int) -> int:

@@ -155,10 +155,6 @@ class Thresholds:
     keep: float  # E ≥ this: keep an active parameter for good
     readmit: float  # E ≥ this: re-admit a frozen one
 
-    @classmethod
-    def from_quantiles(cls, q_freeze: float, q_keep: float, q_readmit: float) -> "Thresholds":
-        return cls(chi2_2_quantile(q_freeze), chi2_2_quantile(q_keep), chi2_2_quantile(q_readmit))
-
 
 def decide(E: np.ndarray, active: np.ndarray, learnable: np.ndarray, kept: np.ndarray,
            th: Thresholds) -> tuple[np.ndarray, np.ndarray, list[int], list[int]]:

@@ -1,16 +1,16 @@
 """Shared fixtures, and the two test tiers.
 
-* fast: ``python -m pytest -m "not slow and not benchmark"`` — synthetic and unit tests, in
-  process; the target is under 30 s on 2 cores.
+* fast: ``python -m pytest -m "not slow"`` — synthetic and unit tests, in process; the target
+  is under 45 s on 2 cores.
 * slow: ``python -m pytest -m slow`` — the MuJoCo soccer world, and tests that start
   subprocesses (console scripts, process-pool evaluators, a Rerun server, experiments/ scripts).
-* ``python -m pytest`` runs both; ``-m benchmark`` runs the long studies, which every other
-  selection leaves out (see ``pytest_collection_modifyitems``).
+* ``python -m pytest`` runs both. Studies and benchmarks live in experiments/, not here; their
+  ``--smoke`` runs are tests (test_experiments_smoke.py).
 
-A test is slow when its module is in ``SLOW_MODULES``, when it is named in ``SLOW_TESTS``, or when
-it carries ``@pytest.mark.slow`` itself (or its module sets ``pytestmark = pytest.mark.slow``). A
-new test that needs the soccer world or a subprocess belongs to one of these. At the end of a run
-that excludes slow tests, any test over ``FAST_TEST_LIMIT_S`` is named, so the fast tier stays fast.
+A test is slow when it carries ``@pytest.mark.slow`` or its module sets
+``pytestmark = pytest.mark.slow`` (with a comment saying why): a new test that needs the soccer
+world or a subprocess carries it. At the end of a run that excludes slow tests, any test over
+``FAST_TEST_LIMIT_S`` is named, so the fast tier stays fast.
 """
 
 import os
@@ -28,59 +28,7 @@ UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
 
 # -- the tiers -------------------------------------------------------------------------------------
 
-#: Whole modules in the slow tier: the MuJoCo soccer world, or subprocesses in nearly every test.
-SLOW_MODULES = {
-    "test_soccer_world.py",  # MuJoCo soccer physics
-    "test_soccer_attack.py",  # MuJoCo soccer physics
-    "test_prefix_cache.py",  # MuJoCo soccer physics, cached against simulated prefixes
-    "test_example_plugin.py",  # pgrc and pgrc-plugins subprocesses with the example package
-    "test_example_soccer_plugin.py",  # the soccer example plugin: subprocesses, MuJoCo soccer physics
-    "test_experiments_smoke.py",  # every experiments/ script as a subprocess
-    "test_evaluators.py",  # process pools, Ray, launchers, killed workers
-    "test_resume.py",  # runs killed and resumed through the console scripts
-    "test_signals.py",  # signals sent to pgrc subprocesses
-    "test_manual.py",  # pgrc-ask/pgrc-tell and a supervisor as subprocesses
-    "test_soccer_speed.py",  # MuJoCo soccer physics
-    "test_documented_commands.py",  # every command of README.md and docs/*.md
-    "test_reproduce_paper.py",  # the §5 reproduction: MuJoCo runs and offscreen rendering
-}
-#: Single slow tests of otherwise fast modules (module file name -> test function names; a
-#: parametrized test is named without its parameters). "*" with exceptions: every test but those.
-SLOW_TESTS = {
-    "test_cli.py": {"*", "-test_config_groups_have_options", "-test_every_config_option_composes_and_validates",
-                    "-test_pgrc_paper_is_pgrc_with_the_papers_relevance_rule",
-                    "-test_primary_config_composes_to_the_demo"},  # the rest run console scripts
-    "test_learner.py": {"test_a_dead_worker_is_recorded_and_the_run_goes_on",  # process pool
-                        "test_same_seed_gives_identical_journals_with_one_and_two_workers"},  # process pool
-    "test_rerun_sink.py": {"test_connect_mode_streams_to_a_running_viewer_server"},  # a rerun server
-    "test_scenario_options.py": {"test_a_bad_scenario_option_on_the_command_line_fails_before_any_experiment"},
-}
 FAST_TEST_LIMIT_S = 5.0  # wall seconds: on a loaded machine this names tests that are merely waiting
-
-
-def _is_slow(item: pytest.Item) -> bool:
-    module = item.path.name
-    if module in SLOW_MODULES:
-        return True
-    names = SLOW_TESTS.get(module, set())
-    name = getattr(item, "originalname", None) or item.name.split("[")[0]
-    if "*" in names:
-        return f"-{name}" not in names
-    return name in names
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    for item in items:
-        if _is_slow(item):
-            item.add_marker(pytest.mark.slow)
-    # Benchmarks only when asked for by name: `-m slow` or `-m "not slow"` (which replace the
-    # `-m 'not benchmark'` of pyproject's addopts) must not pull them in.
-    if "benchmark" not in (config.getoption("markexpr") or ""):
-        kept = [i for i in items if i.get_closest_marker("benchmark") is None]
-        dropped = [i for i in items if i.get_closest_marker("benchmark") is not None]
-        if dropped:
-            config.hook.pytest_deselected(items=dropped)
-            items[:] = kept
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
@@ -90,7 +38,7 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
                    if r.when == "call" and r.duration > FAST_TEST_LIMIT_S), reverse=True)
     for duration, nodeid in long:
         terminalreporter.write_line(f"fast tier: {nodeid} took {duration:.1f} s (> {FAST_TEST_LIMIT_S:g} s): "
-                                    "mark it slow (tests/conftest.py SLOW_TESTS) or make it smaller")
+                                    "mark it @pytest.mark.slow or make it smaller")
 
 
 # -- fixtures and helpers --------------------------------------------------------------------------

@@ -57,6 +57,7 @@ def test_config_groups_have_options():
     assert {"algorithm", "experiment", "strategies", "rerun", "fitness"} <= groups  # evaluator, scenario: schemas only
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 @pytest.mark.parametrize("scenario, key, default", [("attack_left", "goal_line", 0.8), ("synthetic", "noise", 0.03)])
 def test_scenarios_compose_from_their_options_dataclass_alone(scenario, key, default):
     """No yaml file: scenario=NAME is the schema registered from the scenario's Options."""
@@ -166,6 +167,7 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
 }
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 @pytest.mark.parametrize("case", list(ERRORS), ids=list(ERRORS))
 def test_bad_input_fails_with_one_line(case, tmp_path):
     args, plugin_source, words = ERRORS[case]
@@ -190,6 +192,7 @@ def test_bad_input_fails_with_one_line(case, tmp_path):
 # -- commands that work ----------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_help_lists_the_config_groups(tmp_path):
     proc = run(["--help"], tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -197,6 +200,7 @@ def test_help_lists_the_config_groups(tmp_path):
         assert group in proc.stdout
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_cfg_job_prints_the_config_without_running(tmp_path):
     proc = run(["--cfg", "job", "algorithm=pg"], tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -205,6 +209,7 @@ def test_cfg_job_prints_the_config_without_running(tmp_path):
     assert not (tmp_path / "outputs").exists()
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_run_from_another_directory_writes_the_run_directory(tmp_path):
     proc = run(SMALL, tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -215,6 +220,7 @@ def test_run_from_another_directory_writes_the_run_directory(tmp_path):
     assert results["best"]["strategy"] in results["strategies"]
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_strategy_sets_from_the_command_line_and_the_users_config_dir(tmp_path):
     only = run(SMALL + ["~strategies", "+strategies.S6=[fast_approach,gradual_reach,head_straight_kick]",
                         f"hydra.run.dir={tmp_path / 'only'}"], tmp_path)
@@ -245,12 +251,14 @@ def basic_sweep(tmp_path_factory) -> Path:
     return base / "multirun"
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_multirun_with_the_basic_launcher_writes_one_directory_per_job(basic_sweep):
     jobs = best_fitness_by_job(basic_sweep)
     assert len(jobs) == 4
     assert all(isinstance(f, float) for f in jobs.values())
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_multirun_with_joblib_gives_the_same_results(tmp_path, basic_sweep):
     import hydra_plugins.hydra_joblib_launcher  # noqa: F401  (the [test] extra installs it: no skipping)
     proc = run(SWEEP + ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'mr'}"],
@@ -262,6 +270,7 @@ def test_multirun_with_joblib_gives_the_same_results(tmp_path, basic_sweep):
     assert "algorithm=pgrc" in compare.stdout
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_compare_prints_a_row_per_configuration_and_writes_the_plot(basic_sweep, tmp_path):
     proc = run([str(basic_sweep)], tmp_path, script="pgrc-compare")
     assert proc.returncode == 0, proc.stderr
@@ -272,6 +281,7 @@ def test_compare_prints_a_row_per_configuration_and_writes_the_plot(basic_sweep,
     assert (basic_sweep / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_compare_accepts_run_directories(basic_sweep, tmp_path):
     jobs = sorted(str(p.parent) for p in basic_sweep.rglob("results.json"))
     out = tmp_path / "curves.png"
@@ -281,6 +291,7 @@ def test_compare_accepts_run_directories(basic_sweep, tmp_path):
     assert out.exists()
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 @pytest.mark.parametrize("make", ["missing", "empty"])
 def test_compare_refuses_a_missing_or_empty_directory(make, tmp_path):
     target = tmp_path / "runs"
@@ -292,6 +303,7 @@ def test_compare_refuses_a_missing_or_empty_directory(make, tmp_path):
     assert len(lines) == 1 and str(target) in lines[0]
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_compare_names_jobs_that_left_no_results(basic_sweep, tmp_path):
     sweep = tmp_path / "sweep"
     shutil.copytree(basic_sweep, sweep)
@@ -303,6 +315,7 @@ def test_compare_names_jobs_that_left_no_results(basic_sweep, tmp_path):
     assert failed.name in proc.stdout.replace("\n", "")
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_plugins_lists_groups_with_bounds_and_refuses_an_unknown_world(tmp_path):
     table = run(["--world", "synthetic"], tmp_path, script="pgrc-plugins")
     assert table.returncode == 0, table.stderr
@@ -315,6 +328,7 @@ def test_plugins_lists_groups_with_bounds_and_refuses_an_unknown_world(tmp_path)
     assert bad.returncode != 0 and len(lines) == 1 and "nowhere" in lines[0] and "synthetic" in lines[0]
 
 
+@pytest.mark.slow  # console scripts as subprocesses
 def test_compare_counts_the_goals_of_the_best_strategy_on_the_soccer_world(tmp_path):
     """A real soccer run (layer 1 only, tiny budget): its re-evaluation runs the whole chain, and
     pgrc-compare counts the experiments whose summary says goal, per seed."""

@@ -35,7 +35,7 @@ def test_every_optimizer_keeps_unlearned_parameters_and_restores_exactly(cls, op
     f = lambda x: -float(np.sum((x - 0.7) ** 2))
     for _ in range(2):
         pts = opt.ask()
-        assert len(pts) == opt.batch_size() or opt.batch_size() == len(pts)
+        assert len(pts) == opt.batch_size()
         assert all(np.all(p[~learn] == x0[~learn]) and np.all((0 <= p) & (p <= 1)) for p in pts)
         assert isinstance(opt.tell([f(p) for p in pts]), Step)
     saved = pickle.loads(pickle.dumps(opt.state()))

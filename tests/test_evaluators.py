@@ -29,6 +29,8 @@ from pgrc.plugins import load_registry
 
 from conftest import PAPER, UNUSED, command
 
+pytestmark = pytest.mark.slow  # process pools, Ray, launchers, killed workers
+
 PLUGINS = str(Path(__file__).parent / "plugins")
 WEIGHTS = {"approach": 1.0, "control": 1.0, "kick": 1.0}
 

@@ -17,6 +17,8 @@ import pytest
 
 from conftest import command, installed_env
 
+pytestmark = pytest.mark.slow  # pgrc and pgrc-plugins subprocesses with the example package
+
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pgrc-example-plugin"
 
 

@@ -17,6 +17,8 @@ import pytest
 
 from conftest import command, installed_env
 
+pytestmark = pytest.mark.slow  # the soccer example plugin: subprocesses, MuJoCo soccer physics
+
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pgrc-soccer-kick"
 CHAIN = ["fast_approach", "rotational_carry", "head_dive_kick"]
 DIVE = ["dive.crouch", "dive.rear", "dive.drop", "dive.nose"]

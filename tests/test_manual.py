@@ -24,6 +24,8 @@ from pgrc.experiment import Job
 from pgrc.manual import Scorer, parse_pairs, terms_from
 from pgrc.world import Phase, Trace
 
+pytestmark = pytest.mark.slow  # pgrc-ask/pgrc-tell and a supervisor as subprocesses
+
 HERE = Path(__file__).resolve().parent
 ROBOT = ["experiment=robot", "scenario=synthetic", "progress=false"]
 
@@ -32,7 +34,8 @@ def env(**extra: str) -> dict[str, str]:
     return {**os.environ, **extra}
 
 
-def scrub(obj, drop=("wall_time", "provenance", "summary", "sim_time", "evaluator", "chain", "digest")):
+# "unread": a simulated experiment reports the parameters it did not read, one scored outside cannot
+def scrub(obj, drop=("wall_time", "provenance", "summary", "sim_time", "evaluator", "chain", "digest", "unread")):
     if isinstance(obj, dict):
         return {k: scrub(v, drop) for k, v in obj.items() if k not in drop}
     if isinstance(obj, list):

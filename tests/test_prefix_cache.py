@@ -11,11 +11,12 @@ import pytest
 
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
-from pgrc_plugins.soccer.field import SpeedSettings
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.shifted import AttackLeftShifted
+
+pytestmark = pytest.mark.slow  # MuJoCo soccer physics, cached against simulated prefixes
 
 STRATEGIES = strategy_behaviors("soccer")
 SPACE = ParameterSpace.from_groups([GAIT_GROUP, CONTROL_GROUP, KICK_GROUP])

@@ -3,6 +3,10 @@
 import sys
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # the §5 reproduction: MuJoCo runs and offscreen rendering
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

@@ -388,6 +388,7 @@ def _received(path: Path, entity: str) -> bool:
         return False
 
 
+@pytest.mark.slow  # a Rerun server
 def test_connect_mode_streams_to_a_running_viewer_server(tmp_path, monkeypatch):
     """A headless ``rerun --port P --save out.rrd`` stands in for the viewer."""
     import signal

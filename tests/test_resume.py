@@ -23,6 +23,8 @@ from pgrc.config import BudgetConfig, EvaluatorConfig, FinalConfig, RerunConfig,
 from pgrc.errors import ConfigError
 from pgrc.resume import ResumeError, load_config
 
+pytestmark = pytest.mark.slow  # runs killed and resumed through the console scripts
+
 ROOT = Path(__file__).resolve().parent.parent
 IGNORED = {"wall_time", "provenance", "chain", "digest"}  # the journal digests cover wall times
 

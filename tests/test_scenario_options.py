@@ -28,6 +28,7 @@ def test_synthetic_options_have_their_default_and_pickle():
         Synthetic(nosie=0.1)
 
 
+@pytest.mark.slow  # a console script
 @pytest.mark.parametrize("overrides, line", [
     (["scenario=synthetic", "scenario.options.noise=-1"], "pgrc: error: scenario.options.noise=-1.0 is invalid; valid: a number in [0, 1]"),
     (["scenario=synthetic", "scenario.options.noise=nan"], "pgrc: error: scenario.options.noise=nan is invalid; valid: a number in [0, 1]"),

@@ -23,6 +23,8 @@ from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP, referen
 from pgrc_plugins.soccer.kick_motion import HEAD_GEOMS, BallWatch
 from pgrc_plugins.soccer.scenario import AttackLeft
 
+pytestmark = pytest.mark.slow  # MuJoCo soccer physics
+
 STRATEGIES = strategy_behaviors("soccer")  # conf/strategies/paper.yaml: S1..S5
 
 

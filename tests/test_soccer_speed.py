@@ -24,6 +24,8 @@ from pgrc_plugins.soccer.world import SoccerWorld
 
 from test_soccer_attack import _FrontRightSwing
 
+pytestmark = pytest.mark.slow  # MuJoCo soccer physics
+
 ROOT = Path(__file__).resolve().parents[1]
 STRATEGIES = strategy_behaviors("soccer")
 

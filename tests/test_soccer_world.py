@@ -18,6 +18,8 @@ from pgrc_plugins.soccer.robot import JOINT_NAMES, RobotGeometry
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import SoccerWorld
 
+pytestmark = pytest.mark.slow  # MuJoCo soccer physics
+
 
 @pytest.fixture(scope="module")
 def world() -> SoccerWorld:

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ballcontrol import ball_in_goal, ball_speed, in_goal
+from .ballcontrol import ball_speed, in_goal
 from .groups_attack import KICK_JOINTS
 
 SETTLE = 0.3  # s after keyframe 3 is commanded before the ball may be judged at rest
