@@ -2,7 +2,7 @@
 
     python experiments/learn_protocol.py --experiment learn --seeds 10          # pgrc's protocol
     python experiments/learn_protocol.py --experiment paper --seeds 10          # the paper's
-    python experiments/learn_protocol.py --experiment learn --seeds 1 --budget-factor 0.5 \\
+    python experiments/learn_protocol.py --experiment learn --seeds 1 --budget-factor 1.5 \\
         --final-repeats 2 --out /tmp/lp                                          # a smoke run
 
 Each run is a normal pgrc run (``pgrc experiment=E algorithm=A seed=S evaluator=process``, its

@@ -58,7 +58,7 @@ def test_config_groups_have_options():
 
 
 @pytest.mark.slow  # console scripts as subprocesses
-@pytest.mark.parametrize("scenario, key, default", [("attack_left", "goal_line", 0.8), ("synthetic", "noise", 0.03)])
+@pytest.mark.parametrize("scenario, key, default", [("attack_left", "goal_line", 2.5), ("synthetic", "noise", 0.03)])
 def test_scenarios_compose_from_their_options_dataclass_alone(scenario, key, default):
     """No yaml file: scenario=NAME is the schema registered from the scenario's Options."""
     from pgrc.config import section

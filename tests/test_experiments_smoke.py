@@ -36,13 +36,14 @@ SMOKE: dict[str, tuple[list[str], str]] = {
                      "--workers", "1"], "last session started from ⁰X"),  # cwd: the test's directory
     "kick_learnability.py": (["--smoke", "--strategy", "S1", "--workers", "1"], "inert (d = 0 on every seed)"),
     "landscapes.py": ([], "heavy50-far"),
-    "learn_protocol.py": (["--seeds", "1", "--budget-factor", "0.3", "--final-repeats", "1", "--workers", "1"],
+    "learn_protocol.py": (["--seeds", "1", "--budget-factor", "1.5", "--final-repeats", "1", "--workers", "1"],
                           "(strategy, seed) pairs"),  # the family's ground truth
     "layer1_learning.py": (["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], "f_WG default"),
     "measure_gait.py": (["--seeds", "1", "--seconds", "1"], "fast_approach"),
     "measure_strategies.py": (["--seeds", "1"], "S5"),
     "synthetic_unread.py": (["--seeds", "1", "--factor", "2", "--rows", "pg", "pgrc"], "unread frozen"),
-    "search_reference.py": (["--budget-factor", "0.3", "--fresh", "1", "--workers", "1"], "KICK_REFERENCE_DEG"),
+    "search_reference.py": (["--budget-factor", "0.7", "--fresh", "1", "--workers", "1"], "KICK_REFERENCE_DEG"),
+    "relevance_learn.py": (["--smoke", "--workers", "1", "--runs", "outputs/relevance_learn"], "gain over the transferred start"),
     "relevance_evidence.py": (["--seeds", "1", "--landscapes", "chain25-far"], "strong: median abs t"),
     "render_scene.py": ([], "wrote outputs/scene.png"),  # the default path: never a tracked file
 }

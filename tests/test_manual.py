@@ -52,7 +52,7 @@ def test_measurements_are_scored_by_the_worlds_own_term(registry):
     scorer = Scorer(registry, "soccer")
     chain = ("aligning_approach", "gradual_reach", "head_straight_kick")
     assert set(scorer.needs("kick", chain)) == {"kick_progress", "kick_goal_distance", "kick_angle_error",
-                                                 "kick_travel", "goal", "head_strike"}
+                                                 "kick_travel", "kick_head_gap", "goal", "head_strike"}
     data = {"kick_progress": 0.6, "kick_goal_distance": 1.2, "kick_angle_error": 0.1, "kick_travel": 0.6, "goal": False,
             "head_strike": True}
     answer = terms_from(parse_pairs([f"{k}={v}" for k, v in data.items()] + ["approach=0.5", "control=0.25"]),
