@@ -198,6 +198,9 @@ class Learner:
         self._emit("open", self._run_info())
         for m in self.plan.messages:
             self._emit("message", m)
+        if not self.seeded and (self.start.get("source") or {}).get("kind") == "default":
+            self._emit("message", "pgrc: experiments are scored outside and learning starts from the world's "
+                       "defaults (⁰X); to start from a simulated run's result, as the paper's robot did: start.from=RUN_DIR")
         status, error, finals, fault = "ok", "", {}, None
         try:
             for lp in self.layers:
