@@ -27,10 +27,9 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = 
 
     Options: ``rerun`` for the rerun sink (``rerun.mode=off`` builds none), ``progress`` for the
     progress display's ``enabled``, ``sink_options.<name>`` for any sink (checked against the
-    factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.resume.RunState``): the
-    journal appends to a resumed run's files, Rerun writes a further part (docs/resume.md)."""
-    from .resume import sink_extras
-
+    factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.resume.RunState``): what each
+    factory's ``from_run(state)`` takes from it (the journal appends to a resumed run's files, a
+    recording goes on in a further part: docs/resume.md)."""
     from .config import section
     from .options import build, options_of
 
@@ -48,7 +47,9 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = 
             import dataclasses
 
             values = dataclasses.asdict(build(key, opts, values))
-        values.update(sink_extras(name, state))
+        from_run = getattr(factory, "from_run", None)
+        if state is not None and from_run is not None:
+            values.update(from_run(state))
         try:
             sink = factory(run_dir, **values)
         except TypeError as exc:

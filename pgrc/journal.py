@@ -108,6 +108,11 @@ class JournalSink(Sink):
 
     required = True  # a run whose journal fails stops at once (pgrc.sinks.Sink.required)
 
+    @classmethod
+    def from_run(cls, state: Any) -> dict[str, Any]:
+        """Its resume mode (append to the run's files) and the provenance results.json records."""
+        return {"resume": state.resume, "provenance": state.results_provenance()}
+
     def __init__(self, run_dir: str | Path, resume: bool = False, provenance: dict[str, Any] | None = None) -> None:
         self.run_dir = Path(run_dir)
         self.resume = resume

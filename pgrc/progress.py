@@ -58,6 +58,11 @@ class ProgressSink(Sink):
     :param terminal: force the terminal (True) or the plain-line (False) display.
     :param replayed: evaluations a resumed run replays from its journal (left out of the pace)."""
 
+    @classmethod
+    def from_run(cls, state: Any) -> dict[str, Any]:
+        """A resumed run's replayed evaluations, left out of the pace."""
+        return {"replayed": state.evaluations} if state.resume else {}
+
     def __init__(self, run_dir: Any = None, enabled: bool = True, every: float | None = None,
                  terminal: bool | None = None, replayed: int = 0) -> None:
         from rich.console import Console

@@ -14,11 +14,9 @@ predate it).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -192,33 +190,8 @@ class RunState:
     def evaluations(self) -> int:
         return len(self.records)
 
-    def rerun_file(self) -> str:
-        """The Rerun file of this part: pgrc.rrd, then pgrc.part2.rrd, pgrc.part3.rrd, ..."""
-        if not self.resume:
-            return "pgrc.rrd"
-        n = 2
-        while (self.run_dir / f"pgrc.part{n}.rrd").exists():
-            n += 1
-        return f"pgrc.part{n}.rrd" if (self.run_dir / "pgrc.rrd").exists() else "pgrc.rrd"
-
     def results_provenance(self) -> dict[str, Any]:
         return {**self.provenance, "resumes": list(self.resumes)}
-
-
-def sink_extras(name: str, state: RunState | None) -> dict[str, Any]:
-    """What the built-in sinks take from the run's state: the journal its resume mode and the
-    provenance, the progress display the replayed count, Rerun the file of this part."""
-    if state is None:
-        return {}
-    if name == "journal":
-        return {"resume": state.resume, "provenance": state.results_provenance()}
-    if not state.resume:
-        return {}
-    if name == "progress":
-        return {"replayed": state.evaluations}
-    if name == "rerun":
-        return {"file": state.rerun_file()}
-    return {}
 
 
 def prepare(cfg: Any, run_dir: str | Path, resume: bool = False) -> RunState:
@@ -390,59 +363,3 @@ def run_dirs(root: Path) -> list[Path]:
 
 
 # -- pgrc-resume -------------------------------------------------------------------------------
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    from . import interrupt
-    from .api import run
-
-    parser = argparse.ArgumentParser(
-        prog="pgrc-resume",
-        description="Continue an interrupted, killed or stopped pgrc run in its own directory: the journal is "
-                    "replayed (no experiment runs twice) and the run goes on; the final results.json is the one "
-                    "an uninterrupted run writes. A multirun directory: every unfinished run in it.")
-    parser.add_argument("run_dir", help="the run directory (or a multirun directory)")
-    parser.add_argument("overrides", nargs="*", help="evaluator.*, rerun.* or progress=... (e.g. evaluator.workers=4)")
-    args = parser.parse_args(argv)
-    root = Path(args.run_dir)
-    if not root.is_dir():
-        _fail(f"{root}: no such directory")
-    dirs = run_dirs(root)
-    if not dirs:
-        _fail(f"{root} holds no pgrc run (no {SNAPSHOT} in it or in its subdirectories)")
-    code = 0
-    for d in dirs:
-        status = status_of(d)
-        if status == "ok":
-            print(f"pgrc-resume: {d}: finished already (results.json status ok)", file=sys.stderr)
-            continue
-        try:
-            cfg = load_config(d, args.overrides)
-            n = len(read_prefix(d / JOURNAL)[0])  # the journal's chain checked: data first
-            read_prefix(d / ITERATIONS)
-            for line in trusted_names(cfg):  # said before the plugins are imported, the cluster joined
-                print(f"pgrc-resume: {d}: {line}", file=sys.stderr)
-            check_resumable(d, cfg)
-            print(f"pgrc-resume: {d}: {status}, {n} evaluations in the journal; replaying them, then going on",
-                  file=sys.stderr)
-            run(cfg, d, resume=True)
-        except PgrcError as exc:
-            if os.environ.get("HYDRA_FULL_ERROR") == "1":
-                raise
-            print(f"pgrc-resume: error: {exc}", file=sys.stderr)
-            code = code or 2
-            if len(dirs) == 1:
-                break
-        except KeyboardInterrupt:
-            print(f"pgrc-resume: {d}: interrupted again; resume it with 'pgrc-resume {d}'", file=sys.stderr)
-            raise SystemExit(interrupt.exit_code())
-    raise SystemExit(code)
-
-
-def _fail(message: str) -> None:
-    print(f"pgrc-resume: error: {message}", file=sys.stderr)
-    raise SystemExit(2)
-
-
-if __name__ == "__main__":
-    main()

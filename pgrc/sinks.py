@@ -40,6 +40,13 @@ class Sink:
     #: a run cannot go on without this sink (the journal): its failure stops the run, status failed
     required = False
 
+    @classmethod
+    def from_run(cls, state: Any) -> dict[str, Any]:
+        """Keyword options this sink takes from the run's state (``pgrc.resume.RunState``: ``run_dir``,
+        ``resume``, ``evaluations`` replayed, ``results_provenance()``) on top of its configured
+        ones. A factory that is not a Sink subclass may carry a ``from_run`` attribute too."""
+        return {}
+
     def record_rollouts(self, role: str) -> bool:
         """True if this sink wants the frames of the experiments of evaluations of ``role``
         (``policy``, ``center``, ``contiguity``, ``final``). Recording costs time: say no by default."""

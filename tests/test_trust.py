@@ -83,7 +83,7 @@ def unfinished(finished: Path, tmp_path: Path) -> Path:
 
 
 def resume(capsys, run: Path) -> tuple[int, list[str]]:
-    from pgrc.resume import main
+    from pgrc.resume_cli import main
 
     with pytest.raises(SystemExit) as stop:
         main([str(run), "progress=false"])

@@ -42,7 +42,18 @@ def make_rerun_sink(run_dir: str | Path, **options: Any):
     return RerunSink(run_dir, **options)
 
 
+def rerun_part(state: Any) -> dict[str, Any]:
+    """A resumed run's recording goes on in a further file: pgrc.rrd, then pgrc.part2.rrd, ..."""
+    if not state.resume or not (Path(state.run_dir) / "pgrc.rrd").exists():
+        return {}
+    n = 2
+    while (Path(state.run_dir) / f"pgrc.part{n}.rrd").exists():
+        n += 1
+    return {"file": f"pgrc.part{n}.rrd"}
+
+
 make_rerun_sink.Options = RerunOptions
+make_rerun_sink.from_run = rerun_part
 
 
 @hookimpl
