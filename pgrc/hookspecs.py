@@ -85,7 +85,12 @@ def pgrc_register_optimizers(register: Callable[[str, type], None]) -> None:
 
 @hookspec
 def pgrc_register_evaluators(register: Callable[[str, Callable], None]) -> None:
-    """Register evaluators: factories ``(context, **options) -> Evaluator``.
+    """Register evaluators: factories ``(spec, registry, **options) -> Evaluator``.
+
+    ``spec`` is the ``pgrc.experiment.RunnerSpec`` (scenario name and options, plugin modules) a
+    worker needs to build its own world; ``registry`` the run's plugins, for an evaluator that
+    runs experiments in this process; ``options`` the ``evaluator.*`` keys (checked against the
+    factory's ``Options`` dataclass when it has one). docs/writing-plugins.md, "Evaluators".
 
     :param register: call ``register(name, factory)``; selected by ``evaluator.name``.
     """

@@ -103,7 +103,9 @@ def read_chain(path: str | Path) -> tuple[list[dict[str, Any]], int, str]:
 
 
 class JournalSink(Sink):
-    """:param resume: continue the files of an earlier part of the run instead of starting them.
+    """evaluations.jsonl, iterations.jsonl and results.json, each line chained to the one before (required).
+
+    :param resume: continue the files of an earlier part of the run instead of starting them.
     :param provenance: written into ``results.json`` under ``provenance``."""
 
     required = True  # a run whose journal fails stops at once (pgrc.sinks.Sink.required)

@@ -32,7 +32,10 @@ def _first_line(text: str | None) -> str:
 def _doc(thing: Any) -> str:
     """The ``doc`` class attribute, else the thing's own docstring (not an inherited one)."""
     own = getattr(thing, "doc", "") or (thing.__dict__.get("__doc__") if hasattr(thing, "__dict__") else None)
-    return _first_line(own or inspect.getdoc(thing))
+    if own is None and not inspect.isclass(thing):
+        own = inspect.getdoc(thing)  # a factory function's docstring
+    line = _first_line(own)
+    return "" if line.startswith(":") else line  # a parameter list is not a description
 
 
 def _plugin(source: str) -> str:

@@ -14,6 +14,8 @@ from .sinks import RunInfo, Sink
 
 
 class PlotSink(Sink):
+    """learning_curves.png at the end of the run: center fitness and best so far per session and layer."""
+
     def __init__(self, run_dir: str | Path, name: str = "learning_curves.png") -> None:
         self.path = Path(run_dir) / name
         self.centers: dict[tuple[int, str], list[tuple[int, float]]] = {}

@@ -53,7 +53,9 @@ def _clock(seconds: float | None) -> str:
 
 
 class ProgressSink(Sink):
-    """:param enabled: False shows nothing but warnings (a sink dropped, a failure).
+    """The progress display on stderr (bars in a terminal, a plain line now and then elsewhere) and the summary.
+
+    :param enabled: False shows nothing but warnings (a sink dropped, a failure).
     :param every: seconds between plain lines when not in a terminal (``PGRC_PROGRESS_EVERY``).
     :param terminal: force the terminal (True) or the plain-line (False) display.
     :param replayed: evaluations a resumed run replays from its journal (left out of the pace)."""

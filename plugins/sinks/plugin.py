@@ -34,7 +34,9 @@ class RerunOptions:
 
 
 def make_rerun_sink(run_dir: str | Path, **options: Any):
-    """``(run_dir, **options) -> RerunSink``; options: the fields of ``RerunOptions``."""
+    """A Rerun recording of the run: learning curves, the scene, rollouts (rerun=save|spawn|connect).
+
+    ``(run_dir, **options) -> RerunSink``; options: the fields of ``RerunOptions``."""
     from .rerun_sink import RerunSink
 
     if options.get("mode", "off") == "off":
