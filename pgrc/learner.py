@@ -368,6 +368,8 @@ class Learner:
             if not s.optimizer.evaluates_center:
                 for x, r in zip(asked[s.plan.id], batch):  # its evaluated points are its candidates
                     s.consider(x, r["fitness"])
+                # no center is evaluated: the learning curve shows the best of the iteration's points
+                s.center_fitness = max((r["fitness"] for r in batch), default=s.center_fitness)
         centered = [s for s in sessions if s.optimizer.evaluates_center]
         for s, rec in zip(centered, self._evaluate([Request(s, s.optimizer.center, "center", 0) for s in centered])):
             s.center_fitness = rec["fitness"]

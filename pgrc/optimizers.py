@@ -77,6 +77,8 @@ class Optimizer(abc.ABC):
         """The optimizer's ``algorithm.*`` keys, with their defaults (none here)."""
 
     #: True: the learner evaluates (and counts) ``center`` after every ``tell`` (PG, Fig. 1 line 23).
+    #: False: nothing more is evaluated, and the iteration's ``center_fitness`` (the learning curve,
+    #: pgrc-compare's "to target") is the best fitness among the points it asked for.
     evaluates_center: ClassVar[bool] = False
     #: True: ``set_center`` works, so the learner may run contiguity trials (PG-RC, Fig. 1 lines 24–34).
     accepts_center: ClassVar[bool] = False
