@@ -10,7 +10,7 @@ mean of 2 experiments; the start is evaluated first (counted); PG-type rows use 
 round(0.7·|J|)) policies, ε = 0.1, η = 3 and evaluate (and count) their center after every step,
 and start an iteration only if its p + 1 evaluations fit in what is left. CMA-ES (pycma, in the
 normalized box with bounds [0, 1], default popsize) evaluates and counts its mean after every
-generation, the same way (``pgrc.cmaes.CMAES``). Random search (``pgrc.cmaes.RandomSearch``)
+generation, the same way (``pgrc.cmaes.CMAES``). Random search (``pgrc.random_search.RandomSearch``)
 samples the box uniformly, 10 points a batch, and returns its best noisy point. The result of a row is its recommendation at the end — PG: the mean of its last 3 centers; CMA-ES: its
 mean — scored noise-free, as a fraction of the optimum (1).
 
@@ -53,7 +53,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from landscapes import SPECS, Landscape, landscapes, make  # noqa: E402
 
-from pgrc.cmaes import CMAES, RandomSearch  # noqa: E402
+from pgrc.cmaes import CMAES  # noqa: E402
+from pgrc.random_search import RandomSearch  # noqa: E402
 from pgrc.optimizers import PG, PGRC  # noqa: E402
 
 BUDGET_FACTOR = 10

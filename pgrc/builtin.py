@@ -10,7 +10,8 @@ from .hookspecs import hookimpl
 
 @hookimpl
 def pgrc_register_optimizers(register):
-    from .cmaes import CMAES, RandomSearch
+    from .cmaes import CMAES
+    from .random_search import RandomSearch
     from .optimizers import PG, PGRC
 
     register("pg", PG)

@@ -1,4 +1,4 @@
-"""CMA-ES (pycma) as a pgrc optimizer: the same ask/tell road as PG and PG-RC.
+"""CMA-ES (pycma) as a pgrc optimizer: the same ask/tell road as PG and PG-RC (random search: random_search.py).
 
 CMA-ES (Hansen's covariance matrix adaptation evolution strategy) samples ``popsize`` points from
 a Gaussian around its mean, ranks them, and adapts the mean, the step size σ and the covariance.
@@ -9,7 +9,6 @@ session's own generator, so a run is deterministic for its seed and can be saved
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -116,58 +115,3 @@ class CMAES(Optimizer):
             return "nothing to learn"
         stop = {k: v for k, v in self.es.stop().items() if k not in ("maxiter", "maxfevals")}
         return ("cma: " + ", ".join(f"{k}" for k in stop)) if stop else ""
-
-
-class RandomSearch(Optimizer):
-    """Uniform random search in a box around the start (``algorithm=random``): the baseline
-    every learner must beat. Its center is the best point seen (by its noisy fitness)."""
-
-    name = "random"
-
-    @dataclass
-    class Options:
-        batch: int = 10  # points per iteration
-        radius: float = 1.0  # half-width of the sampling box around the start, as a fraction of Δ (1: the whole box)
-        eps: float = 0.1  # ε as a fraction of Δ (unused; kept for the parameter space)
-
-        def __post_init__(self) -> None:
-            check(finite(self.batch) and int(self.batch) == self.batch and 1 <= self.batch <= 10000, "batch",
-                  self.batch, "must be an integer in [1, 10000]")
-            check(finite(self.radius) and 0 < self.radius <= 1, "radius", self.radius,
-                  "must be in (0, 1] (a fraction of each parameter's range Δ)")
-            check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps, "must be in (0, 1]")
-
-    def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
-                 options: Any = None, **kwargs: Any) -> None:
-        super().__init__(x0, eps, learn, rng, options, **kwargs)
-        self._best, self._best_f = self.x0.copy(), -math.inf
-        self._pending: np.ndarray | None = None
-
-    def batch_size(self) -> int:
-        return int(self.options.batch) if self.learn.any() else 0
-
-    @property
-    def stop_reason(self) -> str:
-        return "" if self.learn.any() else "nothing to learn"
-
-    def ask(self) -> list[np.ndarray]:
-        r = float(self.options.radius)
-        lo, hi = np.clip(self.x0 - r, 0, 1), np.clip(self.x0 + r, 0, 1)
-        pts = np.repeat(self.x0[None, :], int(self.options.batch), axis=0)
-        idx = np.flatnonzero(self.learn)
-        pts[:, idx] = self.rng.uniform(lo[idx], hi[idx], size=(pts.shape[0], idx.size))
-        self._pending = pts
-        return list(pts)
-
-    def tell(self, fitness: list[float] | np.ndarray) -> Step:
-        pts, self._pending = self._pending, None
-        f = np.asarray(fitness, float)
-        i = int(np.argmax(f))
-        if f[i] > self._best_f:
-            self._best, self._best_f = pts[i].copy(), float(f[i])
-        self.iteration += 1
-        return Step(active=self.learn.copy(), info={"best_so_far": self._best_f})
-
-    @property
-    def center(self) -> np.ndarray:
-        return self._best

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from pgrc.api import run
-from pgrc.cmaes import CMAES, RandomSearch
+from pgrc.cmaes import CMAES
+from pgrc.random_search import RandomSearch
 from pgrc.config import AlgorithmConfig, BudgetConfig, FaultConfig, FinalConfig, RunConfig, ScenarioConfig
 from pgrc.errors import ConfigError, PluginError, TooManyFailures
 from pgrc.hookspecs import hookimpl
