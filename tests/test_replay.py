@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from pgrc.errors import PgrcError
-from pgrc_plugins.sinks.replay import main, replay, safe_name
+from pgrc_plugins.rerun.replay import main, replay, safe_name
 
 from conftest import command, hydra_run
 

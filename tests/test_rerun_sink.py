@@ -21,7 +21,7 @@ from pgrc.world import Behavior, Frames, Phase, Scenario, Trace
 import mujoco  # noqa: E402  (real dependencies: no skipping)
 from rerun.chunk import RrdReader  # noqa: E402
 
-from pgrc_plugins.sinks.rerun_sink import RerunSink  # noqa: E402
+from pgrc_plugins.rerun.rerun_sink import RerunSink  # noqa: E402
 
 SCENE = """
 <mujoco model="tiny-field">
@@ -288,7 +288,7 @@ def test_unknown_mode_names_the_known_ones(tmp_path):
 
 
 def test_plugin_registers_the_rerun_sink_factory(tmp_path):
-    from pgrc_plugins.sinks import plugin
+    from pgrc_plugins.rerun import plugin
 
     registered = {}
     plugin.pgrc_register_sinks(lambda name, factory: registered.setdefault(name, factory))
@@ -344,7 +344,7 @@ def test_replay_reruns_the_best_strategy_from_results_json(tmp_path, monkeypatch
     import json
 
     from pgrc.plugins import load_registry
-    from pgrc_plugins.sinks.replay import replay
+    from pgrc_plugins.rerun.replay import replay
 
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))

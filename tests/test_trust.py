@@ -171,7 +171,7 @@ def test_compare_and_replay_refuse_an_edited_journal(finished, tmp_path, capsys)
     import shutil
 
     from pgrc.compare import main as compare_main
-    from pgrc_plugins.sinks.replay import main as replay_main
+    from pgrc_plugins.rerun.replay import main as replay_main
 
     run = tmp_path / "run"
     shutil.copytree(finished, run)

@@ -1,4 +1,4 @@
-# Rerun: save (the rerun sink's keys and their defaults: plugins/sinks/plugin.py, RerunOptions)
+# Rerun: save (the rerun sink's keys and their defaults: plugins/rerun/plugin.py, RerunOptions)
 defaults:
   - /rerun_schema@_here_
   - _self_
