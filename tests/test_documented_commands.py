@@ -49,6 +49,9 @@ CHEAP: dict[str, tuple[str, str]] = {
     "pgrc experiment=paper common_random_numbers=true evaluator=process evaluator.workers=2 rerun=off": (
         "pgrc experiment=paper common_random_numbers=true evaluator=process evaluator.workers=2 rerun=off --cfg job",
         "the paper's protocol takes minutes (experiments/bench_protocol.py times it)"),
+    "pgrc experiment=learn evaluator=process evaluator.workers=2": (
+        "pgrc experiment=learn evaluator=process evaluator.workers=2 --cfg job",
+        "a minute or more on a shared machine: experiments/learn_protocol.py runs it"),
     "pgrc experiment=paper algorithm=pgrc_paper": (
         "pgrc experiment=paper algorithm=pgrc_paper --cfg job", "as experiment=paper, with another algorithm option"),
     "pgrc experiment=paper algorithm=pg": (

@@ -7,8 +7,8 @@
 #     differences are the parameters' effects, not the noise of one experiment (sd 0.2–0.4 at ⁰X);
 #   - ε = 0.1·Δ and 2 experiments per policy, the paper's: with the calmer contact F is smooth at ε/4 (noise-free
 #     neighbor jumps ≤ 0.01 on S4), so a larger ε is not needed to step over contact chaos, and at
-#     ⁰X the best per-iteration z of a gradient component was 0.60 (ε 0.1, 2 experiments), 0.65
-#     (ε 0.2) and 0.84 (4 experiments, twice the cost): neither buys a visible gradient per iteration.
+#     ⁰X the best per-iteration z of a gradient component was 0.70 (ε 0.1, 2 experiments), 0.51
+#     (ε 0.2) and 0.86 (4 experiments, twice the cost): neither buys a visible gradient per iteration.
 #   pgrc experiment=learn algorithm=pg evaluator=process evaluator.workers=2
 #   pgrc -m experiment=learn algorithm=pg,pgrc seed=0,1,2
 # experiment=paper stays the paper's protocol (ε 0.1, 2 experiments, every experiment its own seed).
