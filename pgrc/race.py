@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from statistics import NormalDist
 
 import numpy as np
+
+from pgrc.stats import t_quantile  # noqa: F401  (pgrc.race.t_quantile: its home before pgrc.stats)
 
 
 @dataclass
@@ -32,13 +33,6 @@ class Verdict:
     advantages: list[float]  # mean paired advantage over the incumbent (0 for it)
     lower_bounds: list[float]  # advantage − t·s/√n (nan when the spread could not be estimated)
     tested: bool  # whether a spread was estimated (else: the best mean)
-
-
-def t_quantile(p: float, df: int) -> float:
-    """Student's t quantile (Cornish–Fisher expansion; within 1 % for df ≥ 3 at p ≤ 0.999)."""
-    z = NormalDist().inv_cdf(p)
-    return z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2) \
-        + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * df**3)
 
 
 def decide(fitness: list[np.ndarray], confidence: float) -> Verdict:
