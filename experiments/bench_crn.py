@@ -29,6 +29,13 @@ from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 from pgrc.records import experiment_seed
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="Common random numbers on the soccer world: the spread of PG's gradient estimate, and its cost",
+    smoke=["--estimates", "2"], expect="pairwise cosine",
+)
+
 UNUSED = {"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}
 
 

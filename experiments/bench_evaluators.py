@@ -44,6 +44,13 @@ from pgrc.params import ParameterSpace
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="Evaluators side by side on the soccer world: experiments/s and overhead per experiment",
+    smoke=["--tiny", "--no-ray"], expect="| serial",
+)
+
 WEIGHTS = {"approach": 1.0, "control": 1.0, "kick": 1.0}
 
 

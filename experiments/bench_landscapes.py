@@ -44,22 +44,28 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pgrc.bench import Study, shared
+from pgrc.cmaes import CMAES
+from pgrc.optimizers import PG, PGRC
+from pgrc.random_search import RandomSearch
+from pgrc.stats import wilcoxon
+
+shared(__file__, "_common", "landscapes")  # experiments/_common.py and landscapes.py, importable by name
+from _common import BUDGET_FACTOR, EPS, ETA, EXPERIMENTS, LAMBDA  # noqa: E402
 from landscapes import SPECS, Landscape, landscapes, make  # noqa: E402
 
-from pgrc.cmaes import CMAES  # noqa: E402
-from pgrc.random_search import RandomSearch  # noqa: E402
-from pgrc.optimizers import PG, PGRC  # noqa: E402
 
-BUDGET_FACTOR = 10
-EXPERIMENTS = 2
-EPS, ETA, LAMBDA = 0.1, 3.0, 0.7
+STUDY = Study(
+    doc="PG, PG-RC, an oracle PG, CMA-ES and random search on the 24-D landscapes, at the paper's budget",
+    smoke=["--seeds", "1", "--landscapes", "sep50-far", "--rows", "pg", "pgrc"], expect="sep50-far",
+    seeds="--seeds", out="--write",
+)
+
 SIGMAS = (0.05, 0.1, 0.2, 0.3)
 ROWS = ["pg", "pgrc-paper", "pgrc", "oracle"] + [f"cma-{s:g}" for s in SIGMAS] + ["random"]
 # pgrc's rule and its ablations: PGRC keyword arguments on top of the evidence rule's defaults
@@ -200,31 +206,6 @@ def first_reach(curve, target: float) -> float:
         if f >= target:
             return float(u)
     return math.inf
-
-
-def wilcoxon(d: np.ndarray) -> float:
-    """Two-sided p-value of the Wilcoxon signed-rank test of paired differences d (zeros dropped)."""
-    d = np.asarray(d, float)
-    d = d[d != 0]
-    n = d.size
-    if n == 0:
-        return 1.0
-    try:
-        from scipy.stats import wilcoxon as sw
-
-        return float(sw(d).pvalue)
-    except ImportError:  # normal approximation with the tie correction
-        a = np.abs(d)
-        order = np.argsort(a)
-        ranks = np.empty(n)
-        ranks[order] = np.arange(1, n + 1)
-        _, inv, counts = np.unique(a, return_inverse=True, return_counts=True)
-        ranks = (np.bincount(inv, weights=ranks) / counts)[inv]
-        w = ranks[d > 0].sum()
-        mu = n * (n + 1) / 4
-        var = n * (n + 1) * (2 * n + 1) / 24 - np.sum(counts**3 - counts) / 48
-        z = (w - mu) / math.sqrt(var) if var > 0 else 0.0
-        return float(math.erfc(abs(z) / math.sqrt(2)))
 
 
 def median_inf(v: list[float]) -> float:

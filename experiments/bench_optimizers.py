@@ -23,6 +23,13 @@ from pgrc.journal import read_jsonl
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="PG against PG-RC on the synthetic scenario at the paper's budget",
+    smoke=["--seeds", "1", "--variants", "pg"], expect="final/opt", seeds="--seeds",
+)
+
 PAPER = strategies("paper")  # conf/strategies/paper.yaml: S1..S5
 UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
 PAPER_RC = dict(relevance_threshold=0.03, forgetting=0.8, contiguity_threshold=0.75)  # T_r, λ, T_c

@@ -12,7 +12,7 @@ times each; the script prints each run's process wall time, its CPU time (all it
 workers included: on a loaded machine, CPU s / cores is the better estimate of the wall time on
 idle cores), the learner's own ``wall_time`` (results.json), the experiments, the load average
 before the run (other processes make every wall figure an upper bound) and the median speedups, and writes them to
-``--out`` (default experiments/results/bench_protocol.json; ``--tiny``: none).
+``--out`` (default outputs/bench_protocol.json; ``--tiny``: none; experiments/results/ keeps the runs docs/speed.md quotes).
 """
 
 from __future__ import annotations
@@ -20,28 +20,32 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from pgrc.bench import Study, shared
+
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import command_line, timed_run  # noqa: E402
+
+STUDY = Study(
+    doc="Wall and CPU time of a whole pgrc run, before and after a change, back to back",
+    smoke=["--tiny", "--before", "pgrc", "--after", "pgrc"], expect="speedup", out="--out",
+    out_file="bench_protocol.json",
+)
+
 PAPER = ["experiment=paper", "evaluator=process", "evaluator.workers=2", "rerun=off"]
 TINY = ["scenario=synthetic", "budget.factor=2", "final.repeats=1", "rerun=off"]
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_protocol.json"
+RESULTS = Path("outputs") / "bench_protocol.json"  # under the current directory: never a tracked file unless --out says so
 
 
 def run_once(exe: str, overrides: list[str], run_dir: Path, env: dict[str, str]) -> dict:
     cmd = [exe, f"hydra.run.dir={run_dir}", "progress=false", *overrides]
     load = os.getloadavg()[0]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    done, wall, cpu = timed_run(cmd, env)
     if done.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed:\n{done.stderr[-3000:]}")
     results = json.loads((run_dir / "results.json").read_text())
@@ -58,7 +62,7 @@ def main() -> None:
     ap.add_argument("--tiny", action="store_true", help="smoke test: a tiny demo budget")
     ap.add_argument("--before-extra", nargs="*", default=[], help="overrides added for the 'before' runs only")
     ap.add_argument("--after-extra", nargs="*", default=[], help="overrides added for the 'after' runs only")
-    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--out", type=Path, default=None, help=f"JSON output (default {RESULTS}; --tiny: none)")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for both (default: the paper's protocol, 2 workers, rerun=off)")
     args = ap.parse_args()
     overrides = args.overrides or (TINY if args.tiny else PAPER)
@@ -84,7 +88,7 @@ def main() -> None:
           f"ratio {cpu['before'] / cpu['after']:.2f}× ({os.cpu_count()} cores; CPU s / cores = the wall time on idle cores)")
     if out_path is not None:
         out_path.parent.mkdir(parents=True, exist_ok=True)
-        report = {"command": " ".join(["experiments/bench_protocol.py", *sys.argv[1:]]), "overrides": overrides,
+        report = {"command": command_line("bench_protocol.py"), "overrides": overrides,
                   "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "cpus": os.cpu_count(), "runs": runs,
                   "median_wall_s": med, "median_cpu_s": cpu, "speedup": med["before"] / med["after"],
                   "cpu_ratio": cpu["before"] / cpu["after"]}

@@ -23,13 +23,22 @@ import argparse
 import hashlib
 import json
 import os
-import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from pgrc.bench import Study, shared
+
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import command_line, timed_run  # noqa: E402
+
+STUDY = Study(
+    doc="What Rerun logging costs: a run's time with rerun=off against rerun=save",
+    smoke=["--repeats", "1", "scenario=synthetic", "budget.factor=2", "final.repeats=1"], expect="overhead",
+    out="--out", out_file="bench_rerun.json",
+)
 
 
 #: ``pgrc`` in a Python that writes its own CPU time and its reaped children's (the workers) at exit
@@ -50,12 +59,7 @@ def run_once(mode: str, run_dir: Path, overrides: list[str], env: dict[str, str]
     cpu_file = run_dir.parent / f"{run_dir.name}.cpu.json"
     env = dict(env, PGRC_BENCH_CPU=str(cpu_file))
     cmd = [sys.executable, "-P", "-c", PGRC, f"rerun={mode}", f"hydra.run.dir={run_dir}", "progress=false", *overrides]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    process = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    done, process, cpu = timed_run(cmd, env)
     if done.returncode != 0:
         sys.exit(f"pgrc {' '.join(cmd[3:])} failed:\n{done.stderr[-2000:]}")
     results = json.loads((run_dir / "results.json").read_text())
@@ -105,7 +109,7 @@ def main() -> None:
         each = ", ".join(f"{m} {r['learning']}" for m, rs in runs.items() for r in rs)
         print(f"learning (evaluations.jsonl, the best): DIFFERS between runs ({each})")
     if args.out is not None:
-        report = {"command": " ".join(["experiments/bench_rerun.py", *sys.argv[1:]]), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        report = {"command": command_line("bench_rerun.py"), "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                   "load_before": load_before, "load_after": os.getloadavg()[0], "runs": runs, "median": med,
                   "overhead_learner": (med["save"]["learner"] - med["off"]["learner"]) / med["off"]["learner"],
                   "overhead_process": (med["save"]["process"] - med["off"]["process"]) / med["off"]["process"],

@@ -31,6 +31,13 @@ from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, S
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="What a session returns, and common random numbers, on the synthetic world",
+    smoke=["--seeds", "1", "--budget-factor", "2", "--estimates", "2"], expect="optimism", seeds="--seeds",
+)
+
 PAPER = strategies("paper")
 UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
 

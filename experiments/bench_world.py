@@ -36,7 +36,7 @@ Behavior, per setting (``--seeds`` seeds, 20 by default), each a mean over seeds
 
 A figure passes when |new − old| ≤ max(5 % of |old|, 2·SE), SE = √((σ_old² + σ_new²)/n) the
 seed-to-seed standard error of the difference of the two means. The figures go to ``--out``
-(JSON, default experiments/results/bench_world.json).
+(JSON, default outputs/bench_world.json; experiments/results/bench_world.json is the one docs/speed.md quotes).
 """
 
 from __future__ import annotations
@@ -68,10 +68,19 @@ from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT, SoccerWorld
 
+from pgrc.bench import Study, shared
+
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import command_line, walk  # noqa: E402
+
+STUDY = Study(
+    doc="Speed of the MuJoCo soccer world, and the behavior check that goes with every speed change",
+    smoke=["--tiny"], expect="real-time factor", seeds="--seeds", out="--out", out_file="bench_world.json",
+)
+
 STRATEGIES = strategy_behaviors("soccer")
 COMMANDS = {"forward": ((1, 0, 0), 0), "sideways": ((0, 1, 0), 1), "turn": ((0, 0, 1), 2)}
-STARTUP = 0.5  # s of walking before a gait speed is measured
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_world.json"
+RESULTS = Path("outputs") / "bench_world.json"  # under the current directory: never a tracked file unless --out says so
 
 
 # -- settings ------------------------------------------------------------------------------------
@@ -310,33 +319,13 @@ def evaluations_per_second(payload: bytes, workers: int, n: int) -> float:
 # -- behavior ------------------------------------------------------------------------------------
 
 
-def walk(scenario: AttackLeft, command, seconds: float, seed: int) -> tuple[float, float, float, bool]:
-    """(forward m/s, left m/s, turn rad/s, fell) walking with ``command`` after the start-up."""
-    world = scenario.reset_world({"gait": start_params()["gait"]}, np.random.default_rng(seed))
-    world.walk(*command)
-    turned, last, start = 0.0, world.robot_pose()[2], None
-    for k in range(int(round(seconds / CONTROL_DT))):
-        world.tick()
-        if k == int(STARTUP / CONTROL_DT):
-            start = (*world.robot_pose()[:2], world.time, turned)
-        h = world.robot_pose()[2]
-        turned += math.atan2(math.sin(h - last), math.cos(h - last))
-        last = h
-        if world.fallen:
-            return math.nan, math.nan, math.nan, True
-    x0, y0, t0, a0 = start
-    x, y, _ = world.robot_pose()
-    dt = world.time - t0
-    return (x - x0) / dt, (y - y0) / dt, (turned - a0) / dt, False
-
-
 def behavior(scenario: AttackLeft, params, seeds, seconds: float) -> dict[str, list[float]]:
     """{figure: per-seed values} of one setting (NaN where a seed has no value)."""
     rows: dict[str, list[float]] = {}
     add = lambda key, value: rows.setdefault(key, []).append(float(value))  # noqa: E731
     for label, (command, col) in COMMANDS.items():
         for seed in seeds:
-            r = walk(scenario, command, seconds, seed)
+            r = walk(scenario, start_params()["gait"], command, int(round(seconds / CONTROL_DT)), seed)
             add(f"gait {label} ({'rad/s' if col == 2 else 'm/s'})", r[col])
             add("gait falls", r[3])
     for b in (FastApproach, AligningApproach):
@@ -412,7 +401,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=4.0, help="walking time per gait command (s)")
     ap.add_argument("--workers", type=int, default=40, help="evaluations for the 1- and 2-worker rates (0: skip)")
     ap.add_argument("--tiny", action="store_true", help="smoke test: 1 experiment, 2 seeds, 1 s walks, 2 pool evaluations")
-    ap.add_argument("--out", type=Path, default=None, help=f"JSON output (default {RESULTS.relative_to(Path.cwd()) if RESULTS.is_relative_to(Path.cwd()) else RESULTS}; --tiny: none)")
+    ap.add_argument("--out", type=Path, default=None, help=f"JSON output (default {RESULTS}; --tiny: none)")
     ap.add_argument("--scaling", type=int, default=0, metavar="ROUNDS",
                     help="only the 1- and 2-worker rates, ROUNDS alternations of --workers evaluations each (no JSON)")
     args = ap.parse_args()
@@ -426,7 +415,7 @@ def main() -> None:
     params = start_params()
     chain = STRATEGIES[args.strategy]
     report: dict = {
-        "command": " ".join(["experiments/bench_world.py", *sys.argv[1:]]),
+        "command": command_line("bench_world.py"),
         "date": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "mujoco": mujoco.__version__,
                     "load_before": os.getloadavg()[0]},

@@ -30,16 +30,15 @@ import tempfile
 import time
 from pathlib import Path
 
-IGNORED = {"wall_time", "provenance", "chain", "digest"}  # the journal digests cover wall times
+from pgrc.bench import Study, shared
 
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import scrub  # noqa: E402
 
-def scrub(obj):
-    """Drop wall times, provenance and the digests over them (they differ between any two runs)."""
-    if isinstance(obj, dict):
-        return {k: scrub(v) for k, v in obj.items() if k not in IGNORED}
-    if isinstance(obj, list):
-        return [scrub(v) for v in obj]
-    return obj
+STUDY = Study(
+    doc="Kill -9 a pgrc run at random points, resume each with pgrc-resume, compare with an uninterrupted run",
+    smoke=["--tiny", "--points", "1"], expect="resumed runs identical", out="--out",
+)
 
 
 def journal(path: Path) -> list[dict]:

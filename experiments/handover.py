@@ -17,13 +17,22 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from reproduce_paper import _half_ci95, compose, fmt, run_once  # noqa: E402
+from pgrc.bench import Study, shared
+from pgrc.stats import half_ci95
+
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import compose, fmt, run_once  # noqa: E402
+
+
+STUDY = Study(
+    doc="PG with and without selection.handover on the soccer world, paired by run seed",
+    smoke=["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "2", "--repeats", "1", "--workers", "1"],
+    expect="last session started from ⁰X", seeds="--seeds", workers="--workers", out="--runs",
+)
 
 
 def table(off: dict, on: dict, strategies: list[str]) -> list[str]:
@@ -46,7 +55,7 @@ def table(off: dict, on: dict, strategies: list[str]) -> list[str]:
         layer = str(len(on[seeds[0]]["strategies"][s]["behaviors"]))
         handed = [on[k]["strategies"][s]["layers"][layer].get("handover") for k in seeds]
         from_x0 = sum(h is not None and h["kept"] == "chain start" for h in handed)
-        L.append(f"| {s} | {a.mean():.3f} | {b.mean():.3f} | {d.mean():+.3f} | ± {fmt(_half_ci95(d))} | "
+        L.append(f"| {s} | {a.mean():.3f} | {b.mean():.3f} | {d.mean():+.3f} | ± {fmt(half_ci95(d))} | "
                  f"{int((d > 0).sum())}/{len(d)} | {100 * statistics.median(g_off):+.1f} % / "
                  f"{100 * statistics.median(g_on):+.1f} % | {below[0]} / {below[1]} | {from_x0}/{len(seeds)} |")
     L += ["", f"All strategies: median gain over ⁰X {100 * statistics.median(gains['off']):+.1f} % off, "

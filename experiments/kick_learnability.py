@@ -56,6 +56,14 @@ from pgrc.params import Parameter, ParameterGroup, ParameterSpace
 from pgrc.presets import strategies
 from pgrc.records import experiment_seed
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="How learnable the kick is at a strategy's layer-3 start: gradient evidence and short PG runs",
+    smoke=["--smoke", "--strategy", "S1", "--workers", "1"], expect="inert (d = 0 on every seed)",
+    workers="--workers", out="--out",
+)
+
 UNUSED = {"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}  # the paper's θ_BK,24
 WEIGHTS = {"approach": 1.0, "control": 1.0, "kick": 1.0}  # eq. 2, unit weights (conf/fitness/paper.yaml)
 NOISE_FREE = {"robot_jitter": 0.0, "heading_jitter": 0.0, "ball_jitter": 0.0, "friction_noise": 0.0,

@@ -46,6 +46,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="The family of 24-D noisy landscapes the optimizers are told apart on: its ground truth",
+    smoke=[], expect="heavy50-far",
+)
+
 K = 24  # dimensions unless a landscape says otherwise
 SHARPNESS = 16.0  # tr H
 NOISE = {"low": ("gauss", 0.02), "high": ("gauss", 0.06), "heavy": ("t2", 0.02)}

@@ -27,6 +27,14 @@ from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="Layer 1 on the soccer world: PG and PG-RC learn the gait at the paper's budget",
+    smoke=["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], expect="f_WG default",
+    seeds="--fresh", workers="--workers",
+)
+
 LAYER1 = {"S1-S3": ["fast_approach"], "S4-S5": ["aligning_approach"]}
 ALGORITHMS = {
     "pg": AlgorithmConfig(name="pg"),

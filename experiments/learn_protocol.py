@@ -21,15 +21,21 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pgrc.bench import Study, shared
+from pgrc.records import experiment_seed
 
-from reproduce_paper import Evaluate, compose, run_once, start_values, summarize  # noqa: E402
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import Evaluate, compose, run_once, start_values, summarize  # noqa: E402
 
-from pgrc.records import experiment_seed  # noqa: E402
+
+STUDY = Study(
+    doc="PG (or any algorithm) at a protocol preset, over run seeds: its gains over the start and the gap it closes",
+    smoke=["--seeds", "1", "--budget-factor", "1.5", "--final-repeats", "1", "--workers", "1"],
+    expect="(strategy, seed) pairs", seeds="--seeds", workers="--workers", out="--out",
+)
 
 
 def main(argv: list[str] | None = None) -> None:

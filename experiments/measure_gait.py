@@ -21,30 +21,17 @@ from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT
 
+from pgrc.bench import Study, shared
+
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import walk  # noqa: E402
+
+STUDY = Study(
+    doc="Walking with the default gait parameters, over seeds: speeds, turn rate, falls, B1/B2 times",
+    smoke=["--seeds", "1", "--seconds", "1"], expect="fast_approach", seeds="--seeds",
+)
+
 COMMANDS = {"forward": (1, 0, 0), "sideways (left)": (0, 1, 0), "backward": (-1, 0, 0), "turn (ccw)": (0, 0, 1)}
-STARTUP = 0.5  # s before measuring
-
-
-def walk(scenario: AttackLeft, command, seconds: float, seed: int) -> tuple[float, float, float, bool]:
-    """(forward m/s, left m/s in the start frame, turn rad/s, fell) for one command and seed."""
-    world = scenario.reset_world({"gait": default_gait()}, np.random.default_rng(seed))
-    world.walk(*command)
-    turned, last, start = 0.0, world.robot_pose()[2], None
-    for k in range(int(seconds / CONTROL_DT)):
-        world.tick()
-        if k == int(STARTUP / CONTROL_DT):
-            start = (*world.robot_pose()[:2], world.time, turned)
-        h = world.robot_pose()[2]
-        turned += math.atan2(math.sin(h - last), math.cos(h - last))
-        last = h
-        if world.fallen:
-            return math.nan, math.nan, math.nan, True
-    x0, y0, t0, a0 = start
-    x, y, _ = world.robot_pose()
-    dt = world.time - t0
-    return (x - x0) / dt, (y - y0) / dt, (turned - a0) / dt, False
-
-
 def approach(scenario: AttackLeft, behavior, seed: int) -> tuple[str, float, float]:
     trace = scenario.run([behavior()], {"gait": default_gait()}, np.random.default_rng(seed))
     p = trace.phases[0]
@@ -66,7 +53,7 @@ def main() -> None:
     print(f"default gait, {args.seeds} seeds, {args.seconds:.1f} s per command (mean ± std [min, max])")
     falls = 0
     for label, cmd in COMMANDS.items():
-        rows = [walk(scenario, cmd, args.seconds, s) for s in seeds]
+        rows = [walk(scenario, default_gait(), cmd, int(args.seconds / CONTROL_DT), s) for s in seeds]
         falls += sum(r[3] for r in rows)
         unit, col = ("rad/s", 2) if label.startswith("turn") else ("m/s", 0 if cmd[0] else 1)
         print(f"  {label:16s} {fmt(r[col] for r in rows)} {unit}   falls {sum(r[3] for r in rows)}")

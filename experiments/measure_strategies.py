@@ -34,6 +34,13 @@ from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.shifted import AttackLeftShifted
 
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="The paper's five strategies from a start point in the attack_left scenario",
+    smoke=["--seeds", "1"], expect="S5", seeds="--seeds",
+)
+
 STRATEGIES = strategy_behaviors("soccer")  # conf/strategies/paper.yaml: S1..S5
 
 

@@ -19,17 +19,22 @@ trade-off it sits (docs/learning.md, finding 8).
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_landscapes import BUDGET_FACTOR, EPS, ETA, EXPERIMENTS, LAMBDA  # noqa: E402
+from pgrc import relevance
+from pgrc.bench import Study, shared
+from pgrc.optimizers import PG
+
+shared(__file__, "_common", "landscapes")  # experiments/_common.py and landscapes.py, importable by name
+from _common import BUDGET_FACTOR, EPS, ETA, EXPERIMENTS, LAMBDA  # noqa: E402
 from landscapes import SPECS, make  # noqa: E402
 
-from pgrc import relevance  # noqa: E402
-from pgrc.optimizers import PG  # noqa: E402
+
+STUDY = Study(
+    doc="How much evidence of an effect PG's own policies carry, iteration by iteration, on the landscapes",
+    smoke=["--seeds", "1", "--landscapes", "chain25-far"], expect="strong: median abs t", seeds="--seeds",
+)
 
 KINDS = ("no_effect", "weak", "strong")
 

@@ -32,28 +32,30 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pgrc.bench import Study, shared
+from pgrc.journal import read_jsonl
+from pgrc.stats import mean_ci95, wilcoxon
 
-from bench_landscapes import wilcoxon  # noqa: E402
-from reproduce_paper import on_grid, run_once, session_curve  # noqa: E402
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import on_grid, run_once, session_curve  # noqa: E402
 
-from pgrc.journal import read_jsonl  # noqa: E402
-from pgrc.race import t_quantile  # noqa: E402
+
+STUDY = Study(
+    doc="PG-RC against PG at experiment=learn: what relevance freezes, what it costs, what it carries",
+    smoke=["--smoke", "--workers", "1", "--runs", "outputs/relevance_learn"],
+    expect="gain over the transferred start", seeds="--seeds", workers="--workers",
+)
 
 UNUSED = "kick.unused"
 
 
 def interval(d) -> tuple[float, float]:
     """Mean and the half-width of its 95 % interval (t over the values)."""
-    d = np.asarray(d, float)
-    if d.size < 2:
-        return float(d.mean()) if d.size else float("nan"), float("nan")
-    return float(d.mean()), float(t_quantile(0.975, d.size - 1) * d.std(ddof=1) / np.sqrt(d.size))
+    return mean_ci95(d)
 
 
 def first_out(run_dir: Path, session: str, name: str) -> int | None:

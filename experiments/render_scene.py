@@ -23,6 +23,13 @@ import numpy as np  # noqa: E402
 
 from pgrc_plugins.soccer.world import SoccerWorld  # noqa: E402
 
+from pgrc.bench import Study  # noqa: E402
+
+STUDY = Study(
+    doc="Offscreen render of the robot on the field, and a close-up of it in front of the ball",
+    smoke=[], expect="wrote outputs/scene.png", out="--out", out_file="scene.png",
+)
+
 WIDTH, HEIGHT = 960, 720
 
 

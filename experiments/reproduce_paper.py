@@ -1,8 +1,8 @@
 """Reproduce §5 of Cherubini et al. (2010) in the MuJoCo soccer world: runs, figures, claims.
 
-One command runs everything and writes docs/paper-reproduction.md with its figures
-(docs/reproduction/): the starts on fresh seeds, the analogs of Fig. 3 (PG over three layers),
-Fig. 4 (PG-RC against PG at layer 3), Fig. 5 (the kick at four evaluations of layer-3 learning,
+One command runs everything and writes paper-reproduction.md with its figures (reproduction/)
+into ``--out`` (default outputs/paper-reproduction/; ``--out docs`` rewrites the docs' page): the
+starts on fresh seeds, the analogs of Fig. 3 (PG over three layers), Fig. 4 (PG-RC against PG at layer 3), Fig. 5 (the kick at four evaluations of layer-3 learning,
 rendered offscreen as a strip and a GIF per strategy), Fig. 6 (gradient and relevance of θ_BK,3,
 θ_BK,13, θ_BK,24), Fig. 7 (the shifted world, ``attack_left_shifted``: a start learned in the
 nominal world, learned further at layer 3 for S4 in 120 evaluations of 2 experiments), the
@@ -36,159 +36,39 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from pgrc.api import run as run_config  # noqa: E402
+from pgrc.bench import Study, shared  # noqa: E402
 from pgrc.config import RunConfig, section  # noqa: E402
-from pgrc.evaluators import ProcessEvaluator, SerialEvaluator  # noqa: E402
-from pgrc.experiment import Job, RunnerSpec  # noqa: E402
 from pgrc.journal import read_jsonl  # noqa: E402
 from pgrc.learner import experiment_seed  # noqa: E402
 from pgrc.plugins import load_registry  # noqa: E402
-from pgrc.start import StartConfig  # noqa: E402
+from pgrc.stats import band, half_ci95  # noqa: E402
+
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import (WEIGHTS, Evaluate, compose, fmt, on_grid, run_once, session_curve,  # noqa: E402
+                     start_values, summarize)
+
+
+STUDY = Study(
+    doc="Section 5 of the paper reproduced in the soccer world: runs, figures, the claims' table",
+    smoke=["--seeds", "1", "--budget-factor", "1.2", "--learn-layers", "3", "--repeats", "1", "--final-repeats", "1",
+           "--fresh", "1", "--workers", "1", "--algorithms", "pg,pgrc", "--crn-seeds", "1", "--shifted-seeds", "0",
+           "--film", "S4"],
+    expect="paper-reproduction.md", seeds="--seeds", workers="--workers", out="--out",
+)
 
 KICK_ORDER = [f"k{k}_{j}" for k in (1, 2, 3) for j in ("tilt1", "pan", "tilt2", "fl_j1", "fl_j3", "fr_j1", "fr_j3")] + [
     "hold_1", "hold_2", "unused"]
 FIG6 = {"θ_BK,3": "kick.k1_tilt2", "θ_BK,13": "kick.k2_fr_j1", "θ_BK,24": "kick.unused"}
 MID_LEGS = ["kick.k2_fl_j1", "kick.k2_fl_j3", "kick.k2_fr_j1", "kick.k2_fr_j3"]
 HEAD_TILTS = [f"kick.k{k}_{j}" for k in (1, 2, 3) for j in ("tilt1", "tilt2")]
-WEIGHTS = {"approach": 1.0, "control": 1.0, "kick": 1.0}  # eq. 2, unit weights (conf/fitness/paper.yaml)
 ALG_LABEL = {"pg": "PG", "pgrc": "PG-RC", "cmaes": "CMA-ES"}
 
 
 # -- configs and runs ------------------------------------------------------------------------------
 
 
-def compose(overrides: list[str]) -> RunConfig:
-    """The RunConfig that ``pgrc <overrides>`` would run (real Hydra composition of conf/)."""
-    from hydra import compose as hydra_compose, initialize_config_module
-    from hydra.core.global_hydra import GlobalHydra
-    from omegaconf import OmegaConf
-
-    from pgrc.cli import CONFIG_MODULE, register_configs
-    from pgrc.start import start_overrides
-
-    register_configs()
-    GlobalHydra.instance().clear()
-    with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
-        cfg = hydra_compose("config", overrides=start_overrides(overrides))
-    GlobalHydra.instance().clear()
-    obj = OmegaConf.to_object(cfg)
-    assert isinstance(obj, RunConfig)
-    return obj
-
-
 def available_algorithms() -> set[str]:
     return set(load_registry().optimizers.names())
-
-
-def run_once(name: str, overrides: list[str], runs: Path, reuse: bool, edit=None) -> tuple[Path, dict[str, Any]]:
-    run_dir = runs / name
-    res_path = run_dir / "results.json"
-    if reuse and res_path.is_file():
-        return run_dir, json.loads(res_path.read_text())
-    cfg = compose(overrides)
-    cfg.progress, cfg.rerun = False, {**section(cfg.rerun, "rerun"), "mode": "off"}
-    if edit is not None:
-        edit(cfg)
-    t0 = time.perf_counter()
-    print(f"[{time.strftime('%H:%M:%S')}] {name}: pgrc {' '.join(overrides)}", flush=True)
-    res = run_config(cfg, run_dir)
-    print(f"    {time.perf_counter() - t0:.0f} s, best {res['best']['strategy']} {res['best']['fitness']:.3f}", flush=True)
-    return run_dir, res
-
-
-# -- evaluating fixed points on fixed seeds --------------------------------------------------------
-
-
-class Evaluate:
-    """Run (chain, params, seed) experiments with pgrc's own runner, unit eq.-2 weights."""
-
-    def __init__(self, scenario: str, options: dict[str, Any], workers: int) -> None:
-        spec = RunnerSpec(scenario, dict(options))
-        self.ev = ProcessEvaluator(spec, workers=workers) if workers > 1 else SerialEvaluator(spec, load_registry())
-
-    def __call__(self, chain, params: dict[str, float], seeds) -> list[dict[str, Any]]:
-        outs = self.ev.run([Job(tuple(chain), dict(params), WEIGHTS, int(s)) for s in seeds])
-        return [o.record() for o in outs]
-
-    def close(self) -> None:
-        self.ev.close()
-
-
-def summarize(records: list[dict[str, Any]]) -> dict[str, float]:
-    f = [r["fitness"] for r in records]
-    term = lambda t: float(np.mean([(r["terms"] or {}).get(t) or 0.0 for r in records]))  # noqa: E731
-    return {"F": float(np.mean(f)), "sd": float(np.std(f, ddof=1)) if len(f) > 1 else 0.0,
-            "f_WG": term("approach"), "f_BC": term("control"), "f_BK": term("kick"),
-            "goals": sum(bool((r.get("summary") or {}).get("goal")) for r in records), "n": len(records),
-            "head": float(np.mean([bool((r.get("summary") or {}).get("head_strike")) for r in records]))}
-
-
-def start_values(cfg: RunConfig, start: str) -> dict[str, float]:
-    """The raw start point of a run of ``cfg`` with ``start.from=start`` (a learner's own resolution)."""
-    from pgrc.learner import Learner
-
-    cfg.start = StartConfig(from_=start)
-    learner = Learner(cfg, load_registry(), "/tmp/pgrc-unused-run-dir")
-    try:
-        return learner.space.as_dict(learner.x0)
-    finally:
-        learner.evaluator.close()
-
-
-# -- curves ------------------------------------------------------------------------------------------
-
-
-def session_curve(run_dir: Path, strategy: str, layers=(1, 2, 3)) -> tuple[np.ndarray, np.ndarray]:
-    """(evaluations so far, center fitness) along a strategy's sessions, layer after layer."""
-    iters = read_jsonl(run_dir / "iterations.jsonl")
-    evals = read_jsonl(run_dir / "evaluations.jsonl")
-    xs, ys, offset = [], [], 0
-    for layer in layers:
-        mine = [r for r in iters if r["layer"] == layer and strategy in r["strategies"]]
-        first = next((e for e in evals if e["layer"] == layer and strategy in e["strategies"] and e["role"] == "center"
-                      and e["iteration"] == 0), None)
-        if first is None:
-            continue
-        xs.append(offset + 1)
-        ys.append(first["fitness"])
-        for r in mine:
-            xs.append(offset + r["evaluations_used"])
-            ys.append(r["center_fitness"])
-        used = max([r["evaluations_used"] for r in mine] + [1])
-        budget = max([r["budget"] for r in mine] + [used])
-        offset += budget
-    return np.array(xs, float), np.array(ys, float)
-
-
-def on_grid(curves: list[tuple[np.ndarray, np.ndarray]], n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Step-hold each curve on a common grid of evaluation counts; rows = runs."""
-    end = int(max(c[0][-1] for c in curves)) if n is None else n
-    grid = np.arange(1, end + 1)
-    rows = []
-    for x, y in curves:
-        idx = np.searchsorted(x, grid, side="right") - 1
-        rows.append(np.where(idx >= 0, y[np.clip(idx, 0, len(y) - 1)], y[0]))
-    return grid, np.array(rows)
-
-
-#: Student t quantiles t_{0.975, df} for df = 1..30 (then the normal 1.96): no scipy needed.
-_T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
-         2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
-
-
-def _half_ci95(d: np.ndarray) -> float:
-    """Half-width of the 95 % confidence interval (Student t) of the mean of ``d``."""
-    return _T975[min(len(d) - 2, len(_T975) - 1)] * d.std(ddof=1) / math.sqrt(len(d)) if len(d) > 1 else math.nan
-
-
-def _band(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and the half-width of its 95 % confidence interval (Student t) across runs (rows)."""
-    mean = rows.mean(axis=0)
-    n = len(rows)
-    if n < 2:
-        return mean, np.zeros_like(mean)
-    t = _T975[n - 2] if n - 1 <= len(_T975) else 1.96
-    return mean, t * rows.std(axis=0, ddof=1) / math.sqrt(n)
 
 
 # -- figures -----------------------------------------------------------------------------------------
@@ -215,7 +95,7 @@ def fig_curves(groups: dict[str, list[Path]], strategies: list[str], layers, pat
             if not curves:
                 continue
             grid, rows = on_grid(curves)
-            m, h = _band(rows)
+            m, h = band(rows)
             means[(alg, s)] = (grid, m)
             ax.plot(grid, m, label=ALG_LABEL.get(alg, alg))
             ax.fill_between(grid, m - h, m + h, alpha=0.25)
@@ -489,7 +369,7 @@ def against_start(runs: dict, algs: list[str], strategies: list[str]) -> list[st
             if not d:
                 continue
             diff = np.array([x - y for x, y in d])
-            half = _half_ci95(diff)
+            half = half_ci95(diff)
             L.append(f"| {s} | {np.mean([y for _, y in d]):.3f} | {np.mean([x for x, _ in d]):.3f} | {diff.mean():+.3f} | "
                      f"± {fmt(half)} | {int((diff > 0).sum())}/{len(diff)} |")
     return L + [""] + race_winners(runs, algs) + handoff(runs, algs)
@@ -551,10 +431,6 @@ def verdict(ok: bool | None, part: bool = False) -> str:
     return "holds" if ok else ("holds in part" if part else "does not hold")
 
 
-def fmt(x, nd=3):
-    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}f}"
-
-
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10, help="run seeds per algorithm (paper protocol runs)")
@@ -571,7 +447,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--shifted-algorithms", default="pg,pgrc", help="algorithms compared in the shifted world")
     ap.add_argument("--film", default="S1,S2,S3,S4,S5", help="strategies whose layer-3 kicks are filmed (Fig. 5)")
     ap.add_argument("--runs", type=Path, default=Path("outputs/reproduce"))
-    ap.add_argument("--out", type=Path, default=Path("docs"), help="where paper-reproduction.md and reproduction/ go")
+    ap.add_argument("--out", type=Path, default=Path("outputs/paper-reproduction"),
+                    help="where paper-reproduction.md and reproduction/ go (the docs' copy: --out docs)")
     ap.add_argument("--crn-seeds", type=int, default=0,
                     help="also run PG-RC with common_random_numbers=true on the first N seeds (compared paired by seed)")
     ap.add_argument("--reuse", action="store_true", help="reuse finished run directories")
@@ -762,7 +639,7 @@ def crn_section(runs: dict, crn_runs: list, strategies: list[str]) -> list[str]:
         a = np.array([off[k]["strategies"][s]["fitness"] for k in common], float)
         b = np.array([on[k]["strategies"][s]["fitness"] for k in common], float)
         d = b - a
-        half = _half_ci95(d)
+        half = half_ci95(d)
         w_off = sum(bool(off[k]["strategies"][s].get("worse_than_start")) for k in common)
         w_on = sum(bool(on[k]["strategies"][s].get("worse_than_start")) for k in common)
         L.append(f"| {s} | {a.mean():.3f} | {b.mean():.3f} | {d.mean():+.3f} | ± {fmt(half)} | {int((d > 0).sum())}/{len(d)} | "

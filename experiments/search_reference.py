@@ -21,11 +21,19 @@ import math
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np
 
-import numpy as np  # noqa: E402
+from pgrc.bench import Study, shared
 
-from reproduce_paper import Evaluate, compose, run_once, start_values, summarize  # noqa: E402
+shared(__file__)  # experiments/_common.py, importable by name
+from _common import Evaluate, compose, run_once, start_values, summarize  # noqa: E402
+
+
+STUDY = Study(
+    doc="Search the soccer world's reference kick (start.from=reference) with pgrc's CMA-ES",
+    smoke=["--budget-factor", "0.7", "--fresh", "1", "--workers", "1"], expect="KICK_REFERENCE_DEG",
+    seeds="--fresh", workers="--workers", out="--out",
+)
 
 FRESH_FIRST = 70_000  # the fresh seeds that compare the results (never a learning run's)
 

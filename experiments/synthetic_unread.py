@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import statistics
 import tempfile
-import sys
 import time
 from pathlib import Path
 
@@ -36,8 +35,14 @@ from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
+from pgrc.stats import wilcoxon
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pgrc.bench import Study
+
+STUDY = Study(
+    doc="Relevance on the synthetic world: the paper's experiment with 12 more kick parameters nothing reads",
+    smoke=["--seeds", "1", "--factor", "2", "--rows", "pg", "pgrc"], expect="unread frozen", seeds="--seeds",
+)
 
 PAPER = strategies("paper")
 UNREAD = [{"name": f"unread_{i}", "low": 0.0, "high": 1.0, "init": 0.5} for i in range(12)]
@@ -96,8 +101,6 @@ def main() -> None:
                   f"{statistics.mean(finals):.4f}  unread frozen (layer 3, ever) {share}  frozen at the end: {ends}  "
                   f"({time.perf_counter() - t:.0f} s, CPU {time.process_time():.0f} s so far)", flush=True)
     if "pg" in by_row:  # paired over the seeds, as the landscape bench
-        from bench_landscapes import wilcoxon  # experiments/, on the path above
-
         for name, finals in by_row.items():
             if name != "pg":
                 d = [a - b for a, b in zip(finals, by_row["pg"])]

@@ -26,15 +26,11 @@ from pgrc.resume import ResumeError, load_config
 pytestmark = pytest.mark.slow  # runs killed and resumed through the console scripts
 
 ROOT = Path(__file__).resolve().parent.parent
-IGNORED = {"wall_time", "provenance", "chain", "digest"}  # the journal digests cover wall times
-
-
-def scrub(obj):
-    if isinstance(obj, dict):
-        return {k: scrub(v) for k, v in obj.items() if k not in IGNORED}
-    if isinstance(obj, list):
-        return [scrub(v) for v in obj]
-    return obj
+sys.path.insert(0, str(ROOT / "experiments"))
+try:
+    from _common import scrub  # the comparison experiments/check_resume.py makes
+finally:
+    sys.path.pop(0)
 
 
 def lines(path: Path) -> list[bytes]:
