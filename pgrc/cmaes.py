@@ -14,7 +14,8 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .optimizers import Optimizer, Step, check, finite
+from .optimizers import Optimizer, Step
+from .options import check_fields, option
 
 
 class _Randn:
@@ -35,21 +36,18 @@ class CMAES(Optimizer):
 
     @dataclass
     class Options:
-        sigma0: float = 0.1  # initial step size σ0, as a fraction of each parameter's range Δ
-        popsize: Optional[int] = None  # λ, points per generation (None: pycma's 4 + ⌊3 ln k⌋)
-        evaluate_mean: bool = True  # evaluate (and count) the mean after each generation: the learning curve
-        eps: float = 0.1  # ε as a fraction of Δ (unused by CMA-ES; kept for the parameter space's ε column)
-        tolfun: float = 1e-11  # pycma's stop when the fitness range of recent generations falls below this
+        sigma0: float = option(0.1, "initial step size σ0, as a fraction of each parameter's range Δ", low=0, high=1,
+                               low_open=True)
+        popsize: Optional[int] = option(None, "λ, points per generation", low=2, high=10000, integer=True,
+                                        none="pycma's 4 + ⌊3 ln k⌋")
+        evaluate_mean: bool = option(True, "evaluate (and count) the mean after each generation: the learning curve")
+        eps: float = option(0.1, "ε as a fraction of Δ (unused by CMA-ES; kept for the parameter space's ε column)",
+                            low=0, high=1, low_open=True)
+        tolfun: float = option(1e-11, "pycma's stop when the fitness range of recent generations falls below this",
+                               low=0)
 
         def __post_init__(self) -> None:
-            check(finite(self.sigma0) and 0 < self.sigma0 <= 1, "sigma0", self.sigma0,
-                  "must be in (0, 1] (a fraction of each parameter's range Δ; e.g. 0.1)")
-            p = self.popsize
-            check(p is None or (finite(p) and int(p) == p and 2 <= p <= 10000), "popsize", p,
-                  "must be an integer in [2, 10000], or null for pycma's default")
-            check(isinstance(self.evaluate_mean, bool), "evaluate_mean", self.evaluate_mean, "must be true or false")
-            check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps, "must be in (0, 1]")
-            check(finite(self.tolfun) and self.tolfun >= 0, "tolfun", self.tolfun, "must be ≥ 0")
+            check_fields(self, "algorithm")  # each field against its bounds (option metadata)
 
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:

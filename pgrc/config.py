@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from .errors import ConfigError
+from .options import check_fields, option
 from .start import StartConfig
 
 
@@ -46,14 +47,18 @@ def RerunConfig(mode: str = "off", **options: Any) -> dict[str, Any]:
 
 @dataclass
 class BudgetConfig:
-    factor: float = 10.0  # evaluations per session per layer = factor · k_layer (paper 10)
+    factor: float = option(10.0, "evaluations per session per layer = factor · k_layer (paper 10)", low=0, high=10000,
+                           low_open=True)
 
 
 @dataclass
 class FinalConfig:
-    repeats: int = 10  # fresh-seed experiments re-evaluating each strategy's result (0 = off)
-    candidates: int = 1  # re-evaluate each strategy's best N distinct candidates; the best mean is its result
-    start: bool = True  # also re-evaluate each strategy's start on the same fresh seeds (gain, "worse than start")
+    repeats: int = option(10, "fresh-seed experiments re-evaluating each strategy's result (0 = off)", low=0,
+                          high=10000, integer=True)
+    candidates: int = option(1, "re-evaluate each strategy's best N distinct candidates; the best mean is its result",
+                             low=1, high=100, integer=True)
+    start: bool = option(True, "also re-evaluate each strategy's start on the same fresh seeds (gain, \"worse than "
+                         "start\")")
 
 
 @dataclass
@@ -63,28 +68,42 @@ class SelectionConfig:
     #         recommendation and its best centers on the same fresh seeds inside its budget; a
     #         challenger replaces the incumbent only if it is better at `confidence` (pgrc.race)
     #   best: the best noisy center seen (the paper's "best iterate", Fig. 1 line 38)
-    rule: str = "race"
-    candidates: int = 3  # race: the best centers raced, besides the incumbents and the recommendation
-    evaluations: int = 0  # race: fresh evaluations per candidate; 0 = as many as max_share allows
-    max_share: float = 0.25  # race: at most this share of a session's budget is reserved for it
-    budget: Optional[int] = None  # race: at most this many evaluations per session (null: max_share decides)
+    rule: str = option("race", "race: the session's incumbent, recommendation and best centers re-evaluated on the "
+                       "same fresh seeds, a challenger wins only at `confidence` | best: the best noisy center seen "
+                       "(the paper's best iterate)", choices=("race", "best"))
+    candidates: int = option(3, "race: the best centers raced, besides the incumbents and the recommendation", low=0,
+                             high=100, integer=True)
+    evaluations: int = option(0, "race: fresh evaluations per candidate (0: as many as selection.max_share allows)",
+                              low=0, high=100, integer=True)
+    max_share: float = option(0.25, "race: at most this share of a session's budget is reserved for it", low=0,
+                              high=1, high_open=True)
+    budget: Optional[int] = option(None, "race: at most this many evaluations per session's race", low=2,
+                                   high=100000, integer=True, none="selection.max_share decides",
+                                   valid="must be null (selection.max_share decides) or an integer ≥ 2 (at most "
+                                         "100000)")
     # race: count the evaluations of a candidate that no selection looked at (the start's, the
     # hand-over's) as race evaluations instead of repeating them; where a seed cannot be replayed
     # (a robot) it pairs nothing anyway (experiment=robot: true)
-    reuse: bool = False
-    confidence: float = 0.95  # race: one-sided confidence a challenger must beat the incumbent at; 0 = best mean
+    reuse: bool = option(False, "race: count the evaluations of a candidate no selection looked at (the start's, the "
+                         "hand-over's) as race evaluations instead of repeating them")
+    confidence: float = option(0.95, "race: one-sided confidence a challenger must beat the incumbent at (0: the best "
+                               "mean, no test)", low=0, high=1, high_open=True)
     # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
     # when ⁰X is better with evidence on the same fresh seeds (`handover_evaluations` each, the
     # race's test at `confidence`; pgrc.learner)
-    handover: bool = False
-    handover_evaluations: int = 6
+    handover: bool = option(False, "a chain's last session starts from ⁰X instead of the previous layers' result "
+                            "when ⁰X is better with evidence on the same fresh seeds")
+    handover_evaluations: int = option(6, "evaluations of each of the two starts of the hand-over", low=2, high=100,
+                                       integer=True)
 
 
 @dataclass
 class FaultConfig:
-    failure_penalty: float = 0.0  # fitness given to a failed experiment (a fault, NaN, a raise)
-    max_failure_rate: float = 0.5  # stop the run when more than this share of experiments failed
-    min_experiments: int = 20  # ... counted once at least this many experiments ran
+    failure_penalty: float = option(0.0, "fitness given to a failed experiment (a fault, NaN, a raise)", low=-1e6,
+                                    high=1e6)
+    max_failure_rate: float = option(0.5, "stop the run when more than this share of experiments failed", low=0,
+                                     high=1)
+    min_experiments: int = option(20, "... counted once at least this many experiments ran", low=0, integer=True)
 
 
 @dataclass
@@ -175,37 +194,14 @@ def validate(cfg: RunConfig) -> None:
     for key in ("algorithm", "evaluator", "scenario"):
         s = section(getattr(cfg, key), key)
         _need(isinstance(s.get("name"), str) and s["name"], f"{key}.name", s.get("name"), "name a registered plugin")
-    _need(_num(cfg.budget.factor) and 0 < cfg.budget.factor <= 10000, "budget.factor", cfg.budget.factor,
-          "must be in (0, 10000] (evaluations per learned parameter; paper 10)")
+    # the engine's sections: each field against its bounds (option metadata)
+    check_fields(cfg.budget, "budget")
     _need(_int(cfg.repeats) and 1 <= cfg.repeats <= 1000, "repeats", cfg.repeats,
           "must be an integer in [1, 1000] (experiments per evaluation; paper 2)")
     _need(_int(cfg.seed) and 0 <= cfg.seed < 2**63, "seed", cfg.seed, "must be an integer in [0, 2^63)")
-    _need(_int(cfg.final.repeats) and 0 <= cfg.final.repeats <= 10000, "final.repeats", cfg.final.repeats,
-          "must be an integer in [0, 10000]")
-    _need(_int(cfg.final.candidates) and 1 <= cfg.final.candidates <= 100, "final.candidates", cfg.final.candidates,
-          "must be an integer in [1, 100]")
-    sel = cfg.selection
-    _need(sel.rule in ("race", "best"), "selection.rule", sel.rule, "valid: race, best")
-    _need(_int(sel.candidates) and 0 <= sel.candidates <= 100, "selection.candidates", sel.candidates,
-          "must be an integer in [0, 100]")
-    _need(_int(sel.evaluations) and 0 <= sel.evaluations <= 100, "selection.evaluations", sel.evaluations,
-          "must be an integer in [0, 100] (0: as many as selection.max_share allows)")
-    _need(_num(sel.confidence) and 0 <= sel.confidence < 1, "selection.confidence", sel.confidence,
-          "must be in [0, 1) (0: the best mean, no test)")
-    _need(_num(sel.max_share) and 0 <= sel.max_share < 1, "selection.max_share", sel.max_share, "must be in [0, 1)")
-    _need(sel.budget is None or (_int(sel.budget) and 2 <= sel.budget <= 100000), "selection.budget", sel.budget,
-          "must be null (selection.max_share decides) or an integer ≥ 2 (evaluations per session's race)")
-    _need(isinstance(sel.handover, bool), "selection.handover", sel.handover, "must be true or false")
-    _need(isinstance(sel.reuse, bool), "selection.reuse", sel.reuse, "must be true or false")
-    _need(_int(sel.handover_evaluations) and 2 <= sel.handover_evaluations <= 100, "selection.handover_evaluations",
-          sel.handover_evaluations, "must be an integer in [2, 100] (evaluations of each of the two starts)")
-    f = cfg.faults
-    _need(_num(f.max_failure_rate) and 0 <= f.max_failure_rate <= 1, "faults.max_failure_rate",
-          f.max_failure_rate, "must be in [0, 1]")
-    _need(_num(f.failure_penalty) and -1e6 <= f.failure_penalty <= 1e6, "faults.failure_penalty", f.failure_penalty,
-          "must be a finite number (the fitness of a failed experiment; default 0)")
-    _need(_int(f.min_experiments) and f.min_experiments >= 0, "faults.min_experiments", f.min_experiments,
-          "must be an integer ≥ 0")
+    check_fields(cfg.final, "final")
+    check_fields(cfg.selection, "selection")
+    check_fields(cfg.faults, "faults")
     _need(isinstance(cfg.strategies, dict) and bool(cfg.strategies), "strategies", cfg.strategies,
           "give at least one strategy (name: [behaviors]); to replace the set: '~strategies' '+strategies={S6: [...]}'")
     for name, chain in cfg.strategies.items():

@@ -36,6 +36,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any, Callable, Optional, Sequence
 
 from .errors import ConfigError, PgrcError
+from .options import check_fields, option
 from .experiment import ExperimentRunner, Job, Outcome, RunnerSpec
 
 #: Default wall-time limit of one experiment: this floor (the first experiment of a worker also
@@ -55,16 +56,15 @@ class EvaluatorError(PgrcError):
 # -- options ---------------------------------------------------------------------------------
 
 
-def _check_timeout(group: str, value: Any) -> None:
-    if value is not None and not (isinstance(value, (int, float)) and value > 0):
-        raise ConfigError(f"evaluator.timeout_s={value!r} is invalid; give seconds > 0 of wall time per experiment, "
-                          f"inf for no limit, or null for the default derived from the scenario ({group})")
+def timeout_option() -> Any:
+    """``evaluator.timeout_s``, as every evaluator that enforces a wall-time limit declares it."""
+    return option(None, "wall s per experiment", low=0, low_open=True, inf="no limit",
+                  none="derived from the scenario")
 
 
-def _check_retries(value: Any) -> None:
-    if not (isinstance(value, int) and value >= 0):
-        raise ConfigError(f"evaluator.retries={value!r} is invalid; give an integer ≥ 0 (re-runs of an experiment "
-                          "whose worker died)")
+def retries_option() -> Any:
+    """``evaluator.retries``: re-runs of an experiment whose worker died."""
+    return option(2, "re-runs of an experiment whose worker died", low=0, integer=True)
 
 
 def build_options(cls: type, options: dict[str, Any]) -> Any:
@@ -187,14 +187,16 @@ class SerialEvaluator:
 
     @dataclass
     class Options:
-        timeout_s: Optional[float] = None  # wall s per experiment; None: derived from the scenario; inf: none
-        workers: int = 1  # always 1: evaluator=process evaluator.workers=N runs N at once
+        timeout_s: Optional[float] = timeout_option()
+        workers: int = option(1, "always 1: evaluator=process evaluator.workers=N runs N at once", low=1, high=1,
+                              integer=True)
 
         def __post_init__(self) -> None:
-            _check_timeout("serial", self.timeout_s)
+            # first, in code: the way to more workers is another evaluator, which the bounds cannot say
             if self.workers != 1:
                 raise ConfigError(f"evaluator.workers={self.workers!r} is invalid for evaluator=serial (one "
                                   f"experiment at a time); use evaluator=process evaluator.workers={self.workers}")
+            check_fields(self, "evaluator")  # each field against its bounds (option metadata)
 
     def __init__(self, spec: RunnerSpec, registry=None, **options: Any) -> None:
         self.options = build_options(type(self), options)
@@ -425,16 +427,12 @@ class ProcessEvaluator:
 
     @dataclass
     class Options:
-        workers: int = 2  # worker processes, each running one experiment at a time
-        timeout_s: Optional[float] = None  # wall s per experiment; None: derived from the scenario; inf: none
-        retries: int = 2  # re-runs of an experiment whose worker died
+        workers: int = option(2, "worker processes, each running one experiment at a time", low=1, integer=True)
+        timeout_s: Optional[float] = timeout_option()
+        retries: int = retries_option()
 
         def __post_init__(self) -> None:
-            if not (isinstance(self.workers, int) and self.workers >= 1):
-                raise ConfigError(f"evaluator.workers={self.workers!r} is invalid; give an integer ≥ 1 "
-                                  "(worker processes)")
-            _check_timeout("process", self.timeout_s)
-            _check_retries(self.retries)
+            check_fields(self, "evaluator")  # each field against its bounds (option metadata)
 
     #: a worker that dies this many times in a row before it is ready: the evaluator gives up
     MAX_START_FAILURES = 3

@@ -35,7 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
-from .errors import ConfigError, PgrcError
+from .errors import PgrcError
+from .options import check_fields, option
 
 if TYPE_CHECKING:
     from .experiment import Job, Outcome, RunnerSpec
@@ -294,17 +295,14 @@ class ManualEvaluator:
 
     @dataclass
     class Options:
-        ask: str = "auto"  # terminal | bridge | auto (terminal when stdin is a terminal)
-        wait_s: float = math.inf  # bridge: seconds to wait for answers, then stop (resume later)
-        poll_s: float = 0.5  # bridge: seconds between reads of answers.jsonl
+        ask: str = option("auto", "terminal | bridge | auto (terminal when stdin is a terminal)",
+                          choices=("auto", "terminal", "bridge"))
+        wait_s: float = option(math.inf, "bridge: seconds to wait for answers, then stop (resume later)", low=0,
+                               inf="wait for ever")
+        poll_s: float = option(0.5, "bridge: seconds between reads of answers.jsonl", low=0, low_open=True)
 
         def __post_init__(self) -> None:
-            if self.ask not in ("auto", "terminal", "bridge"):
-                raise ConfigError(f"evaluator.ask={self.ask} is invalid; valid: auto, terminal, bridge")
-            if not self.wait_s >= 0:
-                raise ConfigError(f"evaluator.wait_s={self.wait_s} is invalid; seconds ≥ 0 (inf: wait for ever)")
-            if not self.poll_s > 0:
-                raise ConfigError(f"evaluator.poll_s={self.poll_s} is invalid; seconds > 0")
+            check_fields(self, "evaluator")  # each field against its bounds (option metadata)
 
     def __init__(self, spec: RunnerSpec, registry: Any = None, workers: int = 1, **options: Any) -> None:
         self.options = self.Options(**options)

@@ -25,6 +25,7 @@ import numpy as np
 
 from . import relevance
 from .errors import ConfigError
+from .options import check_fields, option
 
 
 @dataclass
@@ -175,34 +176,28 @@ class PG(Optimizer):
 
     @dataclass
     class Options:
-        eta: float = 3.0  # η: step size in units of ε (paper 3)
-        eps: float = 0.1  # ε as a fraction of each parameter's range Δ (paper 0.1)
-        policies_factor: float = 0.7  # Λ: p = max(2, round(Λ·k)) policies per iteration (paper 0.7)
-        # the recommendation: the mean of the last `average` centers since the session's start or
-        # the last jump (contiguity); 1 = the center itself, as the paper returns it
-        average: int = 3
-        # the step's length η·ε: fixed (the paper) | adaptive (beyond the paper: a multiplier m of η,
-        # halved when the step direction turns back (g·g_prev < 0), ×1.25 when it agrees (> 0),
-        # within [step_min, step_max]; docs/algorithm.md, "The step")
-        step_rule: str = "fixed"
-        step_min: float = 0.5  # adaptive: the smallest m (the step m·η·ε; 0.5·3·0.1 = 0.15 of Δ)
-        step_max: float = 2.0  # adaptive: the largest m (2·3·0.1 = 0.6 of Δ while successive steps agree)
+        eta: float = option(3.0, "η, the step size in units of ε (paper 3)", low=0, high=100, low_open=True)
+        eps: float = option(0.1, "ε as a fraction of each parameter's range Δ (paper 0.1)", low=0, high=1,
+                            low_open=True)
+        policies_factor: float = option(0.7, "Λ: p = max(2, round(Λ·k)) policies per iteration (paper 0.7)",
+                                        low=0, high=100, low_open=True)
+        average: int = option(3, "the recommendation: the mean of the last `average` centers since the session's "
+                              "start or the last jump (contiguity); 1 = the center itself, as the paper returns it",
+                              low=1, high=100, integer=True)
+        step_rule: str = option("fixed", "the step's length η·ε: fixed (the paper) | adaptive (beyond the paper: a "
+                                "multiplier m of η, halved when the step direction turns back, ×1.25 when it "
+                                "agrees, within [step_min, step_max]; docs/algorithm.md, \"The step\")",
+                                choices=("fixed", "adaptive"))
+        step_min: float = option(0.5, "adaptive: the smallest multiplier m of η (the step m·η·ε; 0.5·3·0.1 = 0.15 "
+                                 "of Δ)", low=0, high=1, low_open=True)
+        step_max: float = option(2.0, "adaptive: the largest multiplier m of η (2·3·0.1 = 0.6 of Δ while "
+                                 "successive steps agree); ≥ step_min", low=0, high=10, low_open=True)
 
         def __post_init__(self) -> None:
-            check(self.step_rule in ("fixed", "adaptive"), "step_rule", self.step_rule, "valid: fixed, adaptive")
-            check(finite(self.step_min) and 0 < self.step_min <= 1, "step_min", self.step_min,
-                  "must be in (0, 1] (the smallest multiplier of η; default 0.5)")
-            check(finite(self.step_max) and self.step_min <= self.step_max <= 10, "step_max", self.step_max,
+            check_fields(self, "algorithm")  # each field against its own bounds (option metadata)
+            # across fields, in code: the largest multiplier is at least the smallest
+            check(self.step_min <= self.step_max, "step_max", self.step_max,
                   f"must be in [step_min={self.step_min}, 10] (the largest multiplier of η; default 2)")
-            check(isinstance(self.average, int) and not isinstance(self.average, bool)
-                  and 1 <= self.average <= 100, "average", self.average,
-                  "must be an integer in [1, 100] (centers averaged into the recommendation; 1 = the center)")
-            check(finite(self.eta) and 0 < self.eta <= 100, "eta", self.eta,
-                  "must be in (0, 100] (step size in units of ε; paper 3)")
-            check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps,
-                  "must be in (0, 1] (a fraction of each parameter's range Δ; paper 0.1)")
-            check(finite(self.policies_factor) and 0 < self.policies_factor <= 100, "policies_factor",
-                  self.policies_factor, "must be in (0, 100] (Λ: policies per active parameter; paper 0.7)")
 
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:
@@ -378,75 +373,58 @@ class PGRC(PG):
 
     @dataclass
     class Options(PG.Options):
-        relevance_threshold: float = 0.03  # T_r on the unit gradient (paper 0.03): the paper rule's threshold
-        forgetting: float = 0.8  # λ, relevance forgetting factor (paper 0.8)
-        relevance_warmup: Optional[int] = None  # iterations before relevance may freeze (None: 0)
-        relevance_rule: str = "evidence"  # evidence (pgrc's, docs/algorithm.md) | paper (T_r on the unit gradient)
-        relevance_decision: str = "relative"  # evidence rule: relative (κ of the largest effect) | chi2 (absolute)
-        relevance_ratio: float = 0.3  # κ: freeze what is surely below κ of the largest vouched-for slope
-        relevance_confidence: float = 2.0  # z of the relative decision's bounds |b_j| ± z·se_j (1 before)
-        relevance_window: int = 3  # iterations pooled by the evidence regression (more when too few policies)
-        relevance_probe: bool = True  # frozen parameters are still perturbed (not stepped): re-admission
-        relevance_policies: str = "all"  # p from all k (freed policies spent on repeats) | active (paper's Λ·|J|)
-        relevance_step: str = "parameter"  # step η·ε·√(|J|/k): per-parameter length kept | paper (η·ε)
-        evidence_threshold: float = 0.5  # chi2 decision: freeze when R_j ≤ this (1 = the no-effect level)
-        evidence_keep: float = 4.6  # chi2 decision: keep for good when R_j ≥ this
-        evidence_readmit: float = 6.9  # chi2 decision: re-admit a frozen parameter when R_j ≥ this
+        relevance_threshold: float = option(0.03, "T_r on the unit gradient (paper 0.03): the paper rule's "
+                                            "threshold", low=0, high=1, high_open=True)
+        forgetting: float = option(0.8, "λ, the relevance forgetting factor (paper 0.8)", low=0, high=1,
+                                   low_open=True, high_open=True)
+        relevance_warmup: Optional[int] = option(None, "iterations before relevance may freeze", low=0, high=1000,
+                                                 integer=True, none="0")
+        relevance_rule: str = option("evidence", "evidence (pgrc's, docs/algorithm.md) | paper (T_r on the unit "
+                                     "gradient)", choices=("paper", "evidence"))
+        relevance_decision: str = option("relative", "the evidence rule's decision: relative (κ of the largest "
+                                         "effect) | chi2 (absolute)", choices=("relative", "chi2"))
+        relevance_ratio: float = option(0.3, "κ: freeze what is surely below κ of the largest vouched-for slope",
+                                        low=0, high=1, low_open=True, high_open=True)
+        relevance_confidence: float = option(2.0, "z of the relative decision's bounds |b_j| ± z·se_j", low=0,
+                                             high=10, low_open=True)
+        relevance_window: int = option(3, "iterations pooled by the evidence regression (more when too few "
+                                       "policies)", low=1, high=RELEVANCE_MAX_WINDOW, integer=True)
+        relevance_probe: bool = option(True, "frozen parameters are still perturbed (not stepped): re-admission")
+        relevance_policies: str = option("all", "p from all k (freed policies spent on repeats) | active (the "
+                                         "paper's Λ·|J|)", choices=("all", "active"))
+        relevance_step: str = option("parameter", "step η·ε·√(|J|/k): the per-parameter length kept | paper (η·ε)",
+                                     choices=("parameter", "paper"))
+        evidence_threshold: float = option(0.5, "chi2 decision: freeze when R_j ≤ this (1 = the no-effect level)",
+                                           low=0, high=10, low_open=True)
+        evidence_keep: float = option(4.6, "chi2 decision: keep for good when R_j ≥ this; > evidence_threshold",
+                                      low=0, low_open=True)
+        evidence_readmit: float = option(6.9, "chi2 decision: re-admit a frozen parameter when R_j ≥ this; > "
+                                         "evidence_threshold", low=0, low_open=True)
         # pgrc's rule, what can be known exactly (docs/algorithm.md, "What has no effect, exactly"):
-        relevance_unread: bool = True  # freeze a parameter no experiment of the session read
-        relevance_inert: bool = True  # common random numbers: freeze one whose perturbation changes no experiment
-        inert_share: float = 0.1  # at most this share of a session's budget on inert probes
-        inert_recheck: int = 5  # iterations between re-checks of the inert parameters (0: never)
-        relevance_transfer: bool = True  # start.from=RUN_DIR: start with that run's frozen set
+        relevance_unread: bool = option(True, "freeze a parameter no experiment of the session read")
+        relevance_inert: bool = option(True, "common random numbers: freeze one whose perturbation changes no "
+                                       "experiment")
+        inert_share: float = option(0.1, "the share of a session's budget inert probes may use", low=0, high=0.5,
+                                    low_open=True)
+        inert_recheck: int = option(5, "iterations between re-checks of the inert parameters (0 = never)", low=0,
+                                    high=1000, integer=True)
+        relevance_transfer: bool = option(True, "start.from=RUN_DIR: start with that run's frozen set")
         # pgrc's step is adaptive (PG's default: fixed): with what has no effect excluded, PG's fixed step
         # jitters wider around the optimum (docs/algorithm.md, "The step"); the paper's rule keeps it fixed
-        step_rule: str = "adaptive"
+        step_rule: str = option("adaptive", "the step's length η·ε: adaptive (pgrc's default: a multiplier m of η "
+                                "within [step_min, step_max]) | fixed (PG's, the paper's)", choices=("fixed", "adaptive"))
         # T_c on C = 1/(1 + d), d in normalized units; null = contiguity off. The paper's 0.002 was in raw
         # units; C > 0.75 ⇔ d < 1/3 ≈ one step (η·ε = 0.3): sessions within one step are contiguous.
-        contiguity_threshold: Optional[float] = 0.75
+        contiguity_threshold: Optional[float] = option(0.75, "T_c on C = 1/(1+d), d in normalized units", low=0,
+                                                       high=1, low_open=True, none="contiguity off")
 
         def __post_init__(self) -> None:
-            super().__post_init__()
-            check(self.relevance_rule in ("paper", "evidence"), "relevance_rule", self.relevance_rule,
-                  "valid: paper, evidence")
-            check(finite(self.relevance_threshold) and 0 <= self.relevance_threshold < 1, "relevance_threshold",
-                  self.relevance_threshold, "must be in [0, 1) (T_r on the unit gradient; paper 0.03)")
-            check(finite(self.forgetting) and 0 < self.forgetting < 1, "forgetting", self.forgetting,
-                  "must be in (0, 1) (λ; paper 0.8)")
-            w = self.relevance_warmup
-            check(w is None or (finite(w) and int(w) == w and 0 <= w <= 1000), "relevance_warmup", w,
-                  "must be an integer in [0, 1000], or null (0)")
-            check(finite(self.relevance_confidence) and 0 < self.relevance_confidence <= 10, "relevance_confidence",
-                  self.relevance_confidence, "must be in (0, 10] (z of the bounds |b_j| ± z·se_j; default 2)")
-            check(self.relevance_decision in ("relative", "chi2"), "relevance_decision", self.relevance_decision,
-                  "valid: relative, chi2")
-            check(finite(self.relevance_ratio) and 0 < self.relevance_ratio < 1, "relevance_ratio",
-                  self.relevance_ratio, "must be in (0, 1) (κ; default 0.3)")
-            check(finite(self.relevance_window) and int(self.relevance_window) == self.relevance_window
-                  and 1 <= self.relevance_window <= RELEVANCE_MAX_WINDOW, "relevance_window", self.relevance_window,
-                  f"must be an integer in [1, {RELEVANCE_MAX_WINDOW}] (iterations; default 3)")
-            check(isinstance(self.relevance_probe, bool), "relevance_probe", self.relevance_probe,
-                  "must be true or false")
-            check(self.relevance_policies in ("all", "active"), "relevance_policies", self.relevance_policies,
-                  "valid: all, active")
-            check(self.relevance_step in ("parameter", "paper"), "relevance_step", self.relevance_step,
-                  "valid: parameter, paper")
-            check(finite(self.evidence_threshold) and 0 < self.evidence_threshold <= 10, "evidence_threshold",
-                  self.evidence_threshold, "must be in (0, 10] (1 = the no-effect level; default 0.5)")
-            check(finite(self.evidence_keep) and self.evidence_keep > self.evidence_threshold, "evidence_keep",
-                  self.evidence_keep, f"must be > evidence_threshold={self.evidence_threshold}")
-            check(finite(self.evidence_readmit) and self.evidence_readmit > self.evidence_threshold,
-                  "evidence_readmit", self.evidence_readmit, f"must be > evidence_threshold={self.evidence_threshold}")
-            for key in ("relevance_unread", "relevance_inert", "relevance_transfer"):
-                check(isinstance(getattr(self, key), bool), key, getattr(self, key), "must be true or false")
-            check(finite(self.inert_share) and 0 < self.inert_share <= 0.5, "inert_share", self.inert_share,
-                  "must be in (0, 0.5] (the share of a session's budget inert probes may use; default 0.1)")
-            r = self.inert_recheck
-            check(finite(r) and int(r) == r and 0 <= r <= 1000, "inert_recheck", r,
-                  "must be an integer in [0, 1000] (iterations between re-checks; 0 = never; default 5)")
-            c = self.contiguity_threshold
-            check(c is None or (finite(c) and 0 < c <= 1), "contiguity_threshold", c,
-                  "must be in (0, 1] (T_c on C = 1/(1+d)) or null to switch contiguity off")
+            super().__post_init__()  # every field against its bounds, then PG's rules across fields
+            # across fields, in code: the chi2 decision's keep and re-admit levels lie above its freeze level
+            check(self.evidence_keep > self.evidence_threshold, "evidence_keep", self.evidence_keep,
+                  f"must be > evidence_threshold={self.evidence_threshold}")
+            check(self.evidence_readmit > self.evidence_threshold, "evidence_readmit", self.evidence_readmit,
+                  f"must be > evidence_threshold={self.evidence_threshold}")
 
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:

@@ -11,14 +11,207 @@ field whose ``__post_init__`` refuses absurd values with a ``ConfigError``. pgrc
   too), with one line naming the unknown key and the valid ones.
 
 The defaults live only in the dataclass; yaml files in ``conf/`` are presets that extend it.
+
+A field may carry its meaning and its bounds as metadata, declared with ``option(default,
+meaning, low=..., high=..., choices=..., integer=..., none=..., inf=...)``; ``check_fields(obj,
+prefix)`` (from ``__post_init__``) refuses a value outside them with the one-line ``ConfigError``
+``<prefix>.<key>=<value!r> is invalid; <what is valid> (<meaning>; default <d>)``, and
+``pgrc-plugins --options`` prints them. A plain field (a trailing comment, a hand-written check in
+``__post_init__``) keeps working: ``check_fields`` skips what declares nothing.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Mapping
+import math
+import numbers
+from typing import Any, Mapping, Optional, Sequence
 
 from .errors import ConfigError, PgrcError
+
+
+#: the key of an option's ``Spec`` in its dataclass field's metadata
+META = "pgrc.option"
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec:
+    """What one option means and which values it takes (a dataclass field's ``metadata[META]``).
+
+    ``kind`` is ``number`` (``low``/``high``, each closed unless ``low_open``/``high_open``;
+    ``integer``: an ``int``, never a bool; nan is refused, and +inf unless ``inf`` says what it
+    means), ``choice`` (one of ``choices``), ``bool`` (True or False, never 0/1/"yes") or ``text``
+    (a non-empty string), or ``any`` (not checked: a meaning only). ``none`` says what null means (None is refused without it). ``valid``
+    replaces the generated phrase of what is valid where a plainer one exists."""
+
+    meaning: str = ""
+    kind: str = "number"
+    low: Optional[float] = None
+    high: Optional[float] = None
+    low_open: bool = False
+    high_open: bool = False
+    integer: bool = False
+    choices: Optional[tuple] = None
+    none: Optional[str] = None
+    inf: Optional[str] = None
+    valid: Optional[str] = None
+
+    def accepts(self, value: Any) -> bool:
+        if self.kind == "any":
+            return True
+        if value is None:
+            return self.none is not None
+        if self.kind == "choice":
+            return isinstance(value, str) and value in self.choices
+        if self.kind == "bool":
+            return isinstance(value, bool)
+        if self.kind == "text":
+            return isinstance(value, str) and value != ""
+        if isinstance(value, bool) or not isinstance(value, int if self.integer else numbers.Real):
+            return False
+        if math.isnan(value):
+            return False
+        if value == math.inf and self.inf is not None:
+            return True
+        if math.isinf(value):
+            return False
+        if self.low is not None and not (value > self.low if self.low_open else value >= self.low):
+            return False
+        return self.high is None or (value < self.high if self.high_open else value <= self.high)
+
+    def range(self) -> str:
+        """The valid values in a few words: ``in (0, 1]``, ``an integer ≥ 2``, ``one of: a, b``, ..."""
+        if self.kind == "choice":
+            return ", ".join(map(str, self.choices))
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "text":
+            return "a non-empty string"
+        if self.kind == "any":
+            return "any"
+        noun = "an integer " if self.integer else ""
+        if self.low is not None and self.high is not None:
+            span = f"{'(' if self.low_open else '['}{fmt(self.low)}, {fmt(self.high)}{')' if self.high_open else ']'}"
+            words = f"{noun}in {span}"
+        elif self.low is not None:
+            words = f"{noun}{'>' if self.low_open else '≥'} {fmt(self.low)}"
+        elif self.high is not None:
+            words = f"{noun}{'<' if self.high_open else '≤'} {fmt(self.high)}"
+        else:
+            words = noun.strip() or "a finite number"
+        return words
+
+    def phrase(self, wording: str = "must") -> str:
+        """What is valid, as the one-line error says it: ``must be in (0, 1]``, ``valid: a, b``,
+        ``must be true or false``; ``wording="valid"``: ``valid: a number in [0, 1]`` (a world's)."""
+        if self.valid is not None:
+            return self.valid
+        if self.kind == "choice":
+            return f"valid: {self.range()}"
+        words = self.range()
+        if wording == "valid" and self.kind == "number" and not self.integer and not words.startswith("a "):
+            words = f"a number {words}"
+        if self.inf is not None:
+            words += f"{',' if self.none is not None else ' or'} inf ({self.inf})"
+        if self.none is not None:
+            words += f" or null ({self.none})"
+        return f"valid: {words}" if wording == "valid" else f"must be {words}"
+
+
+def fmt(value: Any) -> str:
+    """A value as the config spells it: null, true, 0.5, 3 (an integral float without its .0), inf."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if math.isfinite(value) and value == int(value) and abs(value) < 1e16:
+            return str(int(value))
+        return f"{value:g}"
+    return str(value)
+
+
+def option(default: Any, meaning: str, *, low: Optional[float] = None, high: Optional[float] = None,
+           low_open: bool = False, high_open: bool = False, integer: bool = False,
+           choices: Optional[Sequence[str]] = None, none: Optional[str] = None, inf: Optional[str] = None,
+           text: bool = False, free: bool = False, valid: Optional[str] = None) -> Any:
+    """A dataclass field with its default, its meaning and its bounds (``Spec``), e.g.
+
+    ``eta: float = option(3.0, "η, the step in units of ε (paper 3)", low=0, high=100, low_open=True)``.
+
+    The kind follows the default: a bool is a ``bool`` option, ``choices`` make a ``choice``, a
+    string (or ``text=True``) a ``text``; anything else is a number. ``free=True``: a meaning, no check."""
+    if free:
+        kind = "any"
+    elif choices is not None:
+        kind = "choice"
+    elif isinstance(default, bool):
+        kind = "bool"
+    elif text or isinstance(default, str):
+        kind = "text"
+    else:
+        kind = "number"
+    spec = Spec(meaning=meaning, kind=kind, low=low, high=high, low_open=low_open, high_open=high_open,
+                integer=integer, choices=tuple(choices) if choices is not None else None, none=none, inf=inf,
+                valid=valid)
+    if not spec.accepts(default):
+        raise ValueError(f"option default {default!r} is outside its own range ({spec.phrase()})")
+    return dataclasses.field(default=default, metadata={META: spec})
+
+
+def spec_of(cls: type, name: str) -> Spec | None:
+    """The ``Spec`` of field ``name`` of dataclass ``cls``: its own, else a base class's (a subclass
+    that only changes a default, ``x: float = 0.2``, keeps its base's meaning and bounds)."""
+    for klass in getattr(cls, "__mro__", ()):
+        f = getattr(klass, "__dataclass_fields__", {}).get(name)
+        if f is not None and META in f.metadata:
+            return f.metadata[META]
+    return None
+
+
+def check_fields(obj: Any, prefix: str, wording: str = "must") -> None:
+    """Refuse the first field of dataclass instance ``obj`` whose value its ``Spec`` does not accept:
+    ``ConfigError("<prefix>.<key>=<value!r> is invalid; <what is valid> (<meaning>; default <d>)")``.
+    Fields without a ``Spec`` are not looked at (their own ``__post_init__`` checks them)."""
+    cls = type(obj)
+    for f in dataclasses.fields(cls):
+        spec = spec_of(cls, f.name)
+        value = getattr(obj, f.name)
+        if spec is None or spec.accepts(value):
+            continue
+        raise ConfigError(f"{prefix}.{f.name}={value!r} is invalid; {spec.phrase(wording)}{_about(spec, f)}")
+
+
+def _about(spec: Spec, f: dataclasses.Field) -> str:
+    parts = [spec.meaning] if spec.meaning else []
+    if f.default is not dataclasses.MISSING:
+        parts.append(f"default {fmt(f.default)}")
+    return f" ({'; '.join(parts)})" if parts else ""
+
+
+def describe(opts: type | None) -> list[dict[str, Any]]:
+    """Every field of an ``Options`` dataclass as ``{key, default, meaning, valid}`` (meaning and
+    valid empty for a field that declares no ``Spec``), for ``pgrc-plugins``."""
+    if opts is None:
+        return []
+    out = []
+    for f in dataclasses.fields(opts):
+        spec = spec_of(opts, f.name)
+        default = (f.default if f.default is not dataclasses.MISSING else
+                   f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
+        valid = ""
+        if spec is not None:
+            # the bounds themselves; a text option's own phrase, where it has one
+            valid = spec.valid if spec.kind == "text" and spec.valid is not None else spec.range()
+            valid = valid[3:] if valid.startswith("in ") else valid  # "(0, 1]", not "in (0, 1]"
+            if spec.kind == "choice":
+                valid = f"one of: {valid}"
+            if spec.inf is not None:
+                valid += f"; inf: {spec.inf}"
+            if spec.none is not None:
+                valid = f"null: {spec.none}" if spec.kind == "any" else f"{valid}; null: {spec.none}"
+        out.append({"key": f.name, "default": default, "meaning": spec.meaning if spec else "", "valid": valid})
+    return out
 
 
 def options_of(thing: Any) -> type | None:

@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from .optimizers import Optimizer, Step, check, finite
+from .optimizers import Optimizer, Step
+from .options import check_fields, option
 
 
 class RandomSearch(Optimizer):
@@ -20,16 +21,14 @@ class RandomSearch(Optimizer):
 
     @dataclass
     class Options:
-        batch: int = 10  # points per iteration
-        radius: float = 1.0  # half-width of the sampling box around the start, as a fraction of Δ (1: the whole box)
-        eps: float = 0.1  # ε as a fraction of Δ (unused; kept for the parameter space)
+        batch: int = option(10, "points per iteration", low=1, high=10000, integer=True)
+        radius: float = option(1.0, "half-width of the sampling box around the start, as a fraction of each "
+                               "parameter's range Δ (1: the whole box)", low=0, high=1, low_open=True)
+        eps: float = option(0.1, "ε as a fraction of Δ (unused; kept for the parameter space)", low=0, high=1,
+                            low_open=True)
 
         def __post_init__(self) -> None:
-            check(finite(self.batch) and int(self.batch) == self.batch and 1 <= self.batch <= 10000, "batch",
-                  self.batch, "must be an integer in [1, 10000]")
-            check(finite(self.radius) and 0 < self.radius <= 1, "radius", self.radius,
-                  "must be in (0, 1] (a fraction of each parameter's range Δ)")
-            check(finite(self.eps) and 0 < self.eps <= 1, "eps", self.eps, "must be in (0, 1]")
+            check_fields(self, "algorithm")  # each field against its bounds (option metadata)
 
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:

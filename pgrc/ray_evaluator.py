@@ -23,9 +23,9 @@ from dataclasses import dataclass
 from typing import Any, Optional, Sequence
 
 from .errors import ConfigError, PgrcError
-from .evaluators import (WORKER_ENV, EvaluatorError, TimeLimits, _check_retries, _check_timeout, _Tracker,
-                         build_options)
+from .evaluators import WORKER_ENV, EvaluatorError, TimeLimits, _Tracker, build_options, timeout_option
 from .experiment import ExperimentRunner, Job, Outcome, RunnerSpec
+from .options import check_fields, option
 
 
 class _RayWorker:
@@ -89,34 +89,27 @@ class RayEvaluator:
 
     @dataclass
     class Options:
-        address: str = "local"  # local: a private Ray instance here; auto: the cluster `ray start` made; host:port or ray://host:10001
-        num_cpus: Optional[int] = None  # CPUs of the private local instance (None: all of this machine)
-        workers: Optional[int] = None  # actors (None: the cluster's CPUs / cpus_per_worker)
-        cpus_per_worker: float = 1.0  # Ray CPUs each actor reserves
-        timeout_s: Optional[float] = None  # wall s per experiment; None: derived from the scenario; inf: none
-        retries: int = 2  # re-runs of an experiment whose actor died (its process, its node)
-        start_timeout_s: float = 300.0  # give up when no actor is up for this long (a cluster with no room)
+        address: str = option("local", "local: a private Ray instance here; auto: the cluster `ray start` made; "
+                              "host:port or ray://host:10001", valid="give local, auto, host:port or ray://host:port")
+        num_cpus: Optional[int] = option(None, "CPUs of the private local instance", low=1, integer=True,
+                                         none="all of this machine")
+        workers: Optional[int] = option(None, "actors", low=1, integer=True, none="one actor per CPU: the "
+                                        "cluster's CPUs / cpus_per_worker")
+        cpus_per_worker: float = option(1.0, "Ray CPUs each actor reserves, a finite number (e.g. 1, or 0.5 for two "
+                                        "actors per CPU)", low=0, high=1e6, low_open=True, high_open=True)
+        timeout_s: Optional[float] = timeout_option()
+        retries: int = option(2, "re-runs of an experiment whose actor died (its process, its node)", low=0,
+                              integer=True)
+        start_timeout_s: float = option(300.0, "give up when no actor is up for this long (a cluster with no room); "
+                                        "finite seconds, it bounds connecting to the cluster, then starting an "
+                                        "actor", low=0, high=1e7, low_open=True, high_open=True)
 
         def __post_init__(self) -> None:
-            if not isinstance(self.address, str) or not self.address:
-                raise ConfigError(f"evaluator.address={self.address!r} is invalid; give local, auto, host:port "
-                                  "or ray://host:port")
-            if self.num_cpus is not None and not (isinstance(self.num_cpus, int) and self.num_cpus >= 1):
-                raise ConfigError(f"evaluator.num_cpus={self.num_cpus!r} is invalid; give an integer ≥ 1 or null")
+            check_fields(self, "evaluator")  # each field against its bounds (option metadata)
+            # across fields, in code: a cluster has the CPUs its nodes were started with
             if self.num_cpus is not None and self.address != "local":
                 raise ConfigError(f"evaluator.num_cpus={self.num_cpus} applies only to evaluator.address=local; "
                                   f"a cluster ({self.address}) has the CPUs its nodes were started with")
-            if self.workers is not None and not (isinstance(self.workers, int) and self.workers >= 1):
-                raise ConfigError(f"evaluator.workers={self.workers!r} is invalid; give an integer ≥ 1 or null "
-                                  "(one actor per CPU)")
-            if not (isinstance(self.cpus_per_worker, (int, float)) and 0 < self.cpus_per_worker < 1e6):
-                raise ConfigError(f"evaluator.cpus_per_worker={self.cpus_per_worker!r} is invalid; give a finite "
-                                  "number of CPUs > 0 (e.g. 1, or 0.5 for two actors per CPU)")
-            _check_timeout("ray", self.timeout_s)
-            _check_retries(self.retries)
-            if not (isinstance(self.start_timeout_s, (int, float)) and 0 < self.start_timeout_s < 1e7):
-                raise ConfigError(f"evaluator.start_timeout_s={self.start_timeout_s!r} is invalid; give finite "
-                                  "seconds > 0 (it bounds connecting to the cluster, then starting an actor)")
             _endpoint(self.address)  # host:port and ray://host:port must parse
 
     MAX_START_FAILURES = 3

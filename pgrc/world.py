@@ -19,8 +19,6 @@ refused with one line (``check_option``) whether they come from the config or fr
 from __future__ import annotations
 
 import abc
-import math
-import numbers
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Mapping, Sequence
 
@@ -223,10 +221,11 @@ class FitnessTerm(abc.ABC):
 
 def check_option(key: str, value: Any, low: float, high: float, *, high_open: bool = False, what: str = "") -> float:
     """``float(value)`` if it is a real number in [low, high] ([low, high) with ``high_open``),
-    else ``ConfigError("<key>=<value> is invalid; valid: a number in [low, high] (<what>)")``."""
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and low <= value and (value < high if high_open else value <= high)
-    if not ok:
-        span = f"[{low:g}, {high:g}{')' if high_open else ']'}"
-        raise ConfigError(f"{key}={value!r} is invalid; valid: a number in {span}{f' ({what})' if what else ''}")
+    else ``ConfigError("<key>=<value> is invalid; valid: a number in [low, high] (<what>)")``.
+    (A dataclass field can declare the same bounds as metadata: ``pgrc.options.option``.)"""
+    from .options import Spec
+
+    spec = Spec(meaning=what, low=low, high=high, high_open=high_open)
+    if not spec.accepts(value):
+        raise ConfigError(f"{key}={value!r} is invalid; {spec.phrase('valid')}{f' ({what})' if what else ''}")
     return float(value)

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
 
-from pgrc.errors import ConfigError
+from pgrc.options import check_fields, option
 from pgrc.hookspecs import hookimpl
 
 
@@ -15,22 +14,17 @@ from pgrc.hookspecs import hookimpl
 class RerunOptions:
     """The ``rerun.*`` keys (``rerun=off|save|spawn|connect`` are presets of ``mode``)."""
 
-    mode: str = "off"  # off | save (run_dir/pgrc.rrd) | spawn (start a viewer) | connect (a running viewer)
-    rollouts: str = "centers"  # which rollouts to log: none | centers (each iteration's center, the finals) | all
-    url: Optional[str] = None  # connect: the viewer's gRPC url (null: rerun's default)
-    port: int = 9876  # spawn: the viewer's port
-    flush_interval: float = 1.0  # s between sends of the buffered learning scalars
+    mode: str = option("off", "off | save (run_dir/pgrc.rrd) | spawn (start a viewer) | connect (a running viewer)",
+                       choices=("off", "save", "spawn", "connect"))
+    rollouts: str = option("centers", "which rollouts to log: none | centers (each iteration's center, the "
+                           "finals) | all", choices=("none", "centers", "all"))
+    url: Optional[str] = option(None, "connect: the viewer's gRPC url", free=True, none="rerun's default")
+    port: int = option(9876, "spawn: the viewer's TCP port", low=1, high=65535, integer=True)
+    flush_interval: float = option(1.0, "seconds between sends of the buffered learning scalars", low=0, high=3600,
+                                   low_open=True)
 
     def __post_init__(self) -> None:
-        if self.mode not in ("off", "save", "spawn", "connect"):
-            raise ConfigError(f"rerun.mode={self.mode!r} is invalid; valid: off, save, spawn, connect")
-        if self.rollouts not in ("none", "centers", "all"):
-            raise ConfigError(f"rerun.rollouts={self.rollouts!r} is invalid; valid: none, centers, all")
-        if not (isinstance(self.port, int) and 0 < self.port < 65536):
-            raise ConfigError(f"rerun.port={self.port!r} is invalid; a TCP port in 1..65535")
-        if not (isinstance(self.flush_interval, (int, float)) and math.isfinite(self.flush_interval)
-                and 0 < self.flush_interval <= 3600):
-            raise ConfigError(f"rerun.flush_interval={self.flush_interval!r} is invalid; seconds in (0, 3600]")
+        check_fields(self, "rerun")  # each field against its bounds (option metadata)
 
 
 def make_rerun_sink(run_dir: str | Path, **options: Any):

@@ -23,7 +23,8 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 
 from pgrc.errors import PluginError
-from pgrc.world import Behavior, Frames, GroupParams, Phase, Scenario, Trace, check_option
+from pgrc.options import check_fields, option
+from pgrc.world import Behavior, Frames, GroupParams, Phase, Scenario, Trace
 
 from .field import FieldGeometry, SceneOptions, scene_xml
 from .gait import default_gait
@@ -37,32 +38,22 @@ if TYPE_CHECKING:
 class AttackLeftOptions:
     """``attack_left``'s options (``scenario.options.*``), each refused outside its range."""
 
-    ball_distance: float = 0.5  # m ahead of the robot, in [0.2, 2] (0.205: under the chin)
-    robot_jitter: float = 0.01  # σ (m) of the robot's start x, y, in [0, 0.2]
-    heading_jitter: float = 0.03  # σ (rad) of its start heading, in [0, π]
-    ball_jitter: float = 0.02  # σ (m) of the ball's start x, y, in [0, 0.2]
-    friction_noise: float = 0.1  # friction scale drawn uniformly in [1 − a, 1 + a], a in [0, 1)
-    servo_bias: float = 0.01  # σ (rad) of each servo's calibration error, per experiment, in [0, 0.2]
-    servo_noise: float = 0.005  # σ (rad) of each servo's target noise, per tick, in [0, 0.1]
-    settle: float = 0.2  # s of standing before the first behavior starts, in [0, 5]
-    goal_line: float = 2.5  # m: y of the opponent goal line (mouth centered at x = 0.5; the ball starts at y = 0), in [0.5, 5]; docs/soccer-world.md, "Goal distance"
-
-    #: (low, high, high open, what) per option.
-    RANGES = {
-        "ball_distance": (0.2, 2.0, False, "m ahead of the robot; 0.205 puts it under the chin, the field ends at 2.3"),
-        "robot_jitter": (0.0, 0.2, False, "m, σ of the robot's start position"),
-        "heading_jitter": (0.0, math.pi, False, "rad, σ of the robot's start heading"),
-        "ball_jitter": (0.0, 0.2, False, "m, σ of the ball's start position"),
-        "friction_noise": (0.0, 1.0, True, "the friction scale is drawn in [1 − a, 1 + a] and must stay > 0"),
-        "servo_bias": (0.0, 0.2, False, "rad, σ of each servo's calibration error"),
-        "servo_noise": (0.0, 0.1, False, "rad, σ of each servo's target noise per tick"),
-        "settle": (0.0, 5.0, False, "s of simulated standing before the first behavior"),
-        "goal_line": (0.5, 5.0, False, "m, y of the opponent goal line (the ball starts at y = 0)"),
-    }
+    ball_distance: float = option(0.5, "m ahead of the robot; 0.205 puts it under the chin, the field ends at 2.3",
+                                  low=0.2, high=2.0)
+    robot_jitter: float = option(0.01, "m, σ of the robot's start position (x, y)", low=0.0, high=0.2)
+    heading_jitter: float = option(0.03, "rad, σ of the robot's start heading", low=0.0, high=math.pi)
+    ball_jitter: float = option(0.02, "m, σ of the ball's start position (x, y)", low=0.0, high=0.2)
+    friction_noise: float = option(0.1, "the friction scale is drawn in [1 − a, 1 + a] and must stay > 0", low=0.0,
+                                   high=1.0, high_open=True)
+    servo_bias: float = option(0.01, "rad, σ of each servo's calibration error, per experiment", low=0.0, high=0.2)
+    servo_noise: float = option(0.005, "rad, σ of each servo's target noise per tick", low=0.0, high=0.1)
+    settle: float = option(0.2, "s of simulated standing before the first behavior", low=0.0, high=5.0)
+    goal_line: float = option(2.5, "m, y of the opponent goal line (mouth centered at x = 0.5; the ball starts at "
+                              "y = 0); docs/soccer-world.md, \"Goal distance\"", low=0.5, high=5.0)
 
     def __post_init__(self) -> None:
-        for key, (low, high, high_open, what) in self.RANGES.items():
-            check_option(f"scenario.options.{key}", getattr(self, key), low, high, high_open=high_open, what=what)
+        # each field against its bounds (option metadata), worded as pgrc.world.check_option words it
+        check_fields(self, "scenario.options", wording="valid")
 
 
 #: The options' defaults as a dict (for scenarios that derive theirs from attack_left's).

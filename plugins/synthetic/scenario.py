@@ -12,7 +12,8 @@ from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
-from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace, check_option
+from pgrc.options import check_fields, option
+from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace
 
 from . import model
 
@@ -62,11 +63,11 @@ BEHAVIOR_CLASSES = [
 class SyntheticOptions:
     """``synthetic``'s options (``scenario.options.*``)."""
 
-    noise: float = 0.03  # standard deviation of the per-experiment noise on every term, in [0, 1]
+    noise: float = option(0.03, "σ of the Gaussian noise on every term, per experiment; the terms are in [0, 1]",
+                          low=0.0, high=1.0)
 
     def __post_init__(self) -> None:
-        check_option("scenario.options.noise", self.noise, 0.0, 1.0,
-                     what="σ of the Gaussian noise on every term; the terms are in [0, 1]")
+        check_fields(self, "scenario.options", wording="valid")  # against its bounds (option metadata)
 
 
 class Synthetic(Scenario):
