@@ -3,6 +3,8 @@
     pgrc-plugins                     # every plugin and everything it registered
     pgrc-plugins --world synthetic   # only what belongs to one world (and the world-free kinds)
     pgrc-plugins --json              # the same as JSON
+    pgrc-plugins --options           # every option of every plugin: default, valid values, meaning
+    pgrc-plugins --options pgrc      # ... of the plugins (or engine sections) named pgrc only
     pgrc-plugins --plugin mymod      # also import and register a module, as `pgrc plugins=[mymod]`
 
 It builds the plugin manager and the registry exactly as a run does, so a plugin that cannot be
@@ -65,6 +67,28 @@ def _options(cls: Any) -> dict[str, Any]:
             for p in params if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
 
 
+def _details(cls: Any) -> list[dict[str, Any]]:
+    """A plugin's options as ``{key, default, valid, meaning}`` (``pgrc.options.describe``); valid and
+    meaning are empty for a field that declares no metadata (a plain dataclass)."""
+    from .options import describe, options_of
+
+    return describe(options_of(cls))
+
+
+#: the engine's own sections whose fields declare their meaning and bounds (``pgrc.config``)
+ENGINE_SECTIONS = ("budget", "final", "selection", "faults")
+
+
+def engine_options() -> list[dict[str, Any]]:
+    import dataclasses
+
+    from .config import RunConfig
+    from .options import describe
+
+    types = {f.name: f.default_factory for f in dataclasses.fields(RunConfig)}
+    return [{"name": name, "option_details": describe(types[name])} for name in ENGINE_SECTIONS]
+
+
 def config_strategies() -> list[dict[str, Any]]:
     """The strategy sets of the ``strategies`` config group (``strategies=NAME``)."""
     from omegaconf import OmegaConf
@@ -111,7 +135,8 @@ def collect(world: str | None = None, extra_modules: Sequence[str] = ()) -> dict
             for w, n, c, s in reg.terms.items() if keep(w)
         ],
         "scenarios": [
-            {"name": n, "world": c.world, "options": _options(c), "plugin": _plugin(s), "doc": _doc(c)}
+            {"name": n, "world": c.world, "options": _options(c), "option_details": _details(c), "plugin": _plugin(s),
+             "doc": _doc(c)}
             for _, n, c, s in reg.scenarios.items() if keep(c.world)
         ],
         "strategies": [
@@ -122,7 +147,9 @@ def collect(world: str | None = None, extra_modules: Sequence[str] = ()) -> dict
         reg.check_strategy(s["name"], s["behaviors"], s["source"])
     for key, kind in (("optimizers", reg.optimizers), ("evaluators", reg.evaluators), ("sinks", reg.sinks)):
         data[key] = [{"name": n, "object": _qualname(t), "options": _options(t) if key != "sinks" or
-                      _is_options(t) else {}, "plugin": _plugin(s), "doc": _doc(t)} for _, n, t, s in kind.items()]
+                      _is_options(t) else {}, "option_details": _details(t), "plugin": _plugin(s), "doc": _doc(t)}
+                     for _, n, t, s in kind.items()]
+    data["engine"] = engine_options()
     return data
 
 
@@ -168,12 +195,49 @@ def print_tables(data: dict[str, Any], console: Any, omit: Sequence[str] = ()) -
         console.print(table)
 
 
+#: the option tables: (kind in the data, the config key its options live under)
+_OPTION_KINDS = [("optimizers", "algorithm"), ("evaluators", "evaluator"), ("scenarios", "scenario.options"),
+                 ("sinks", "rerun"), ("engine", "")]
+
+
+def print_options(data: dict[str, Any], console: Any, only: str | None = None) -> int:
+    """One table per plugin (and engine section) that has options: key, default, valid, meaning.
+    ``only``: the plugins or sections of that name. Returns how many tables it printed."""
+    from rich.table import Table
+    from rich.text import Text
+
+    from .options import fmt
+
+    shown = 0
+    for kind, where in _OPTION_KINDS:
+        for r in data[kind]:
+            rows = r.get("option_details") or []
+            if not rows or (only and r["name"] != only):
+                continue
+            prefix = (f"{where}." if kind != "sinks" else f"{r['name']}.") if kind != "engine" else f"{r['name']}."
+            title = f"{r['name']}'s options ({kind[:-1] if kind != 'engine' else 'engine section'}"
+            title += f", {where.split('.')[0]}={r['name']})" if kind in ("optimizers", "evaluators", "scenarios") else ")"
+            table = Table(title=title, title_justify="left")
+            table.add_column(Text("key"), no_wrap=True)
+            table.add_column(Text("default"), no_wrap=True)
+            table.add_column(Text("valid"), overflow="fold")
+            table.add_column(Text("meaning"), overflow="fold")
+            for o in rows:
+                table.add_row(Text(prefix + o["key"]), Text(fmt(o["default"])), Text(o["valid"]), Text(o["meaning"]))
+            console.print(table)
+            shown += 1
+    return shown
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog=PROG, description=_first_line(__doc__))
     parser.add_argument("--world", default=None, help="show only the behaviors, groups, terms and scenarios of this world")
     parser.add_argument("--json", action="store_true", help="print JSON instead of tables")
     parser.add_argument("--plugin", action="append", default=[], metavar="MODULE",
                         help="also import and register this plugin module (repeatable), like plugins=[...]")
+    parser.add_argument("--options", nargs="?", const="", default=None, metavar="NAME",
+                        help="print every option of every plugin (or of the plugins and engine sections named NAME): "
+                             "its default, its valid values and its meaning")
     args = parser.parse_args(argv)
     try:
         data = collect(args.world, args.plugin)
@@ -189,6 +253,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         return
     from rich.console import Console
 
+    if args.options is not None:
+        if not print_options(data, Console(), args.options or None):
+            names = sorted({r["name"] for k, _ in _OPTION_KINDS for r in data[k] if r.get("option_details")})
+            print(f"{PROG}: error: no options of '{args.options}'; plugins and sections with options: "
+                  f"{', '.join(names)}", file=sys.stderr)
+            raise SystemExit(2)
+        return
     print_tables(data, Console(), omit=["world"] if args.world else [])  # one world: no need to repeat it
 
 

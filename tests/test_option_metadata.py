@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from typing import Optional
 
@@ -149,3 +150,32 @@ def test_the_converted_options_keep_their_messages():
         PGRC.Options(step_rule="bogus")
     with pytest.raises(ConfigError, match=r"^selection.budget=0 is invalid; must be null .* or an integer ≥ 2"):
         validate(RunConfig(selection=SelectionConfig(budget=0)))
+
+
+def test_pgrc_plugins_prints_the_meaning_and_range_of_algorithm_eta(capsys, monkeypatch):
+    from pgrc.listing import main
+
+    monkeypatch.setenv("COLUMNS", "200")
+    main(["--options", "pgrc"])
+    out = capsys.readouterr().out
+    eta = next(line for line in out.splitlines() if "algorithm.eta " in line)
+    assert "(0, 100]" in eta and "step size in units of ε" in eta and " 3 " in eta
+    assert "algorithm.relevance_rule" in out and "one of: paper, evidence" in out
+    assert "algorithm.sigma0" not in out  # only the plugin named pgrc
+
+    main(["--json"])
+    data = json.loads(capsys.readouterr().out)
+    pgrc = next(o for o in data["optimizers"] if o["name"] == "pgrc")
+    eta = next(d for d in pgrc["option_details"] if d["key"] == "eta")
+    assert eta["default"] == 3.0 and eta["valid"] == "(0, 100]" and "units of ε" in eta["meaning"]
+    assert pgrc["options"]["eta"] == 3.0  # the defaults as before
+    assert {s["name"] for s in data["engine"]} == {"budget", "final", "selection", "faults"}
+
+
+def test_pgrc_plugins_options_of_an_unknown_name_fail_in_one_line(capsys):
+    from pgrc.listing import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--options", "nosuch"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and err.count("\n") == 1 and "nosuch" in err and "pgrc" in err
