@@ -12,7 +12,7 @@ times each; the script prints each run's process wall time, its CPU time (all it
 workers included: on a loaded machine, CPU s / cores is the better estimate of the wall time on
 idle cores), the learner's own ``wall_time`` (results.json), the experiments, the load average
 before the run (other processes make every wall figure an upper bound) and the median speedups, and writes them to
-``--out`` (default outputs/bench_protocol.json; ``--tiny``: none; experiments/results/ keeps the runs docs/speed.md quotes).
+``--out`` (default outputs/bench_protocol.json; ``--tiny``: none; experiments/results/ keeps the runs docs/reports/speed.md quotes).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ learner's process (where the sink runs and Rerun's threads encode and write the 
 its workers (where the experiments run, and record their frames when a sink asks for them); the
 split's overheads are shares of all the CPU of ``rerun=off``. It also checks that learning is the
 same in every run (a digest of ``evaluations.jsonl`` and the best). Target
-(docs/speed.md): logging adds at most 5 % at ``rerun.rollouts=centers``. ``--out`` writes the
+(docs/reports/speed.md): logging adds at most 5 % at ``rerun.rollouts=centers``. ``--out`` writes the
 figures as JSON.
 
     python experiments/bench_rerun.py                              # the default demo

@@ -7,7 +7,7 @@
     python experiments/bench_world.py --tiny                   # smoke test (seconds)
     python experiments/bench_world.py --workers 200 --scaling 3   # 2-worker scaling alone, beside its ceiling
 
-A *setting* is a ``SceneOptions`` of the soccer world (docs/speed.md): ``default`` (the fast
+A *setting* is a ``SceneOptions`` of the soccer world (docs/reports/speed.md): ``default`` (the fast
 path, what ``AttackLeft`` uses) or ``reference`` (every choice as before the speed work:
 ``field.REFERENCE_SPEED``), then comma-separated ``key=value`` changes of the
 ``SpeedSettings`` fields (``probe``, ``settle``, ``coast``) or of ``timestep``, ``impratio``,
@@ -36,7 +36,7 @@ Behavior, per setting (``--seeds`` seeds, 20 by default), each a mean over seeds
 
 A figure passes when |new − old| ≤ max(5 % of |old|, 2·SE), SE = √((σ_old² + σ_new²)/n) the
 seed-to-seed standard error of the difference of the two means. The figures go to ``--out``
-(JSON, default outputs/bench_world.json; experiments/results/bench_world.json is the one docs/speed.md quotes).
+(JSON, default outputs/bench_world.json; experiments/results/bench_world.json is the one docs/reports/speed.md quotes).
 """
 
 from __future__ import annotations

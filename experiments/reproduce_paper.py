@@ -1,7 +1,7 @@
 """Reproduce §5 of Cherubini et al. (2010) in the MuJoCo soccer world: runs, figures, claims.
 
 One command runs everything and writes paper-reproduction.md with its figures (reproduction/)
-into ``--out`` (default outputs/paper-reproduction/; ``--out docs`` rewrites the docs' page): the
+into ``--out`` (default outputs/paper-reproduction/; ``--out docs/reports`` rewrites the docs' page): the
 starts on fresh seeds, the analogs of Fig. 3 (PG over three layers), Fig. 4 (PG-RC against PG at layer 3), Fig. 5 (the kick at four evaluations of layer-3 learning,
 rendered offscreen as a strip and a GIF per strategy), Fig. 6 (gradient and relevance of θ_BK,3,
 θ_BK,13, θ_BK,24), Fig. 7 (the shifted world, ``attack_left_shifted``: a start learned in the
@@ -448,7 +448,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--film", default="S1,S2,S3,S4,S5", help="strategies whose layer-3 kicks are filmed (Fig. 5)")
     ap.add_argument("--runs", type=Path, default=Path("outputs/reproduce"))
     ap.add_argument("--out", type=Path, default=Path("outputs/paper-reproduction"),
-                    help="where paper-reproduction.md and reproduction/ go (the docs' copy: --out docs)")
+                    help="where paper-reproduction.md and reproduction/ go (the docs' copy: --out docs/reports)")
     ap.add_argument("--crn-seeds", type=int, default=0,
                     help="also run PG-RC with common_random_numbers=true on the first N seeds (compared paired by seed)")
     ap.add_argument("--reuse", action="store_true", help="reuse finished run directories")

@@ -27,7 +27,7 @@ import pytest
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted((ROOT / "docs" / "reports").glob("*.md"))]
 TIMEOUT_S = 900  # per command: a loaded 2-core machine is many times slower than an idle one
 AS_WRITTEN_TIMEOUT_S = 300  # a command without a CHEAP entry that takes longer needs one
 

@@ -26,7 +26,7 @@ def test_the_learn_preset_is_the_papers_budget_with_common_random_numbers(algori
     assert list(learn.strategies) == ["S1", "S2", "S3", "S4", "S5"] == list(paper.strategies)
     assert learn.budget.factor == paper.budget.factor == 10  # the paper's 10·k evaluations per layer
     assert learn.common_random_numbers is True and paper.common_random_numbers is False
-    assert (learn.repeats, learn.algorithm.eps, learn.final.repeats) == (2, 0.1, 10)  # docs/paper-reproduction.md
+    assert (learn.repeats, learn.algorithm.eps, learn.final.repeats) == (2, 0.1, 10)  # docs/reports/learn-protocol.md
     assert [p["name"] for p in learn.extra_parameters["kick"]] == ["unused"]  # the paper's 24th kick parameter
 
 

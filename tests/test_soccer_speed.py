@@ -1,4 +1,4 @@
-"""The soccer world's fast paths (``field.SpeedSettings``, docs/speed.md) against the reference
+"""The soccer world's fast paths (``field.SpeedSettings``, docs/reports/speed.md) against the reference
 paths they replace, in the real MuJoCo world, and the speed benchmarks' smoke runs."""
 
 from __future__ import annotations

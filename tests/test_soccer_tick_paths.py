@@ -1,7 +1,7 @@
 """The soccer world's per-tick shortcuts against the plain computations they replace, bit for bit
 (no MuJoCo: the walking engine and the kick player alone; the world's traces are compared in
 tests/test_soccer_speed.py and tests/test_prefix_cache.py, and against older code by hand,
-docs/speed.md)."""
+docs/reports/speed.md)."""
 
 from __future__ import annotations
 

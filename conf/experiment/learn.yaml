@@ -1,5 +1,5 @@
 # @package _global_
-# pgrc's own protocol for the soccer world (docs/paper-reproduction.md, "pgrc's protocol"): the
+# pgrc's own protocol for the soccer world (docs/reports/learn-protocol.md): the
 # paper's five strategies and its 10·k evaluations per session per layer (390 with the 24th kick
 # parameter), with what a simulator allows and the kick's learnability figures call for
 # (experiments/kick_learnability.py, docs/soccer-world.md):

@@ -187,7 +187,7 @@ PREFIXES = ("cache", "simulate")
 class SpeedSettings:
     """How ``SoccerWorld`` computes an experiment: each choice has a fast way and the way it was
     done before (``REFERENCE_SPEED``), kept selectable so that
-    ``experiments/bench_world.py --compare reference`` measures both in one run (docs/speed.md).
+    ``experiments/bench_world.py --compare reference`` measures both in one run (docs/reports/speed.md).
 
     - ``probe``: the kick's ball-contact probe (``SoccerWorld.probe_ball_contacts``): ``sensor``
       sums MuJoCo contact sensors (one per robot geom, ``robot.BALL_CONTACT_GEOMS``) after each
@@ -197,7 +197,7 @@ class SpeedSettings:
       from the nominal start and restores that state, moved to each experiment's start pose. Not
       the default: it fails the behavior check (B7's kick travel on S3, −14 % on seeds 0-19 and
       −25 % on seeds 20-39: the lateral kick is sensitive to where B4 leaves the ball, and B4 to
-      the stance the bias gives) for 0.2 s of the 7.6 s of a full chain (docs/speed.md).
+      the stance the bias gives) for 0.2 s of the 7.6 s of a full chain (docs/reports/speed.md).
     - ``coast``: once a kick's ball rolls free of a still robot (``kick_motion.BallWatch``),
       ``ball`` finishes its roll in a model of the field and ball alone; ``world`` keeps stepping
       the whole world until the ball rests.
@@ -221,7 +221,7 @@ class SpeedSettings:
                 raise ValueError(f"SpeedSettings.{key}={getattr(self, key)!r} is invalid; valid: {', '.join(valid)}")
 
 
-#: Every choice as it was before the speed work (2026-12, docs/speed.md).
+#: Every choice as it was before the speed work (2026-12, docs/reports/speed.md).
 REFERENCE_SPEED = SpeedSettings(probe="python", settle="simulate", coast="world", prefix="simulate")
 
 
