@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from .errors import ConfigError
-from .options import check_fields, option
+from .options import check_fields, option, section  # noqa: F401 (section lives in options; re-exported)
 from .start import StartConfig
 
 
@@ -142,22 +142,6 @@ class RunConfig:
     extra_parameters: dict[str, list[dict[str, Any]]] = field(default_factory=dict)
     plugins: list[str] = field(default_factory=list)  # extra plugin modules to import and register
     progress: bool = True  # show the progress display
-
-
-def section(value: Any, key: str) -> dict[str, Any]:
-    """A plugin section (dict, dataclass instance or OmegaConf node) as a plain dict."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return dataclasses.asdict(value)  # nested Options (scenario.options) become dicts too
-    if isinstance(value, dict):
-        return dict(value)
-    try:
-        from omegaconf import DictConfig, OmegaConf
-
-        if isinstance(value, DictConfig):
-            return section(OmegaConf.to_object(value), key)
-    except ImportError:  # pragma: no cover
-        pass
-    raise ConfigError(f"{key}={value!r} is invalid; give a mapping with a 'name' and the plugin's options")
 
 
 def as_plain(cfg: RunConfig) -> dict[str, Any]:

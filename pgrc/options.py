@@ -245,8 +245,6 @@ def build(key: str, opts: type | None, values: Mapping[str, Any]) -> Any:
 
 def split(key: str, value: Any) -> tuple[str, dict[str, Any]]:
     """``{name, **options}`` → (name, options)."""
-    from .config import section
-
     s = section(value, key)
     name = s.pop("name", None)
     if not isinstance(name, str) or not name:
@@ -303,3 +301,19 @@ def register_schemas(registry: Any) -> None:
     for _, name, chain, _ in registry.strategies.items():
         # a plugin's strategy is a config option of its own: strategies=NAME, or strategies=[paper,NAME]
         cs.store(group="strategies", name=name, node={name: list(chain)})
+
+
+def section(value: Any, key: str) -> dict[str, Any]:
+    """A plugin section (dict, dataclass instance or OmegaConf node) as a plain dict."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)  # nested Options (scenario.options) become dicts too
+    if isinstance(value, dict):
+        return dict(value)
+    try:
+        from omegaconf import DictConfig, OmegaConf
+
+        if isinstance(value, DictConfig):
+            return section(OmegaConf.to_object(value), key)
+    except ImportError:  # pragma: no cover
+        pass
+    raise ConfigError(f"{key}={value!r} is invalid; give a mapping with a 'name' and the plugin's options")
