@@ -154,8 +154,9 @@ class Optimizer(abc.ABC):
         raise NotImplementedError(f"optimizer '{self.name}' takes no exact relevance")
 
     def state(self) -> dict[str, Any]:
-        """A snapshot to continue from later (default: the instance's attributes, generator
-        included, pickled now, so later in-place changes do not leak into it)."""
+        """A snapshot to continue from later, for the user's own tools: pgrc never calls it (resume
+        rebuilds the optimizer and replays the journal). The instance's attributes, generator
+        included, pickled now, so later in-place changes do not leak into it."""
         import pickle
 
         return {"pickle": pickle.dumps(self.__dict__)}
