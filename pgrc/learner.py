@@ -142,20 +142,14 @@ class Learner:
                     req.session.exact.note(outs, self.space.names)
                 if req.role == "center":  # what an inert probe compares with (pgrc.exact)
                     req.session.center_ref = (np.array(req.x, float), req.session.iteration, rec["experiments"])
-                self._emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
+                self.emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
                 self._count_failures(outs)
         return records
 
     def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome]) -> dict[str, Any]:
-        failed = [o for o in outs if o.status != "ok"]
-        rec = EvaluationRecord(
-            index=self.index, layer=s.plan.layer, session=s.plan.id, strategies=list(s.plan.strategies),
-            iteration=s.iteration, role=role, params=self.space.as_dict(x),
-            fitness=float(np.mean([o.fitness for o in outs])),
-            terms={t: float(np.mean([o.terms.get(t) or 0.0 for o in outs])) for t in s.weights},
-            experiments=[o.record() for o in outs], status="failed" if failed else "ok",
-            error=failed[0].error if failed else "",
-        )
+        rec = EvaluationRecord.from_outcomes(
+            outs, s.weights, index=self.index, layer=s.plan.layer, session=s.plan.id,
+            strategies=list(s.plan.strategies), iteration=s.iteration, role=role, params=self.space.as_dict(x))
         self.index += 1
         return rec.to_dict()
 
@@ -169,7 +163,7 @@ class Learner:
                 f"faults.max_failure_rate={f.max_failure_rate}; last error: {outs[-1].error or 'see evaluations.jsonl'}"
             )
 
-    def _emit(self, method: str, *args: Any) -> None:
+    def emit(self, method: str, *args: Any) -> None:
         failed: SinkError | None = None
         for sink in list(self.sinks):
             try:
@@ -195,11 +189,11 @@ class Learner:
 
     def run(self) -> dict[str, Any]:
         t0 = time.perf_counter()
-        self._emit("open", self._run_info())
+        self.emit("open", self._run_info())
         for m in self.plan.messages:
-            self._emit("message", m)
+            self.emit("message", m)
         if not self.seeded and (self.start.get("source") or {}).get("kind") == "default":
-            self._emit("message", "pgrc: experiments are scored outside and learning starts from the world's "
+            self.emit("message", "pgrc: experiments are scored outside and learning starts from the world's "
                        "defaults (⁰X); to start from a simulated run's result, as the paper's robot did: start.from=RUN_DIR")
         status, error, finals, fault = "ok", "", {}, None
         try:
@@ -221,7 +215,7 @@ class Learner:
             res = results.assemble(self, finals, status, error, time.perf_counter() - t0)
             res["start"] = self.start  # where learning started (pgrc/start.py)
             try:
-                self._emit("close", res)  # results.json is written whatever happened (and space allows)
+                self.emit("close", res)  # results.json is written whatever happened (and space allows)
                 write_best_params(self.run_dir, res)
             except (SinkError, OSError) as exc:
                 what = str(exc) if isinstance(exc, SinkError) else f"best_params.yaml: {_one_line(exc)}"
@@ -253,7 +247,7 @@ class Learner:
             self.adopted = {}
             clusters = self._contiguity(stepping) if self.contiguity is not None else {}
             for s in stepping:
-                self._emit("iteration", self._iteration_record(s, steps[s.plan.id], clusters.get(s.plan.id, [])))
+                self.emit("iteration", self._iteration_record(s, steps[s.plan.id], clusters.get(s.plan.id, [])))
             self._exact(stepping)
         self._race([s for s in sessions if s.mask.any()])
 
@@ -284,10 +278,10 @@ class Learner:
             s.optimizer.exclude(out)
             s.frozen += [self.space.names[j] for j in out]
             why = ", ".join(sorted({s.exact.frozen[j] for j in out}))
-            self._emit("message", f"{s.plan.id}: froze {', '.join(self.space.names[j] for j in out)} ({why})")
+            self.emit("message", f"{s.plan.id}: froze {', '.join(self.space.names[j] for j in out)} ({why})")
         if back:
             s.optimizer.include(back)
-            self._emit("message", f"{s.plan.id}: re-admitted {', '.join(self.space.names[j] for j in back)} "
+            self.emit("message", f"{s.plan.id}: re-admitted {', '.join(self.space.names[j] for j in back)} "
                                   "(read, or in effect again)")
 
     def _handover(self, sessions: list[Session]) -> None:
@@ -444,7 +438,7 @@ class Learner:
             cost = s.race_cost
             spent = (f"; the race cost {cost['evaluations']} evaluations ({cost['experiments']} experiments)"
                      + (f", {cost['reused']} earlier evaluations reused" if cost["reused"] else ""))
-            self._emit("message", f"{sid}: returns its {best['label']}{why}: race mean {v.means[v.chosen]:.4f} "
+            self.emit("message", f"{sid}: returns its {best['label']}{why}: race mean {v.means[v.chosen]:.4f} "
                                   f"over {len(best['experiments'])} experiments; {cands[0]['label']} {v.means[0]:.4f}"
                                   + spent)
 

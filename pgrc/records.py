@@ -11,7 +11,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
 
@@ -45,6 +45,18 @@ class EvaluationRecord:
     experiments: list[dict[str, Any]]  # Outcome.record() each
     status: str  # ok | failed (any experiment failed)
     error: str = ""
+
+    @classmethod
+    def from_outcomes(cls, outcomes: Sequence[Any], terms: Iterable[str], **where: Any) -> "EvaluationRecord":
+        """The record of the experiments ``outcomes`` (``pgrc.experiment.Outcome``) of one point:
+        the mean fitness, each term's mean (a missing term counts 0), failed if any experiment
+        failed (the first one's error); ``where``: index, layer, session, strategies, iteration,
+        role, params. The learner's evaluations and the final re-evaluations both come from here."""
+        failed = [o for o in outcomes if o.status != "ok"]
+        return cls(fitness=float(np.mean([o.fitness for o in outcomes])),
+                   terms={t: float(np.mean([o.terms.get(t) or 0.0 for o in outcomes])) for t in terms},
+                   experiments=[o.record() for o in outcomes], status="failed" if failed else "ok",
+                   error=failed[0].error if failed else "", **where)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -17,7 +17,7 @@ import numpy as np
 from . import exact
 from .config import as_plain
 from .experiment import Job
-from .records import experiment_seed
+from .records import EvaluationRecord, experiment_seed
 
 
 def final_session(learner: Any, strategy: str) -> Any:
@@ -89,18 +89,13 @@ def reevaluate(learner: Any) -> dict[str, dict[str, Any]]:
             finals[name]["start"] = {"fitness": st["fitness"], "std": st["std"],
                                      "params": learner.space.as_dict(st["x"]),
                                      "experiments": [e.record() for e in st["outs"]]}
-        rec = {
-            "index": None, "layer": s.plan.layer, "session": "final", "strategies": [name], "iteration": 0,
-            "role": "final", "params": finals[name]["params"], "fitness": finals[name]["fitness"],
-            "terms": {t: float(np.mean([e.terms.get(t) or 0.0 for e in o])) for t in s.weights},
-            "experiments": finals[name]["experiments"],
-            "status": "failed" if any(e.status != "ok" for e in o) else "ok",
-            "error": next((e.error for e in o if e.error), ""),
-        }
-        learner._emit("evaluation", rec, [e.trace for e in o if e.trace is not None and e.trace.frames is not None])
+        rec = EvaluationRecord.from_outcomes(o, s.weights, index=None, layer=s.plan.layer, session="final",
+                                             strategies=[name], iteration=0, role="final",
+                                             params=finals[name]["params"]).to_dict()
+        learner.emit("evaluation", rec, [e.trace for e in o if e.trace is not None and e.trace.frames is not None])
         chosen = f" (candidate {pick_i + 1} of {len(cands)})" if len(cands) > 1 else ""
         start = f"; start {finals[name]['start']['fitness']:.4f}" if "start" in finals[name] else ""
-        learner._emit("message", f"final {name}: {pick['fitness']:.4f} ± {pick['std']:.4f} over {n} fresh seeds{chosen}{start}")
+        learner.emit("message", f"final {name}: {pick['fitness']:.4f} ± {pick['std']:.4f} over {n} fresh seeds{chosen}{start}")
     return finals
 
 
