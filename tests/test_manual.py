@@ -21,7 +21,7 @@ import pytest
 from conftest import command
 
 from pgrc.experiment import Job
-from pgrc.manual import Scorer, parse_pairs, terms_from
+from pgrc.answers import Scorer, parse_pairs, terms_from
 from pgrc.world import Phase, Trace
 
 pytestmark = pytest.mark.slow  # pgrc-ask/pgrc-tell and a supervisor as subprocesses
