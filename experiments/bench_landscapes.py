@@ -51,7 +51,8 @@ import numpy as np
 
 from pgrc.bench import Study, shared
 from pgrc.cmaes import CMAES
-from pgrc.optimizers import PG, PGRC
+from pgrc.optimizers import PG
+from pgrc.pg_rc import PGRC
 from pgrc.random_search import RandomSearch
 from pgrc.stats import wilcoxon
 

@@ -12,7 +12,8 @@ from .hookspecs import hookimpl
 def pgrc_register_optimizers(register):
     from .cmaes import CMAES
     from .random_search import RandomSearch
-    from .optimizers import PG, PGRC
+    from .optimizers import PG
+    from .pg_rc import PGRC
 
     register("pg", PG)
     register("pgrc", PGRC)

@@ -39,7 +39,7 @@ pgrc's rule"):
 Frozen parameters are still perturbed by the policies (PG-RC's ``relevance_probe``), for free, so
 their evidence keeps coming and a parameter that only starts to matter later returns.
 
-Everything here is a pure function of arrays; ``pgrc.optimizers.PGRC`` keeps the window and the
+Everything here is a pure function of arrays; ``pgrc.pg_rc.PGRC`` keeps the window and the
 masks.
 """
 

@@ -15,7 +15,8 @@ from pgrc.config import AlgorithmConfig, BudgetConfig, FaultConfig, FinalConfig,
 from pgrc.errors import ConfigError, PluginError, TooManyFailures
 from pgrc.hookspecs import hookimpl
 from pgrc.journal import read_jsonl
-from pgrc.optimizers import PG, PGRC, Optimizer, Step
+from pgrc.optimizers import PG, Optimizer, Step
+from pgrc.pg_rc import PGRC
 from pgrc.world import FitnessTerm
 
 from conftest import PAPER

@@ -15,7 +15,7 @@ from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, ScenarioConfig
 from pgrc.errors import ConfigError
 from pgrc.experiment import ReadRecorder, recorded_groups
-from pgrc.optimizers import PGRC
+from pgrc.pg_rc import PGRC
 
 sys.path.insert(0, str(Path(__file__).parent / "plugins"))  # gated_world
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from pgrc.errors import ConfigError
-from pgrc.optimizers import PG, PGRC
+from pgrc.optimizers import PG
+from pgrc.pg_rc import PGRC
 
 
 def run_iteration(opt, f):

@@ -136,7 +136,8 @@ def test_describe_gives_default_valid_and_meaning_and_nothing_for_a_plain_field(
 
 def test_the_converted_options_keep_their_messages():
     from pgrc.config import RunConfig, SelectionConfig, validate
-    from pgrc.optimizers import PG, PGRC
+    from pgrc.optimizers import PG
+    from pgrc.pg_rc import PGRC
 
     with pytest.raises(ConfigError, match=r"^algorithm.step_min=0.0 is invalid; must be in \(0, 1\]"):
         PG.Options(step_min=0.0)

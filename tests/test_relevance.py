@@ -7,7 +7,7 @@ import pytest
 
 from pgrc import relevance as R
 from pgrc.errors import ConfigError
-from pgrc.optimizers import PGRC
+from pgrc.pg_rc import PGRC
 
 
 def window(rng, fn, iterations=3, p=17, n=24, noise=0.01):
