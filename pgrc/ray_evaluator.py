@@ -23,9 +23,10 @@ from dataclasses import dataclass
 from typing import Any, Optional, Sequence
 
 from .errors import ConfigError, PgrcError
-from .evaluators import WORKER_ENV, EvaluatorError, TimeLimits, _Tracker, build_options, timeout_option
+from .evaluators import EvaluatorError, TimeLimits, _Tracker, build_options, timeout_option
 from .experiment import ExperimentRunner, Job, Outcome, RunnerSpec
 from .options import check_fields, option
+from .workers import WORKER_ENV
 
 
 class _RayWorker:

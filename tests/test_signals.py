@@ -125,7 +125,7 @@ def test_sigterm_stops_the_process_workers_before_the_run_exits(tmp_path):
     wait_for(p, d, 2, timeout=240)
     children = [int(x) for x in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True,
                                                 text=True).stdout.split()]
-    # the process evaluator's workers (plain subprocesses running pgrc.evaluators._worker_main)
+    # the process evaluator's workers (plain subprocesses running pgrc.workers._worker_main)
     workers = [c for c in children if "_worker_main" in Path(f"/proc/{c}/cmdline").read_text()]
     assert workers, "the process evaluator has workers"
     p.send_signal(signal.SIGTERM)
