@@ -90,7 +90,7 @@ class SelectionConfig:
                                "mean, no test)", low=0, high=1, high_open=True)
     # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
     # when ⁰X is better with evidence on the same fresh seeds (`handover_evaluations` each, the
-    # race's test at `confidence`; pgrc.learner)
+    # race's test at `confidence`; pgrc.selection)
     handover: bool = option(False, "a chain's last session starts from ⁰X instead of the previous layers' result "
                             "when ⁰X is better with evidence on the same fresh seeds")
     handover_evaluations: int = option(6, "evaluations of each of the two starts of the hand-over", low=2, high=100,

@@ -169,7 +169,7 @@ def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -
         "evaluations": learner.index,
         "experiments": learner.experiments,
         "failed_experiments": learner.failed_experiments,
-        # what the end-of-session races and the inert probes took of those (pgrc.learner, pgrc.exact)
+        # what the end-of-session races and the inert probes took of those (pgrc.selection, pgrc.exact)
         "race": {k: sum(s.race_cost.get(k, 0) for s in learner.sessions.values())
                  for k in ("evaluations", "experiments", "reused")},
         "probes": sum(s.exact.probes for s in learner.sessions.values() if s.exact is not None),

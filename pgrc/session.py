@@ -20,6 +20,17 @@ from .layers import SessionPlan
 
 
 @dataclass
+class Request:
+    """One evaluation to make: ``repeats`` experiments of ``x`` for ``session``."""
+
+    session: Session
+    x: np.ndarray
+    role: str
+    index: int  # the evaluation's index within its role (seeds)
+    seed_iteration: int | None = None  # default: the session's iteration
+
+
+@dataclass
 class Session:
     plan: SessionPlan
     mask: np.ndarray  # parameters it learns

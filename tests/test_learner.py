@@ -12,8 +12,9 @@ from pgrc.errors import ConfigError, PgrcError
 from pgrc.hookspecs import hookimpl
 from pgrc.journal import read_jsonl
 from pgrc.layers import plan_layers
-from pgrc.learner import Learner, Request
+from pgrc.learner import Learner
 from pgrc.plugins import load_registry
+from pgrc.session import Request
 
 from conftest import PAPER, UNUSED
 
