@@ -25,24 +25,26 @@ from .sinks import Sink
 def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = None) -> list[Sink]:
     """The sinks named in ``cfg.sinks``, in order, each built as ``factory(run_dir, **options)``.
 
-    Options: ``rerun`` for the rerun sink (``rerun.mode=off`` builds none), ``progress`` for the
+    Options: the sink's own top-level group when its factory names one (``config_group``: the
+    Rerun sink's ``rerun``, where ``rerun.mode=off`` builds none), ``progress`` for the
     progress display's ``enabled``, ``sink_options.<name>`` for any sink (checked against the
     factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.resume.RunState``): what each
     factory's ``from_run(state)`` takes from it (the journal appends to a resumed run's files, a
     recording goes on in a further part: docs/resume.md)."""
     from .config import section
-    from .options import build, options_of
+    from .options import build, options_of, sink_group
 
     sinks: list[Sink] = []
     for name in cfg.sinks:
         factory = registry.sinks.get(name, hint=" (is its plugin installed?)")
         values = dict(cfg.sink_options.get(name) or {})
-        if name == "rerun":
-            values = {**section(cfg.rerun, "rerun"), **values}
+        group = sink_group(factory)  # a sink whose options are a top-level config group (rerun.KEY)
+        if group:
+            values = {**section(getattr(cfg, group, None) or {}, group), **values}
         if name == "progress":
             values.setdefault("enabled", cfg.progress)
         opts = options_of(factory)
-        key = "rerun" if name == "rerun" else f"sink_options.{name}"
+        key = group or f"sink_options.{name}"
         if opts is not None:
             import dataclasses
 

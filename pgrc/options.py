@@ -296,8 +296,9 @@ def register_schemas(registry: Any) -> None:
                  node={"scenario": section, **world_defaults(cls)})
     for _, name, factory, _ in registry.sinks.items():
         opts = options_of(factory)
-        if opts is not None and name == "rerun":
-            cs.store(name="rerun_schema", node=opts)  # the presets in conf/rerun/ extend it
+        group = sink_group(factory)
+        if opts is not None and group:
+            cs.store(name=f"{group}_schema", node=opts)  # the presets in conf/<group>/ extend it
     for _, name, chain, _ in registry.strategies.items():
         # a plugin's strategy is a config option of its own: strategies=NAME, or strategies=[paper,NAME]
         cs.store(group="strategies", name=name, node={name: list(chain)})
@@ -317,3 +318,10 @@ def section(value: Any, key: str) -> dict[str, Any]:
     except ImportError:  # pragma: no cover
         pass
     raise ConfigError(f"{key}={value!r} is invalid; give a mapping with a 'name' and the plugin's options")
+
+
+def sink_group(factory: Any) -> str | None:
+    """The top-level config group a sink's options live in (its factory's ``config_group``, e.g.
+    the Rerun sink's ``rerun``: ``rerun=save``, ``rerun.KEY``), or None: ``sink_options.NAME``."""
+    group = getattr(factory, "config_group", None)
+    return group if isinstance(group, str) and group else None

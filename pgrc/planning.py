@@ -149,9 +149,10 @@ def _check_sinks(cfg: RunConfig, registry: Registry) -> None:
             raise ConfigError(f"sink_options.{name}: no sink '{name}' in sinks=[{', '.join(cfg.sinks)}]; "
                               "options are for the sinks the run builds")
         factory = registry.sinks.get(name)
-        if name == "rerun":  # its options are the rerun section's (rerun.KEY)
-            values = {**section(cfg.rerun, "rerun"), **dict(values or {})}
-        opts.build("rerun" if name == "rerun" else f"sink_options.{name}", opts.options_of(factory), values or {})
+        group = opts.sink_group(factory)  # its options are a top-level section (rerun.KEY)
+        if group:
+            values = {**section(getattr(cfg, group, None) or {}, group), **dict(values or {})}
+        opts.build(group or f"sink_options.{name}", opts.options_of(factory), values or {})
 
 
 def _check_world(name: str, scenario: Any, space: ParameterSpace, strategies: dict[str, list[str]],

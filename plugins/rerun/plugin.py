@@ -49,6 +49,7 @@ def rerun_part(state: Any) -> dict[str, Any]:
 
 
 make_rerun_sink.Options = RerunOptions
+make_rerun_sink.config_group = "rerun"  # its options are the top-level rerun group (rerun=save, rerun.KEY)
 make_rerun_sink.from_run = rerun_part
 
 
