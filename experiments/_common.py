@@ -160,6 +160,21 @@ def on_grid(curves: list[tuple[np.ndarray, np.ndarray]], n: int | None = None) -
     return grid, np.array(rows)
 
 
+
+def evaluations_earlier(means: dict, strategies: list[str], a: str = "pgrc", b: str = "pg") -> dict[str, float | None]:
+    """Per strategy, how many layer-3 evaluations sooner ``a``'s mean curve reaches ``b``'s final value."""
+    out = {}
+    for s in strategies:
+        if (a, s) not in means or (b, s) not in means:
+            continue
+        ga, ma = means[(a, s)]
+        gb, mb = means[(b, s)]
+        target = mb[-1]
+        hit_a = next((int(g) for g, v in zip(ga, ma) if v >= target), None)
+        hit_b = next((int(g) for g, v in zip(gb, mb) if v >= target), None)
+        out[s] = None if hit_a is None or hit_b is None else hit_b - hit_a
+    return out
+
 def fmt(x, nd=3):
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}f}"
 
@@ -217,16 +232,7 @@ def timed_run(cmd: list[str], env: dict[str, str]) -> tuple[subprocess.Completed
 
 # -- comparing two runs (check_resume.py, tests/test_resume.py) -------------------------------------
 
-IGNORED = {"wall_time", "provenance", "chain", "digest"}  # the journal digests cover wall times
-
-
-def scrub(obj):
-    """Drop wall times, provenance and the digests over them (they differ between any two runs)."""
-    if isinstance(obj, dict):
-        return {k: scrub(v) for k, v in obj.items() if k not in IGNORED}
-    if isinstance(obj, list):
-        return [scrub(v) for v in obj]
-    return obj
+from pgrc.records import RUN_VARIANT_KEYS as IGNORED, scrub  # noqa: E402,F401  (the journal digests cover wall times)
 
 
 # -- provenance ------------------------------------------------------------------------------------

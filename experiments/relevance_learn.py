@@ -41,7 +41,7 @@ from pgrc.journal import read_jsonl
 from pgrc.stats import mean_ci95, wilcoxon
 
 shared(__file__)  # experiments/_common.py, importable by name
-from _common import on_grid, run_once, session_curve  # noqa: E402
+from _common import evaluations_earlier, on_grid, run_once, session_curve  # noqa: E402
 
 
 STUDY = Study(
@@ -51,11 +51,6 @@ STUDY = Study(
 )
 
 UNUSED = "kick.unused"
-
-
-def interval(d) -> tuple[float, float]:
-    """Mean and the half-width of its 95 % interval (t over the values)."""
-    return mean_ci95(d)
 
 
 def first_out(run_dir: Path, session: str, name: str) -> int | None:
@@ -68,13 +63,11 @@ def first_out(run_dir: Path, session: str, name: str) -> int | None:
 
 def lead(pg_dirs: list[Path], rc_dirs: list[Path], strategy: str) -> int | None:
     """Layer-3 evaluations by which PG-RC's mean center curve reaches PG's final mean value sooner."""
-    g1, m1 = on_grid([session_curve(d, strategy, (3,)) for d in pg_dirs])
-    g2, m2 = on_grid([session_curve(d, strategy, (3,)) for d in rc_dirs])
-    a, b = m1.mean(axis=0), m2.mean(axis=0)
-    target = a[-1]
-    hit_pg = next((int(g) for g, v in zip(g1, a) if v >= target), None)
-    hit_rc = next((int(g) for g, v in zip(g2, b) if v >= target), None)
-    return None if hit_pg is None or hit_rc is None else hit_pg - hit_rc
+    means = {}
+    for alg, dirs in (("pg", pg_dirs), ("pgrc", rc_dirs)):
+        grid, rows = on_grid([session_curve(d, strategy, (3,)) for d in dirs])
+        means[(alg, strategy)] = (grid, rows.mean(axis=0))
+    return evaluations_earlier(means, [strategy])[strategy]
 
 
 def study_lists(study: Path, strategy: str) -> tuple[list[str] | None, list[str] | None]:
@@ -136,7 +129,7 @@ def main(argv: list[str] | None = None) -> None:
         d = [rc["strategies"][s]["reevaluation"]["fitness"] - pg["strategies"][s]["reevaluation"]["fitness"]
              for (_, pg), (_, rc) in zip(runs["pg"], runs["pgrc"])]
         all_d.append(d)
-        m, h = interval(d)
+        m, h = mean_ci95(d)
         ahead = lead([p for p, _ in runs["pg"]], [p for p, _ in runs["pgrc"]], s)
         inert_txt = ("–" if inert is None else
                      ", ".join(f"{n.split('.')[1]} {k}/{len(seeds)}" for n, k in inert_hits.items()) or "none")
@@ -148,7 +141,7 @@ def main(argv: list[str] | None = None) -> None:
         out["strategies"][s] = {"unused_out": its, "inert": inert_hits, "strong": strong_hits, "kinds": kinds,
                                 "d": d, "lead": ahead}
     mean_d = np.mean(np.array(all_d), axis=0)
-    m, h = interval(mean_d)
+    m, h = mean_ci95(mean_d)
     print(f"mean over strategies, PG-RC − PG: {m:+.4f} ± {h:.4f} (Wilcoxon p = {wilcoxon(mean_d):.2g}, {len(seeds)} seeds)")
     evals = {a: [r["evaluations"] for _, r in runs[a]] for a in runs}
     print(f"evaluations per run: PG {statistics.median(evals['pg'])}, PG-RC {statistics.median(evals['pgrc'])} (median); "
@@ -173,13 +166,13 @@ def shifted(args, seeds: list[int], sims: list[tuple[Path, dict]]) -> dict:
     print(f"\nThe shifted world (S4, layer 3, experiment=robot's protocol, {args.shifted_factor:g}·24 evaluations, "
           f"no common random numbers; from each PG-RC run's S4 result and frozen set; {args.shifted_repeats} fresh seeds)")
     d = [b - a for a, b in zip(F["pg"], F["pgrc"])]
-    m, h = interval(d)
+    m, h = mean_ci95(d)
     print(f"PG-RC − PG: {m:+.4f} ± {h:.4f} (Wilcoxon p = {wilcoxon(np.array(d)):.2g}); "
           f"PG {np.mean(F['pg']):.4f}, PG-RC {np.mean(F['pgrc']):.4f}, the transferred start {np.mean(start):.4f}")
     summary = {"F": F, "start": start, "d": d}
     for alg in res:
         g = [r["strategies"]["S4"]["reevaluation"]["fitness"] - r["strategies"]["S4"]["start_fitness"] for r in res[alg]]
-        m, h = interval(g)
+        m, h = mean_ci95(g)
         kept = [len(r["strategies"]["S4"]["layers"]["3"]["active"]) for r in res[alg]]
         evals = [r["evaluations"] for r in res[alg]]
         race = [r["race"]["evaluations"] for r in res[alg]]

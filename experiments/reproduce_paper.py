@@ -44,7 +44,7 @@ from pgrc.plugins import load_registry  # noqa: E402
 from pgrc.stats import band, half_ci95  # noqa: E402
 
 shared(__file__)  # experiments/_common.py, importable by name
-from _common import (WEIGHTS, Evaluate, compose, fmt, on_grid, run_once, session_curve,  # noqa: E402
+from _common import (WEIGHTS, Evaluate, compose, evaluations_earlier, fmt, on_grid, run_once, session_curve,  # noqa: E402
                      start_values, summarize)
 
 
@@ -321,21 +321,6 @@ def adopted_contiguity(run_dir: Path) -> int:
     evals = read_jsonl(run_dir / "evaluations.jsonl")
     centers = {(e["session"], e["iteration"]): e["fitness"] for e in evals if e["role"] == "center"}
     return sum(1 for e in evals if e["role"] == "contiguity" and e["fitness"] > centers.get((e["session"], e["iteration"]), math.inf))
-
-
-def evaluations_earlier(means: dict, strategies: list[str], a: str = "pgrc", b: str = "pg") -> dict[str, float | None]:
-    """Per strategy, how many layer-3 evaluations sooner ``a``'s mean curve reaches ``b``'s final value."""
-    out = {}
-    for s in strategies:
-        if (a, s) not in means or (b, s) not in means:
-            continue
-        ga, ma = means[(a, s)]
-        gb, mb = means[(b, s)]
-        target = mb[-1]
-        hit_a = next((int(g) for g, v in zip(ga, ma) if v >= target), None)
-        hit_b = next((int(g) for g, v in zip(gb, mb) if v >= target), None)
-        out[s] = None if hit_a is None or hit_b is None else hit_b - hit_a
-    return out
 
 
 def against_start(runs: dict, algs: list[str], strategies: list[str]) -> list[str]:

@@ -31,20 +31,15 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = 
     factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.resume.RunState``): what each
     factory's ``from_run(state)`` takes from it (the journal appends to a resumed run's files, a
     recording goes on in a further part: docs/resume.md)."""
-    from .config import section
-    from .options import build, options_of, sink_group
+    from .options import build, options_of, sink_values
 
     sinks: list[Sink] = []
     for name in cfg.sinks:
         factory = registry.sinks.get(name, hint=" (is its plugin installed?)")
-        values = dict(cfg.sink_options.get(name) or {})
-        group = sink_group(factory)  # a sink whose options are a top-level config group (rerun.KEY)
-        if group:
-            values = {**section(getattr(cfg, group, None) or {}, group), **values}
+        key, values = sink_values(cfg, name, factory)  # rerun.KEY for a sink with a group of its own
         if name == "progress":
             values.setdefault("enabled", cfg.progress)
         opts = options_of(factory)
-        key = group or f"sink_options.{name}"
         if opts is not None:
             import dataclasses
 

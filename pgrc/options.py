@@ -325,3 +325,13 @@ def sink_group(factory: Any) -> str | None:
     the Rerun sink's ``rerun``: ``rerun=save``, ``rerun.KEY``), or None: ``sink_options.NAME``."""
     group = getattr(factory, "config_group", None)
     return group if isinstance(group, str) and group else None
+
+
+def sink_values(cfg: Any, name: str, factory: Any) -> tuple[str, dict[str, Any]]:
+    """The config key of sink ``name``'s options and their raw values: its own top-level group's
+    (``sink_group``) under ``sink_options.NAME``'s, else ``sink_options.NAME``'s alone."""
+    values = dict((cfg.sink_options or {}).get(name) or {})
+    group = sink_group(factory)
+    if group:
+        return group, {**section(getattr(cfg, group, None) or {}, group), **values}
+    return f"sink_options.{name}", values

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import options as opts
-from .config import RunConfig, section, validate
+from .config import RunConfig, validate
 from .errors import ConfigError, PluginError
 from .layers import LayerPlan, SessionPlan, plan_layers, space_groups
 from .params import Parameter, ParameterGroup, ParameterSpace, split_groups
@@ -144,15 +144,13 @@ def _check_sinks(cfg: RunConfig, registry: Registry) -> None:
     builds and holds only keys of that sink's ``Options``."""
     for name in cfg.sinks:
         registry.sinks.get(name, hint=" in sinks (is its plugin installed?)")
-    for name, values in cfg.sink_options.items():
+    for name in cfg.sink_options:
         if name not in cfg.sinks:
             raise ConfigError(f"sink_options.{name}: no sink '{name}' in sinks=[{', '.join(cfg.sinks)}]; "
                               "options are for the sinks the run builds")
         factory = registry.sinks.get(name)
-        group = opts.sink_group(factory)  # its options are a top-level section (rerun.KEY)
-        if group:
-            values = {**section(getattr(cfg, group, None) or {}, group), **dict(values or {})}
-        opts.build(group or f"sink_options.{name}", opts.options_of(factory), values or {})
+        key, values = opts.sink_values(cfg, name, factory)  # rerun.KEY for a sink with a group of its own
+        opts.build(key, opts.options_of(factory), values)
 
 
 def _check_world(name: str, scenario: Any, space: ParameterSpace, strategies: dict[str, list[str]],

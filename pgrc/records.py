@@ -106,3 +106,19 @@ def load_results(path: str | Path) -> dict[str, Any]:
     if not isinstance(data["strategies"], dict):
         raise PgrcError(f"{path}: 'strategies' must be an object")
     return data
+
+
+#: what two runs of the same config and seed may differ in: wall times, provenance, and the
+#: journal digests over them
+RUN_VARIANT_KEYS = frozenset({"wall_time", "provenance", "chain", "digest"})
+
+
+def scrub(obj: Any, drop: Iterable[str] = RUN_VARIANT_KEYS) -> Any:
+    """``obj`` (a record, results.json's content) without the keys ``drop``, at every depth: what
+    remains must be identical between two runs of one seed (resume, evaluators, workers)."""
+    drop = frozenset(drop)
+    if isinstance(obj, dict):
+        return {k: scrub(v, drop) for k, v in obj.items() if k not in drop}
+    if isinstance(obj, list):
+        return [scrub(v, drop) for v in obj]
+    return obj

@@ -19,6 +19,8 @@ import pytest
 
 from conftest import command
 
+from pgrc import records
+
 pytestmark = pytest.mark.slow  # console scripts as subprocesses
 
 SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2", "progress=false"]
@@ -26,11 +28,7 @@ TIMEFUL = ("wall_time", "provenance", "started", "journal", "chain")  # times, a
 
 
 def scrub(obj):
-    if isinstance(obj, dict):
-        return {k: scrub(v) for k, v in obj.items() if k not in TIMEFUL}
-    if isinstance(obj, list):
-        return [scrub(v) for v in obj]
-    return obj
+    return records.scrub(obj, TIMEFUL)
 
 
 def journal(d: Path) -> list[dict]:

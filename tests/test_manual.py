@@ -20,6 +20,7 @@ import pytest
 
 from conftest import command
 
+from pgrc import records
 from pgrc.experiment import Job
 from pgrc.answers import Scorer, parse_pairs, terms_from
 from pgrc.world import Phase, Trace
@@ -36,11 +37,7 @@ def env(**extra: str) -> dict[str, str]:
 
 # "unread": a simulated experiment reports the parameters it did not read, one scored outside cannot
 def scrub(obj, drop=("wall_time", "provenance", "summary", "sim_time", "evaluator", "chain", "digest", "unread")):
-    if isinstance(obj, dict):
-        return {k: scrub(v, drop) for k, v in obj.items() if k not in drop}
-    if isinstance(obj, list):
-        return [scrub(v, drop) for v in obj]
-    return obj
+    return records.scrub(obj, drop)
 
 
 # -- scoring -----------------------------------------------------------------------------------

@@ -21,16 +21,12 @@ from conftest import PAPER, UNUSED, command
 from pgrc.api import run
 from pgrc.config import BudgetConfig, EvaluatorConfig, FinalConfig, RerunConfig, RunConfig
 from pgrc.errors import ConfigError
+from pgrc.records import scrub  # the comparison experiments/check_resume.py makes
 from pgrc.resume import ResumeError, load_config
 
 pytestmark = pytest.mark.slow  # runs killed and resumed through the console scripts
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "experiments"))
-try:
-    from _common import scrub  # the comparison experiments/check_resume.py makes
-finally:
-    sys.path.pop(0)
 
 
 def lines(path: Path) -> list[bytes]:

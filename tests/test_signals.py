@@ -17,6 +17,8 @@ import pytest
 
 from conftest import command
 
+from pgrc.records import scrub
+
 pytestmark = pytest.mark.slow  # signals sent to pgrc subprocesses
 
 PAPER_SYN = ["experiment=paper", "scenario=synthetic", "evaluator=serial", "rerun=off", "final.repeats=2",
@@ -73,12 +75,6 @@ def resumes_to(d: Path, ref: Path) -> None:
     assert scrub(a) == scrub(b)
 
 
-def scrub(obj):
-    if isinstance(obj, dict):
-        return {k: scrub(v) for k, v in obj.items() if k not in ("wall_time", "provenance", "chain", "digest")}
-    if isinstance(obj, list):
-        return [scrub(v) for v in obj]
-    return obj
 
 
 @pytest.fixture(scope="module")

@@ -17,6 +17,8 @@ import pytest
 
 from conftest import command, hydra_run
 
+from pgrc.records import scrub
+
 SMALL = ["scenario=synthetic", "rerun=off", "budget.factor=2", "final.repeats=1", "progress=false"]
 
 
@@ -93,13 +95,7 @@ def resume(capsys, run: Path) -> tuple[int, list[str]]:
 
 def scrubbed(records: list[dict]) -> list[dict]:
     """Records without what a second run cannot repeat: wall-clock times."""
-    def scrub(obj):
-        if isinstance(obj, dict):
-            return {k: scrub(v) for k, v in obj.items() if k != "wall_time"}
-        if isinstance(obj, list):
-            return [scrub(v) for v in obj]
-        return obj
-    return [scrub(r) for r in records]
+    return [scrub(r, ("wall_time",)) for r in records]
 
 
 def test_a_resumed_run_continues_the_journals_chain(finished, tmp_path, capsys):
