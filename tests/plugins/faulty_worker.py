@@ -2,8 +2,9 @@
 
 - ``dies_once_kick`` kills its worker process (``os._exit``, as a segfault or an OOM kill would)
   the first time it runs some experiments, and only inside an evaluator's worker, never in the
-  test process itself. The experiments it picks die once: a marker file per experiment, in the
-  directory named by ``PGRC_TEST_MARKERS``, says "already died". A retried experiment then gives
+  test process itself. The experiments it picks die once: a marker file per experiment key (the
+  generator's state, shared by the policies of an iteration under common random numbers), created
+  atomically in the directory named by ``PGRC_TEST_MARKERS``, says "already died". A retried experiment then gives
   exactly the result of an uninterrupted run.
 - ``hanging_kick`` never returns for about one experiment in five (``PGRC_TEST_HANG_RATE``; picked
   by the experiment's own random generator, so the same ones in every evaluator): an infinite loop, as a deadlocked
@@ -35,10 +36,15 @@ class DiesOnceKick(SyntheticBehavior):
     def quality(self, params):
         markers = os.environ.get("PGRC_TEST_MARKERS")
         if self.doomed and markers and os.environ.get("PGRC_WORKER"):
-            marker = Path(markers) / self.key
-            if not marker.exists():
-                marker.write_text(str(os.getpid()))
-                os._exit(3)  # the worker is gone without a word
+            # created atomically: under common random numbers two experiments of an iteration share
+            # the key, and two workers running them at once must not both die for one marker
+            try:
+                fd = os.open(Path(markers) / self.key, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                return 0.5
+            os.write(fd, str(os.getpid()).encode())
+            os.close(fd)
+            os._exit(3)  # the worker is gone without a word
         return 0.5
 
 
