@@ -267,9 +267,15 @@ def test_ray_actors_keep_their_world_between_batches(ray_local):
     ev = evaluator("ray", RunnerSpec("attack_left", {}))
     try:
         first = ev.run(jobs)
+        early = set(ev.pids)
+        # under load one actor may do the whole first batch while the other is still starting:
+        # run batches until both are up (each keeps its world), then check a batch changes no actor
+        deadline = time.monotonic() + 120
+        while len(ev.pids) < 2 and time.monotonic() < deadline:
+            ev.run(jobs[:2])
         pids = sorted(ev.pids)
         second = ev.run(jobs)
-        assert sorted(ev.pids) == pids and len(pids) == 2
+        assert early <= set(pids) and sorted(ev.pids) == pids and len(pids) == 2
     finally:
         ev.close()
     assert same(first, second) and all(o.status == "ok" for o in first)
