@@ -46,9 +46,9 @@ def compose(overrides: list[str]):
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import OmegaConf
 
-    from pgrc.cli import CONFIG_MODULE, register_configs
+    from pgrc.commands.run import CONFIG_MODULE, register_configs
     from pgrc.config import RunConfig
-    from pgrc.start import start_overrides
+    from pgrc.learning.start import start_overrides
 
     register_configs()
     GlobalHydra.instance().clear()
@@ -85,15 +85,15 @@ class Evaluate:
     """Run (chain, params, seed) experiments with pgrc's own runner, unit eq.-2 weights."""
 
     def __init__(self, scenario: str, options: dict[str, Any], workers: int) -> None:
-        from pgrc.evaluators import ProcessEvaluator, SerialEvaluator
-        from pgrc.experiment import RunnerSpec
+        from pgrc.evaluation.evaluators import ProcessEvaluator, SerialEvaluator
+        from pgrc.evaluation.experiment import RunnerSpec
         from pgrc.plugins import load_registry
 
         spec = RunnerSpec(scenario, dict(options))
         self.ev = ProcessEvaluator(spec, workers=workers) if workers > 1 else SerialEvaluator(spec, load_registry())
 
     def __call__(self, chain, params: dict[str, float], seeds) -> list[dict[str, Any]]:
-        from pgrc.experiment import Job
+        from pgrc.evaluation.experiment import Job
 
         outs = self.ev.run([Job(tuple(chain), dict(params), WEIGHTS, int(s)) for s in seeds])
         return [o.record() for o in outs]
@@ -113,9 +113,9 @@ def summarize(records: list[dict[str, Any]]) -> dict[str, float]:
 
 def start_values(cfg, start: str) -> dict[str, float]:
     """The raw start point of a run of ``cfg`` with ``start.from=start`` (a learner's own resolution)."""
-    from pgrc.learner import Learner
+    from pgrc.learning.learner import Learner
     from pgrc.plugins import load_registry
-    from pgrc.start import StartConfig
+    from pgrc.learning.start import StartConfig
 
     cfg.start = StartConfig(from_=start)
     learner = Learner(cfg, load_registry(), "/tmp/pgrc-unused-run-dir")
@@ -127,7 +127,7 @@ def start_values(cfg, start: str) -> dict[str, float]:
 
 def session_curve(run_dir: Path, strategy: str, layers=(1, 2, 3)) -> tuple[np.ndarray, np.ndarray]:
     """(evaluations so far, center fitness) along a strategy's sessions, layer after layer."""
-    from pgrc.journal import read_jsonl
+    from pgrc.runs.journal import read_jsonl
 
     iters = read_jsonl(run_dir / "iterations.jsonl")
     evals = read_jsonl(run_dir / "evaluations.jsonl")
@@ -232,7 +232,7 @@ def timed_run(cmd: list[str], env: dict[str, str]) -> tuple[subprocess.Completed
 
 # -- comparing two runs (check_resume.py, tests/test_resume.py) -------------------------------------
 
-from pgrc.records import RUN_VARIANT_KEYS as IGNORED, scrub  # noqa: E402,F401  (the journal digests cover wall times)
+from pgrc.runs.records import RUN_VARIANT_KEYS as IGNORED, scrub  # noqa: E402,F401  (the journal digests cover wall times)
 
 
 # -- provenance ------------------------------------------------------------------------------------

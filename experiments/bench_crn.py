@@ -22,14 +22,14 @@ import time
 
 import numpy as np
 
-from pgrc.experiment import ExperimentRunner, Job, RunnerSpec
+from pgrc.evaluation.experiment import ExperimentRunner, Job, RunnerSpec
 from pgrc.optimizers import PG
 from pgrc.params import Parameter, ParameterGroup, ParameterSpace
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
-from pgrc.records import experiment_seed
+from pgrc.runs.records import experiment_seed
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="Common random numbers on the soccer world: the spread of PG's gradient estimate, and its cost",

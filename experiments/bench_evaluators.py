@@ -38,13 +38,13 @@ import statistics
 import threading
 import time
 
-from pgrc.evaluators import ProcessEvaluator, SerialEvaluator
-from pgrc.experiment import Job, RunnerSpec
+from pgrc.evaluation.evaluators import ProcessEvaluator, SerialEvaluator
+from pgrc.evaluation.experiment import Job, RunnerSpec
 from pgrc.params import ParameterSpace
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="Evaluators side by side on the soccer world: experiments/s and overhead per experiment",
@@ -140,7 +140,7 @@ def kill_mid_batch(ev, jobs, pid_of) -> tuple[list, int]:
 
 
 def faults(jobs: list[Job], reference) -> None:
-    from pgrc.ray_evaluator import RayEvaluator
+    from pgrc.evaluation.ray_evaluator import RayEvaluator
 
     spec = RunnerSpec("attack_left", {})
     print("\nfaults (the same batch):")
@@ -251,7 +251,7 @@ def main() -> None:
     rows = [start("serial", lambda: SerialEvaluator(spec), jobs),
             start("process ×2", lambda: ProcessEvaluator(spec, workers=2), jobs)]
     if not args.no_ray:
-        from pgrc.ray_evaluator import RayEvaluator
+        from pgrc.evaluation.ray_evaluator import RayEvaluator
 
         rows.append(start("ray ×2 (local, 2 CPUs)", lambda: RayEvaluator(spec, workers=2, num_cpus=2), jobs))
     interleaved(rows, jobs, rounds)

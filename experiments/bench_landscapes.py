@@ -10,7 +10,7 @@ mean of 2 experiments; the start is evaluated first (counted); PG-type rows use 
 round(0.7·|J|)) policies, ε = 0.1, η = 3 and evaluate (and count) their center after every step,
 and start an iteration only if its p + 1 evaluations fit in what is left. CMA-ES (pycma, in the
 normalized box with bounds [0, 1], default popsize) evaluates and counts its mean after every
-generation, the same way (``pgrc.cmaes.CMAES``). Random search (``pgrc.random_search.RandomSearch``)
+generation, the same way (``pgrc.optimizers.cmaes.CMAES``). Random search (``pgrc.optimizers.random_search.RandomSearch``)
 samples the box uniformly, 10 points a batch, and returns its best noisy point. The result of a row is its recommendation at the end — PG: the mean of its last 3 centers; CMA-ES: its
 mean — scored noise-free, as a fraction of the optimum (1).
 
@@ -29,7 +29,7 @@ center returned instead of the mean of the last 3), ``oracle-step`` (the oracle 
 per-parameter step length), ``pg-adaptive`` (PG with pgrc's adaptive step,
 ``algorithm.step_rule=adaptive``) and ``pgrc-fixed`` (pgrc's rule with PG's fixed step),
 ``pgrc-exact`` and ``pgrc-exact-fixed`` (the no-effect parameters excluded from the start, as
-pgrc's learner excludes parameters no experiment reads: ``pgrc.exact``; a landscape's no-effect
+pgrc's learner excludes parameters no experiment reads: ``pgrc.learning.exact``; a landscape's no-effect
 parameters are never read). ``--holdout`` draws every landscape afresh from the same construction
 (NAME/holdout): an out-of-sample check of choices made on the default draws.
 
@@ -49,11 +49,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pgrc.bench import Study, shared
-from pgrc.cmaes import CMAES
+from pgrc.commands.bench import Study, shared
+from pgrc.optimizers.cmaes import CMAES
 from pgrc.optimizers import PG
-from pgrc.pg_rc import PGRC
-from pgrc.random_search import RandomSearch
+from pgrc.optimizers.pg_rc import PGRC
+from pgrc.optimizers.random_search import RandomSearch
 from pgrc.stats import wilcoxon
 
 shared(__file__, "_common", "landscapes")  # experiments/_common.py and landscapes.py, importable by name
@@ -86,7 +86,7 @@ PGRC_ROWS = {
     "pgrc-fixed": {"step_rule": "fixed"},  # PG's fixed step η·ε (pgrc's default before the adaptive step)
 }
 #: rows whose no-effect parameters are excluded from the start, as pgrc's learner excludes what no
-#: experiment reads (pgrc.exact; a landscape's no-effect parameters are never read)
+#: experiment reads (pgrc.learning.exact; a landscape's no-effect parameters are never read)
 EXACT_ROWS = {"pgrc-exact": {}, "pgrc-exact-fixed": {"step_rule": "fixed"}}
 EXTRA_ROWS = [r for r in PGRC_ROWS if r != "pgrc"] + ["pgrc-session", "oracle-step", "pg-last", "pg-adaptive",
                                                       *EXACT_ROWS]
@@ -97,7 +97,7 @@ BEGIN_HOLDOUT, END_HOLDOUT = "<!-- bench_landscapes holdout: begin -->", "<!-- b
 
 class SessionEvidence(PGRC):
     """A design study, not a pgrc option: the evidence of the whole session (up to 16 iterations,
-    the regression of ``pgrc.relevance.pooled_evidence``) and an *absolute* decision, the usual
+    the regression of ``pgrc.optimizers.relevance.pooled_evidence``) and an *absolute* decision, the usual
     test for "no effect": from the 4th iteration on, freeze an active parameter whose pooled slope
     is within one standard error of zero, |t_lin| < 1, and shows no optimum, |t_curv| < 2;
     re-admit a frozen one (its probes go on) when |t_lin| ≥ 3 or |t_curv| ≥ 3. With no effect,
@@ -108,7 +108,7 @@ class SessionEvidence(PGRC):
     MAX_WINDOW = WINDOW
 
     def _update_evidence(self, signs: np.ndarray, f: np.ndarray):
-        from pgrc import relevance
+        from pgrc.optimizers import relevance
 
         self.readmitted = []
         self._history.append((signs.copy(), f.copy()))

@@ -19,11 +19,11 @@ from pathlib import Path
 
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, FinalConfig, RunConfig
-from pgrc.journal import read_jsonl
+from pgrc.runs.journal import read_jsonl
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="PG against PG-RC on the synthetic scenario at the paper's budget",

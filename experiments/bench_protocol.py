@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pgrc.bench import Study, shared
+from pgrc.commands.bench import Study, shared
 
 shared(__file__)  # experiments/_common.py, importable by name
 from _common import command_line, timed_run  # noqa: E402

@@ -29,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pgrc.bench import Study, shared
+from pgrc.commands.bench import Study, shared
 
 shared(__file__)  # experiments/_common.py, importable by name
 from _common import command_line, timed_run  # noqa: E402
@@ -49,7 +49,7 @@ def _cpu():
     with open(os.environ["PGRC_BENCH_CPU"], "w") as f:
         json.dump({"learner": own.ru_utime + own.ru_stime, "workers": kids.ru_utime + kids.ru_stime}, f)
 atexit.register(_cpu)
-from pgrc.cli import main
+from pgrc.commands.run import main
 sys.argv = ["pgrc", *sys.argv[1:]]
 sys.exit(main())
 """

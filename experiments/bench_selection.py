@@ -31,7 +31,7 @@ from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, S
 from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="What a session returns, and common random numbers, on the synthetic world",
@@ -74,10 +74,10 @@ def study(label, alg, rule, conf, crn, seeds, factor, noise, registry, root):
 
 def gradient_spread(crn: bool, noise: float, estimates: int, registry) -> tuple[float, float]:
     """Mean and std of cos(estimate, true gradient) of PG's A at S4's layer-3 start."""
-    from pgrc.experiment import ExperimentRunner, Job, RunnerSpec
+    from pgrc.evaluation.experiment import ExperimentRunner, Job, RunnerSpec
     from pgrc.optimizers import PG
     from pgrc.params import ParameterSpace
-    from pgrc.records import experiment_seed
+    from pgrc.runs.records import experiment_seed
 
     chain = tuple(PAPER["S4"])
     groups = [registry.group(g, "synthetic") for g in ("gait", "control", "kick")]
@@ -112,7 +112,7 @@ def gradient_spread(crn: bool, noise: float, estimates: int, registry) -> tuple[
 
 def contiguity_study(on: bool, seeds, factor, noise, registry, root) -> str:
     """PG-RC with and without contiguity: trials, adoptions, and the fresh fitness they buy."""
-    from pgrc.journal import read_jsonl
+    from pgrc.runs.journal import read_jsonl
 
     trials = adopted = iterations = 0
     fresh = []

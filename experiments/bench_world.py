@@ -68,7 +68,7 @@ from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT, SoccerWorld
 
-from pgrc.bench import Study, shared
+from pgrc.commands.bench import Study, shared
 
 shared(__file__)  # experiments/_common.py, importable by name
 from _common import command_line, walk  # noqa: E402

@@ -30,7 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from pgrc.bench import Study, shared
+from pgrc.commands.bench import Study, shared
 
 shared(__file__)  # experiments/_common.py, importable by name
 from _common import scrub  # noqa: E402

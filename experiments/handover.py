@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pgrc.bench import Study, shared
+from pgrc.commands.bench import Study, shared
 from pgrc.stats import half_ci95
 
 shared(__file__)  # experiments/_common.py, importable by name

@@ -4,7 +4,7 @@
     python experiments/kick_learnability.py --strategy S1 --smoke  # tiny sizes, seconds
     python experiments/kick_learnability.py --strategy S4 --eps 0.1 --repeats 2   # PG's protocol
 
-Every experiment runs the strategy's whole chain through pgrc's runner (``pgrc.experiment``) from
+Every experiment runs the strategy's whole chain through pgrc's runner (``pgrc.evaluation.experiment``) from
 ⁰X (the groups' initial values, the paper's 24th kick parameter added), the approach and control
 parameters fixed: on one seed the phases before the kick are the same for every kick point, so the
 scenario's prefix cache restores them. F is eq. 2 with unit weights (layer 3's terms). Printed:
@@ -50,13 +50,13 @@ from typing import Any
 
 import numpy as np
 
-from pgrc.experiment import ExperimentRunner, Job, RunnerSpec
+from pgrc.evaluation.experiment import ExperimentRunner, Job, RunnerSpec
 from pgrc.optimizers import PG
 from pgrc.params import Parameter, ParameterGroup, ParameterSpace
 from pgrc.presets import strategies
-from pgrc.records import experiment_seed
+from pgrc.runs.records import experiment_seed
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="How learnable the kick is at a strategy's layer-3 start: gradient evidence and short PG runs",

@@ -27,7 +27,7 @@ from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="Layer 1 on the soccer world: PG and PG-RC learn the gait at the paper's budget",

@@ -7,7 +7,7 @@
 
 Each run is a normal pgrc run (``pgrc experiment=E algorithm=A seed=S evaluator=process``, its
 directory under ``--out``). Its result per strategy is re-evaluated on the run's own final seeds
-(``final.repeats`` fresh seeds, ``pgrc.learner``'s), and ⁰X (``start.from=default``) and the
+(``final.repeats`` fresh seeds, ``pgrc.learning.learner``'s), and ⁰X (``start.from=default``) and the
 reference kick (``start.from=reference``) are evaluated on the same seeds, so every comparison is
 paired. Printed: per strategy the median gain F/F(⁰X) − 1 over the run seeds, the share of runs
 worse than their start, the share of the gap from ⁰X to the reference that the result closes
@@ -24,8 +24,8 @@ import statistics
 import time
 from pathlib import Path
 
-from pgrc.bench import Study, shared
-from pgrc.records import experiment_seed
+from pgrc.commands.bench import Study, shared
+from pgrc.runs.records import experiment_seed
 
 shared(__file__)  # experiments/_common.py, importable by name
 from _common import Evaluate, compose, run_once, start_values, summarize  # noqa: E402

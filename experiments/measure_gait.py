@@ -21,7 +21,7 @@ from pgrc_plugins.soccer.gait import default_gait
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.world import CONTROL_DT
 
-from pgrc.bench import Study, shared
+from pgrc.commands.bench import Study, shared
 
 shared(__file__)  # experiments/_common.py, importable by name
 from _common import walk  # noqa: E402

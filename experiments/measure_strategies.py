@@ -5,7 +5,7 @@ without a fall, the mean f_WG, f_BC, f_BK and F = f_WG + f_BC + f_BK (paper eq. 
 conf/fitness/paper.yaml), the kick's mean ball travel and progress toward the goal,
 its mean angular error, the kick's peak ball speed, goals scored, and the striker: the share of
 kicks whose ball was struck by the head (``kick_motion.HEAD_GEOMS``) and the most frequent striker
-geom (``kick_motion.BallWatch``). The start is resolved as a run's would be (``pgrc.start``):
+geom (``kick_motion.BallWatch``). The start is resolved as a run's would be (``pgrc.learning.start``):
 ``default`` = the groups' initial values (the hand-tuned ⁰X), ``reference`` = the best kick known,
 or an earlier run's directory (``RUN_DIR``, ``RUN_DIR:S4``).
 
@@ -25,7 +25,7 @@ import numpy as np
 
 from pgrc.params import ParameterSpace, split_groups
 from pgrc.presets import strategy_behaviors
-from pgrc.start import StartConfig, resolve_start
+from pgrc.learning.start import StartConfig, resolve_start
 from pgrc_plugins.fitness.soccer.approach import ApproachTerm
 from pgrc_plugins.fitness.soccer.control import ControlTerm
 from pgrc_plugins.fitness.soccer.kick import KickTerm
@@ -34,7 +34,7 @@ from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP
 from pgrc_plugins.soccer.scenario import AttackLeft
 from pgrc_plugins.soccer.shifted import AttackLeftShifted
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="The paper's five strategies from a start point in the attack_left scenario",

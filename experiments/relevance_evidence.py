@@ -6,7 +6,7 @@ relevance rule can freeze the no-effect parameters early without freezing effect
 
 For each landscape and seed it runs plain PG at the protocol of ``bench_landscapes.py`` (240
 evaluations of 2 experiments, p = 17 policies, ε = 0.1, η = 3) and, after each iteration,
-regresses the policies' fitnesses on their perturbation signs (``pgrc.relevance.pooled_evidence``,
+regresses the policies' fitnesses on their perturbation signs (``pgrc.optimizers.relevance.pooled_evidence``,
 the regression of pgrc's rule) over two windows: the last 3 iterations (pgrc's default) and every
 iteration so far (the most a rule can pool). For each kind of parameter (no-effect, weak, strong)
 it prints, per iteration, the median |t| of the pooled slope (|b_j|/se_j) and the share of
@@ -22,8 +22,8 @@ import argparse
 
 import numpy as np
 
-from pgrc import relevance
-from pgrc.bench import Study, shared
+from pgrc.optimizers import relevance
+from pgrc.commands.bench import Study, shared
 from pgrc.optimizers import PG
 
 shared(__file__, "_common", "landscapes")  # experiments/_common.py and landscapes.py, importable by name

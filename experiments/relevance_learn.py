@@ -36,8 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pgrc.bench import Study, shared
-from pgrc.journal import read_jsonl
+from pgrc.commands.bench import Study, shared
+from pgrc.runs.journal import read_jsonl
 from pgrc.stats import mean_ci95, wilcoxon
 
 shared(__file__)  # experiments/_common.py, importable by name

@@ -23,7 +23,7 @@ import numpy as np  # noqa: E402
 
 from pgrc_plugins.soccer.world import SoccerWorld  # noqa: E402
 
-from pgrc.bench import Study  # noqa: E402
+from pgrc.commands.bench import Study  # noqa: E402
 
 STUDY = Study(
     doc="Offscreen render of the robot on the field, and a close-up of it in front of the ball",

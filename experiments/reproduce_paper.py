@@ -36,10 +36,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from pgrc.bench import Study, shared  # noqa: E402
+from pgrc.commands.bench import Study, shared  # noqa: E402
 from pgrc.config import RunConfig, section  # noqa: E402
-from pgrc.journal import read_jsonl  # noqa: E402
-from pgrc.learner import experiment_seed  # noqa: E402
+from pgrc.runs.journal import read_jsonl  # noqa: E402
+from pgrc.learning.learner import experiment_seed  # noqa: E402
 from pgrc.plugins import load_registry  # noqa: E402
 from pgrc.stats import band, half_ci95  # noqa: E402
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pgrc.bench import Study, shared
+from pgrc.commands.bench import Study, shared
 
 shared(__file__)  # experiments/_common.py, importable by name
 from _common import Evaluate, compose, run_once, start_values, summarize  # noqa: E402

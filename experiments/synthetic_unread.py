@@ -37,7 +37,7 @@ from pgrc.plugins import load_registry
 from pgrc.presets import strategies
 from pgrc.stats import wilcoxon
 
-from pgrc.bench import Study
+from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="Relevance on the synthetic world: the paper's experiment with 12 more kick parameters nothing reads",

@@ -14,12 +14,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Iterable
 
-from .config import RunConfig, validate
-from .errors import ConfigError
-from .experiment import import_plugins
-from .learner import Learner
-from .plugins import Registry, load_registry
-from .sinks import Sink
+from pgrc.config import RunConfig, validate
+from pgrc.errors import ConfigError
+from pgrc.evaluation.experiment import import_plugins
+from pgrc.learning.learner import Learner
+from pgrc.plugins import Registry, load_registry
+from pgrc.runs.sinks import Sink
 
 
 def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = None) -> list[Sink]:
@@ -28,10 +28,10 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = 
     Options: the sink's own top-level group when its factory names one (``config_group``: the
     Rerun sink's ``rerun``, where ``rerun.mode=off`` builds none), ``progress`` for the
     progress display's ``enabled``, ``sink_options.<name>`` for any sink (checked against the
-    factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.resume.RunState``): what each
+    factory's ``Options`` dataclass when it has one). ``state`` (``pgrc.runs.resume.RunState``): what each
     factory's ``from_run(state)`` takes from it (the journal appends to a resumed run's files, a
     recording goes on in a further part: docs/resume.md)."""
-    from .options import build, options_of, sink_values
+    from pgrc.options import build, options_of, sink_values
 
     sinks: list[Sink] = []
     for name in cfg.sinks:
@@ -63,7 +63,8 @@ def run(cfg: RunConfig, run_dir: str | Path, registry: Registry | None = None,
     ``resume=True`` continues the run ``run_dir`` holds (its journal is replayed, docs/resume.md).
     SIGINT and SIGTERM stop the run with ``results.json`` status ``interrupted`` (raising
     ``KeyboardInterrupt``)."""
-    from . import interrupt, resume as resuming
+    from pgrc.runs import interrupt
+    from pgrc.runs import resume as resuming
 
     validate(cfg)
     run_dir = Path(run_dir)

@@ -5,15 +5,15 @@ Registered through the ``pgrc`` entry-point group like any third-party plugin.
 
 from __future__ import annotations
 
-from .hookspecs import hookimpl
+from pgrc.hookspecs import hookimpl
 
 
 @hookimpl
 def pgrc_register_optimizers(register):
-    from .cmaes import CMAES
-    from .random_search import RandomSearch
-    from .optimizers import PG
-    from .pg_rc import PGRC
+    from pgrc.optimizers.cmaes import CMAES
+    from pgrc.optimizers.random_search import RandomSearch
+    from pgrc.optimizers.pg import PG
+    from pgrc.optimizers.pg_rc import PGRC
 
     register("pg", PG)
     register("pgrc", PGRC)
@@ -23,9 +23,9 @@ def pgrc_register_optimizers(register):
 
 @hookimpl
 def pgrc_register_evaluators(register):
-    from .evaluators import ProcessEvaluator, SerialEvaluator
-    from .manual import ManualEvaluator
-    from .ray_evaluator import RayEvaluator  # imports ray only when built: an optional extra
+    from pgrc.evaluation.evaluators import ProcessEvaluator, SerialEvaluator
+    from pgrc.evaluation.manual import ManualEvaluator
+    from pgrc.evaluation.ray_evaluator import RayEvaluator  # imports ray only when built: an optional extra
 
     register("serial", SerialEvaluator)
     register("process", ProcessEvaluator)
@@ -35,9 +35,9 @@ def pgrc_register_evaluators(register):
 
 @hookimpl
 def pgrc_register_sinks(register):
-    from .journal import JournalSink
-    from .plots import PlotSink
-    from .progress import ProgressSink
+    from pgrc.runs.journal import JournalSink
+    from pgrc.runs.plots import PlotSink
+    from pgrc.runs.progress import ProgressSink
 
     register("journal", JournalSink)
     register("progress", ProgressSink)

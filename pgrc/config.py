@@ -20,9 +20,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
-from .errors import ConfigError
-from .options import check_fields, option, section  # noqa: F401 (section lives in options; re-exported)
-from .start import StartConfig
+from pgrc.errors import ConfigError
+from pgrc.options import check_fields, option, section  # noqa: F401 (section lives in options; re-exported)
+from pgrc.learning.start import StartConfig
 
 
 def AlgorithmConfig(name: str = "pgrc", **options: Any) -> dict[str, Any]:
@@ -66,7 +66,7 @@ class SelectionConfig:
     # How a session picks the point it returns (and the next layer starts from):
     #   race: re-evaluate its incumbent (its start; ⁰X in a chain's last session), its optimizer's
     #         recommendation and its best centers on the same fresh seeds inside its budget; a
-    #         challenger replaces the incumbent only if it is better at `confidence` (pgrc.race)
+    #         challenger replaces the incumbent only if it is better at `confidence` (pgrc.learning.race)
     #   best: the best noisy center seen (the paper's "best iterate", Fig. 1 line 38)
     rule: str = option("race", "race: the session's incumbent, recommendation and best centers re-evaluated on the "
                        "same fresh seeds, a challenger wins only at `confidence` | best: the best noisy center seen "
@@ -90,7 +90,7 @@ class SelectionConfig:
                                "mean, no test)", low=0, high=1, high_open=True)
     # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
     # when ⁰X is better with evidence on the same fresh seeds (`handover_evaluations` each, the
-    # race's test at `confidence`; pgrc.selection)
+    # race's test at `confidence`; pgrc.learning.selection)
     handover: bool = option(False, "a chain's last session starts from ⁰X instead of the previous layers' result "
                             "when ⁰X is better with evidence on the same fresh seeds")
     handover_evaluations: int = option(6, "evaluations of each of the two starts of the hand-over", low=2, high=100,
@@ -129,7 +129,7 @@ class RunConfig:
     selection: SelectionConfig = field(default_factory=SelectionConfig)
     final: FinalConfig = field(default_factory=FinalConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
-    start: StartConfig = field(default_factory=StartConfig)  # where learning starts (pgrc/start.py)
+    start: StartConfig = field(default_factory=StartConfig)  # where learning starts (pgrc/learning/start.py)
     seed: int = 0  # run seed: every experiment's seed derives from it
     repeats: int = 2  # experiments per evaluation (paper 2)
     # common random numbers: the policies, center and contiguity trials of an iteration share their

@@ -87,7 +87,7 @@ def pgrc_register_optimizers(register: Callable[[str, type], None]) -> None:
 def pgrc_register_evaluators(register: Callable[[str, Callable], None]) -> None:
     """Register evaluators: factories ``(spec, registry, **options) -> Evaluator``.
 
-    ``spec`` is the ``pgrc.experiment.RunnerSpec`` (scenario name and options, plugin modules) a
+    ``spec`` is the ``pgrc.evaluation.experiment.RunnerSpec`` (scenario name and options, plugin modules) a
     worker needs to build its own world; ``registry`` the run's plugins, for an evaluator that
     runs experiments in this process; ``options`` the ``evaluator.*`` keys (checked against the
     factory's ``Options`` dataclass when it has one). docs/writing-plugins.md, "Evaluators".
@@ -98,7 +98,7 @@ def pgrc_register_evaluators(register: Callable[[str, Callable], None]) -> None:
 
 @hookspec
 def pgrc_register_sinks(register: Callable[[str, Callable], None]) -> None:
-    """Register sinks: factories ``(run_dir, **options) -> pgrc.sinks.Sink``.
+    """Register sinks: factories ``(run_dir, **options) -> pgrc.runs.sinks.Sink``.
 
     :param register: call ``register(name, factory)``; sinks receive every evaluation and
         iteration (journal files, Rerun, the progress display).

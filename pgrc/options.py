@@ -27,7 +27,7 @@ import math
 import numbers
 from typing import Any, Mapping, Optional, Sequence
 
-from .errors import ConfigError, PgrcError
+from pgrc.errors import ConfigError, PgrcError
 
 
 #: the key of an option's ``Spec`` in its dataclass field's metadata
@@ -264,7 +264,7 @@ def world_defaults(scenario_cls: Any) -> dict[str, Any]:
     a world may set: ``fitness`` (its ``weights``) and ``extra_parameters``."""
     import copy
 
-    from .errors import PluginError
+    from pgrc.errors import PluginError
 
     defaults = copy.deepcopy(dict(getattr(scenario_cls, "defaults", None) or {}))
     allowed = {"fitness": {"weights"}, "extra_parameters": None}

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigError
+from pgrc.errors import ConfigError
 
 
 @dataclass(frozen=True)

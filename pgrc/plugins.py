@@ -13,9 +13,9 @@ from typing import Any, Callable, Iterable, Sequence
 
 import pluggy
 
-from . import hookspecs
-from .errors import PluginError
-from .params import ParameterGroup
+from pgrc import hookspecs
+from pgrc.errors import PluginError
+from pgrc.params import ParameterGroup
 
 
 def make_plugin_manager(extra_plugins: Iterable[object] = (), entry_points: bool = True) -> pluggy.PluginManager:
@@ -161,7 +161,7 @@ class Registry:
         self.groups.add(group.world, group.name, group, source)
 
     def _add_behavior(self, cls: type, *, source: str) -> None:
-        from .world import Behavior
+        from pgrc.world import Behavior
 
         if not (inspect.isclass(cls) and issubclass(cls, Behavior)):
             raise PluginError(f"{source}: pgrc_register_behaviors expects a Behavior subclass, got {cls!r}")
@@ -171,14 +171,14 @@ class Registry:
         self.behaviors.add(cls.world, cls.name, cls, source)
 
     def _add_term(self, cls: type, *, source: str) -> None:
-        from .world import FitnessTerm
+        from pgrc.world import FitnessTerm
 
         if not (inspect.isclass(cls) and issubclass(cls, FitnessTerm)):
             raise PluginError(f"{source}: pgrc_register_fitness_terms expects a FitnessTerm subclass, got {cls!r}")
         self.terms.add(cls.world, cls.name, cls, source)
 
     def _add_scenario(self, cls: type, *, source: str) -> None:
-        from .world import Scenario
+        from pgrc.world import Scenario
 
         if not (inspect.isclass(cls) and issubclass(cls, Scenario)):
             raise PluginError(f"{source}: pgrc_register_scenarios expects a Scenario subclass, got {cls!r}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from importlib import resources
 
-from .errors import ConfigError
+from pgrc.errors import ConfigError
 
 
 def strategies(name: str = "paper") -> dict[str, list[str]]:
@@ -21,7 +21,7 @@ def strategies(name: str = "paper") -> dict[str, list[str]]:
 
 def strategy_behaviors(world: str, name: str = "paper", registry=None) -> dict[str, tuple[type, ...]]:
     """The strategy set ``name`` as behavior classes of ``world``, from the installed plugins."""
-    from .plugins import load_registry
+    from pgrc.plugins import load_registry
 
     registry = registry if registry is not None else load_registry()
     return {s: tuple(registry.behavior(b, world) for b in chain) for s, chain in strategies(name).items()}

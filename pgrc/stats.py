@@ -2,7 +2,7 @@
 interval of a mean, and the Wilcoxon signed-rank test of paired differences.
 
 * ``t_quantile(p, df)``: Student's t quantile by the Cornish–Fisher expansion (no scipy); the
-  race (``pgrc.race``) tests with it at any confidence.
+  race (``pgrc.learning.race``) tests with it at any confidence.
 * ``t975(df)``: t_{0.975, df}, exact to 3 decimals (Student's table) for df = 1..30, the
   expansion beyond (within 0.001 there).
 * ``half_ci95(d)``: the half-width of the 95 % interval of the mean of ``d``; ``mean_ci95(d)``

@@ -24,7 +24,7 @@ from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
-from .errors import ConfigError
+from pgrc.errors import ConfigError
 
 #: Parameters as behaviors read them: {group: {parameter short name: value in raw units}}.
 GroupParams = Mapping[str, Mapping[str, float]]
@@ -150,7 +150,7 @@ class Scenario(abc.ABC):
     defaults: ClassVar[Mapping[str, Any]] = {}
 
     def __init__(self, **options: Any) -> None:
-        from .options import build
+        from pgrc.options import build
 
         self.options: Any = build("scenario.options", self.Options, options) if self.Options is not None else dict(options)
 
@@ -223,7 +223,7 @@ def check_option(key: str, value: Any, low: float, high: float, *, high_open: bo
     """``float(value)`` if it is a real number in [low, high] ([low, high) with ``high_open``),
     else ``ConfigError("<key>=<value> is invalid; valid: a number in [low, high] (<what>)")``.
     (A dataclass field can declare the same bounds as metadata: ``pgrc.options.option``.)"""
-    from .options import Spec
+    from pgrc.options import Spec
 
     spec = Spec(meaning=what, low=low, high=high, high_open=high_open)
     if not spec.accepts(value):

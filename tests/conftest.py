@@ -79,12 +79,12 @@ def hydra_run(run_dir: Path, overrides: list[str]) -> dict:
     import yaml
     from hydra import compose, initialize_config_module
 
-    import pgrc.cli
+    import pgrc.commands.run
     from pgrc.api import run_from_config
     from pgrc.errors import PgrcError
 
-    pgrc.cli.register_configs()
-    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+    pgrc.commands.run.register_configs()
+    with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
         cfg = compose("config", overrides=overrides)
     (run_dir / ".hydra").mkdir(parents=True, exist_ok=True)
     (run_dir / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(list(overrides)))

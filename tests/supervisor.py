@@ -4,7 +4,7 @@ The "robot" is the run's own world: each pending experiment (chain, raw paramete
 with the world's scenario and its fitness terms are told back, so a manual run answered this way
 must give the results of the same run with ``evaluator=serial``.
 
-pgrc-ask and pgrc-tell are called through their entry points (``pgrc.manual_cli.ask_main``,
+pgrc-ask and pgrc-tell are called through their entry points (``pgrc.commands.manual.ask_main``,
 ``tell_main``) in this process, or as the installed console scripts with ``--subprocess``.
 
     python tests/supervisor.py RUN_DIR [--max N] [--subprocess]     (ends when the run has finished)
@@ -41,7 +41,7 @@ def call(name: str, argv: list[str], as_subprocess: bool) -> tuple[int, str]:
     import contextlib
     import io
 
-    from pgrc.manual_cli import ask_main, tell_main
+    from pgrc.commands.manual import ask_main, tell_main
 
     out = io.StringIO()
     try:
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=120.0, help="give up after this many seconds without work")
     ap.add_argument("--subprocess", action="store_true", help="call the pgrc-ask / pgrc-tell console scripts")
     args = ap.parse_args(argv)
-    from pgrc.experiment import ExperimentRunner, Job, RunnerSpec
+    from pgrc.evaluation.experiment import ExperimentRunner, Job, RunnerSpec
 
     d = Path(args.run_dir)
     runner = None

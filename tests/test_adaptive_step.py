@@ -5,7 +5,7 @@ import pytest
 
 from pgrc.errors import ConfigError
 from pgrc.optimizers import PG
-from pgrc.pg_rc import PGRC
+from pgrc.optimizers.pg_rc import PGRC
 
 
 def climb(opt, f, iterations):
@@ -55,10 +55,10 @@ def test_bad_step_options_fail_naming_the_key(kwargs, key):
 def compose(overrides):
     from hydra import compose as hydra_compose, initialize_config_module
 
-    import pgrc.cli
+    import pgrc.commands.run
 
-    pgrc.cli.register_configs()
-    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+    pgrc.commands.run.register_configs()
+    with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
         return hydra_compose("config", overrides=overrides).algorithm
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from pgrc.bench import NoStudies, Study, declaration, experiments_dir, main, report, studies
+from pgrc.commands.bench import NoStudies, Study, declaration, experiments_dir, main, report, studies
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,7 +51,7 @@ def test_options_become_the_study_s_own():
 
 def test_a_declaration_is_read_without_running_the_study(tmp_path):
     p = tmp_path / "s.py"
-    p.write_text('raise SystemExit("not run")\nfrom pgrc.bench import Study\nSTUDY = Study(doc="one", smoke=["-x"])\n')
+    p.write_text('raise SystemExit("not run")\nfrom pgrc.commands.bench import Study\nSTUDY = Study(doc="one", smoke=["-x"])\n')
     assert declaration(p) == Study(doc="one", smoke=["-x"])
     p.write_text('STUDY = Study(doc="one", typo=1)\n')
     with pytest.raises(ValueError, match="no field 'typo'"):

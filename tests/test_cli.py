@@ -41,11 +41,11 @@ def compose(overrides: list[str]):
     from hydra import compose as hydra_compose, initialize_config_module
     from omegaconf import OmegaConf
 
-    import pgrc.cli
+    import pgrc.commands.run
     from pgrc.config import RunConfig, validate
 
-    pgrc.cli.register_configs()
-    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+    pgrc.commands.run.register_configs()
+    with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
         cfg = OmegaConf.to_object(hydra_compose("config", overrides=overrides))
     assert isinstance(cfg, RunConfig)
     validate(cfg)

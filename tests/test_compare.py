@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from pgrc.compare import main
+from pgrc.commands.compare import main
 
 from conftest import hydra_run
 

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from pgrc.api import run
-from pgrc.cmaes import CMAES
-from pgrc.random_search import RandomSearch
+from pgrc.optimizers.cmaes import CMAES
+from pgrc.optimizers.random_search import RandomSearch
 from pgrc.config import AlgorithmConfig, BudgetConfig, FaultConfig, FinalConfig, RunConfig, ScenarioConfig
 from pgrc.errors import ConfigError, PluginError, TooManyFailures
 from pgrc.hookspecs import hookimpl
-from pgrc.journal import read_jsonl
+from pgrc.runs.journal import read_jsonl
 from pgrc.optimizers import PG, Optimizer, Step
-from pgrc.pg_rc import PGRC
+from pgrc.optimizers.pg_rc import PGRC
 from pgrc.world import FitnessTerm
 
 from conftest import PAPER

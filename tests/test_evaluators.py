@@ -21,9 +21,9 @@ import pytest
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, EvaluatorConfig, FinalConfig, RunConfig
 from pgrc.errors import ConfigError
-from pgrc.evaluators import LIMIT_FLOOR_S, WALL_PER_SIM_S, ProcessEvaluator, SerialEvaluator
-from pgrc.experiment import ExperimentRunner, Job, RunnerSpec, import_plugins
-from pgrc.journal import read_jsonl
+from pgrc.evaluation.evaluators import LIMIT_FLOOR_S, WALL_PER_SIM_S, ProcessEvaluator, SerialEvaluator
+from pgrc.evaluation.experiment import ExperimentRunner, Job, RunnerSpec, import_plugins
+from pgrc.runs.journal import read_jsonl
 from pgrc.params import ParameterSpace
 from pgrc.plugins import load_registry
 
@@ -82,7 +82,7 @@ def evaluator(name: str, spec: RunnerSpec, registry=None, **options):
         return SerialEvaluator(spec, registry, **options)
     if name == "process":
         return ProcessEvaluator(spec, **{"workers": 2, **options})
-    from pgrc.ray_evaluator import RayEvaluator
+    from pgrc.evaluation.ray_evaluator import RayEvaluator
 
     return RayEvaluator(spec, **{"workers": 2, **options})
 
@@ -249,7 +249,7 @@ def test_bad_evaluator_options_fail_in_one_line(cls, options, key):
 def test_bad_ray_options_fail_in_one_line():
     import ray  # noqa: F401  (the [test] extra installs it)
 
-    from pgrc.ray_evaluator import RayEvaluator
+    from pgrc.evaluation.ray_evaluator import RayEvaluator
 
     for options, key in [(dict(num_cpus=0), "evaluator.num_cpus=0"),
                          (dict(address="auto", num_cpus=2), "applies only to evaluator.address=local"),
@@ -343,11 +343,11 @@ def test_evaluator_options_compose_from_their_dataclasses(overrides, expected):
     from hydra import compose, initialize_config_module
     from omegaconf import OmegaConf
 
-    import pgrc.cli
+    import pgrc.commands.run
     from pgrc.config import section
 
-    pgrc.cli.register_configs()
-    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+    pgrc.commands.run.register_configs()
+    with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
         cfg = OmegaConf.to_object(compose("config", overrides=overrides))
     got = section(cfg.evaluator, "evaluator")
     assert {k: got[k] for k in expected} == expected

@@ -1,4 +1,4 @@
-"""PG-RC's exact relevance (pgrc/exact.py): what no experiment reads, what under common random
+"""PG-RC's exact relevance (pgrc/learning/exact.py): what no experiment reads, what under common random
 numbers changes no experiment, and the frozen set that travels with start.from=RUN_DIR."""
 
 import json
@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from conftest import PAPER, hydra_run
-from pgrc import exact
+from pgrc.learning import exact
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, ScenarioConfig
 from pgrc.errors import ConfigError
-from pgrc.experiment import ReadRecorder, recorded_groups
-from pgrc.pg_rc import PGRC
+from pgrc.evaluation.experiment import ReadRecorder, recorded_groups
+from pgrc.optimizers.pg_rc import PGRC
 
 sys.path.insert(0, str(Path(__file__).parent / "plugins"))  # gated_world
 
@@ -154,6 +154,6 @@ def test_a_bad_exact_relevance_option_is_refused_before_anything_is_written(tmp_
 
 
 def test_the_manual_evaluator_is_never_probed():
-    from pgrc.manual import ManualEvaluator
+    from pgrc.evaluation.manual import ManualEvaluator
 
     assert ManualEvaluator.replays_seeds is False

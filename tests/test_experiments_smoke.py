@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from pgrc.bench import studies
+from pgrc.commands.bench import studies
 
 pytestmark = pytest.mark.slow
 

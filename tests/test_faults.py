@@ -19,7 +19,7 @@ import pytest
 
 from conftest import command
 
-from pgrc import records
+from pgrc.runs import records
 
 pytestmark = pytest.mark.slow  # console scripts as subprocesses
 
@@ -56,7 +56,7 @@ def assert_stopped_in_one_line(proc: subprocess.CompletedProcess, errno_text: st
 
 
 def assert_whole_lines(d: Path) -> None:
-    from pgrc.journal import read_chain
+    from pgrc.runs.journal import read_chain
 
     for name in ("evaluations.jsonl", "iterations.jsonl"):
         raw = (d / name).read_bytes()

@@ -7,14 +7,14 @@ from hydra import compose as hydra_compose, initialize_config_module
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
-import pgrc.cli
+import pgrc.commands.run
 
 
 def compose(overrides):
-    pgrc.cli.register_configs()
+    pgrc.commands.run.register_configs()
     GlobalHydra.instance().clear()
     try:
-        with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+        with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
             return OmegaConf.to_object(hydra_compose("config", overrides=overrides))
     finally:
         GlobalHydra.instance().clear()

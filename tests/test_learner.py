@@ -10,11 +10,11 @@ from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig
 from pgrc.errors import ConfigError, PgrcError
 from pgrc.hookspecs import hookimpl
-from pgrc.journal import read_jsonl
-from pgrc.layers import plan_layers
-from pgrc.learner import Learner
+from pgrc.runs.journal import read_jsonl
+from pgrc.learning.layers import plan_layers
+from pgrc.learning.learner import Learner
 from pgrc.plugins import load_registry
-from pgrc.session import Request
+from pgrc.learning.session import Request
 
 from conftest import PAPER, UNUSED
 
@@ -255,7 +255,7 @@ def test_a_nan_fitness_is_recorded_failed_with_the_penalty(tmp_path):
 
 
 def test_an_interrupted_run_keeps_its_journal_and_writes_its_results(tmp_path):
-    from pgrc.sinks import Sink
+    from pgrc.runs.sinks import Sink
 
     class CtrlC(Sink):
         def evaluation(self, record, traces):

@@ -20,9 +20,9 @@ import pytest
 
 from conftest import command
 
-from pgrc import records
-from pgrc.experiment import Job
-from pgrc.answers import Scorer, parse_pairs, terms_from
+from pgrc.runs import records
+from pgrc.evaluation.experiment import Job
+from pgrc.evaluation.answers import Scorer, parse_pairs, terms_from
 from pgrc.world import Phase, Trace
 
 pytestmark = pytest.mark.slow  # pgrc-ask/pgrc-tell and a supervisor as subprocesses

@@ -5,7 +5,7 @@ import pytest
 
 from pgrc.errors import ConfigError
 from pgrc.optimizers import PG
-from pgrc.pg_rc import PGRC
+from pgrc.optimizers.pg_rc import PGRC
 
 
 def run_iteration(opt, f):

@@ -137,7 +137,7 @@ def test_describe_gives_default_valid_and_meaning_and_nothing_for_a_plain_field(
 def test_the_converted_options_keep_their_messages():
     from pgrc.config import RunConfig, SelectionConfig, validate
     from pgrc.optimizers import PG
-    from pgrc.pg_rc import PGRC
+    from pgrc.optimizers.pg_rc import PGRC
 
     with pytest.raises(ConfigError, match=r"^algorithm.step_min=0.0 is invalid; must be in \(0, 1\]"):
         PG.Options(step_min=0.0)
@@ -154,7 +154,7 @@ def test_the_converted_options_keep_their_messages():
 
 
 def test_pgrc_plugins_prints_the_meaning_and_range_of_algorithm_eta(capsys, monkeypatch):
-    from pgrc.listing import main
+    from pgrc.commands.plugins import main
 
     monkeypatch.setenv("COLUMNS", "200")
     main(["--options", "pgrc"])
@@ -174,7 +174,7 @@ def test_pgrc_plugins_prints_the_meaning_and_range_of_algorithm_eta(capsys, monk
 
 
 def test_pgrc_plugins_options_of_an_unknown_name_fail_in_one_line(capsys):
-    from pgrc.listing import main
+    from pgrc.commands.plugins import main
 
     with pytest.raises(SystemExit) as exit_:
         main(["--options", "nosuch"])

@@ -1,4 +1,4 @@
-"""The race's decision rule (pgrc.race) and its use by a session (the synthetic world)."""
+"""The race's decision rule (pgrc.learning.race) and its use by a session (the synthetic world)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, ScenarioConfig, SelectionConfig
 from pgrc.presets import strategies
-from pgrc.race import decide, t_quantile
+from pgrc.learning.race import decide, t_quantile
 
 
 def test_t_quantile_matches_student_tables():

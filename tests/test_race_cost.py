@@ -9,7 +9,7 @@ from conftest import PAPER, hydra_run
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, SelectionConfig, validate
 from pgrc.errors import ConfigError
-from pgrc.progress import _costs
+from pgrc.runs.progress import _costs
 
 
 def small(tmp_path, name, **selection):
@@ -66,9 +66,9 @@ def test_a_bad_race_budget_is_refused_before_anything_is_written(tmp_path):
 def test_the_robot_preset_caps_its_race_reuses_the_start_and_has_no_common_random_numbers():
     from hydra import compose, initialize_config_module
 
-    import pgrc.cli
+    import pgrc.commands.run
 
-    pgrc.cli.register_configs()
-    with initialize_config_module(pgrc.cli.CONFIG_MODULE, version_base="1.3"):
+    pgrc.commands.run.register_configs()
+    with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
         cfg = compose("config", overrides=["experiment=robot"])
     assert (cfg.selection.budget, cfg.selection.reuse, cfg.common_random_numbers) == (12, True, False)

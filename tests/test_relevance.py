@@ -1,13 +1,13 @@
-"""pgrc's relevance rule (pgrc.relevance) and its use by PG-RC, on functions whose answer is known."""
+"""pgrc's relevance rule (pgrc.optimizers.relevance) and its use by PG-RC, on functions whose answer is known."""
 
 import math
 
 import numpy as np
 import pytest
 
-from pgrc import relevance as R
+from pgrc.optimizers import relevance as R
 from pgrc.errors import ConfigError
-from pgrc.pg_rc import PGRC
+from pgrc.optimizers.pg_rc import PGRC
 
 
 def window(rng, fn, iterations=3, p=17, n=24, noise=0.01):

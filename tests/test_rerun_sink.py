@@ -15,7 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 import pytest
 
-from pgrc.sinks import RunInfo
+from pgrc.runs.sinks import RunInfo
 from pgrc.world import Behavior, Frames, Phase, Scenario, Trace
 
 import mujoco  # noqa: E402  (real dependencies: no skipping)

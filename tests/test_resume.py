@@ -21,8 +21,8 @@ from conftest import PAPER, UNUSED, command
 from pgrc.api import run
 from pgrc.config import BudgetConfig, EvaluatorConfig, FinalConfig, RerunConfig, RunConfig
 from pgrc.errors import ConfigError
-from pgrc.records import scrub  # the comparison experiments/check_resume.py makes
-from pgrc.resume import ResumeError, load_config
+from pgrc.runs.records import scrub  # the comparison experiments/check_resume.py makes
+from pgrc.runs.resume import ResumeError, load_config
 
 pytestmark = pytest.mark.slow  # runs killed and resumed through the console scripts
 
@@ -206,7 +206,7 @@ def test_a_replayed_iteration_that_differs_from_the_file_is_reported_once(refere
     ref, _ = reference
     d = tmp_path / "run"
     cut(ref, d, 80, 4)
-    from pgrc.journal import CHAIN, chained, genesis
+    from pgrc.runs.journal import CHAIN, chained, genesis
 
     # the file as another version of the code would have written it: line 2 differs, its chain intact
     records = [json.loads(line) for line in lines(d / "iterations.jsonl")]

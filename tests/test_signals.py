@@ -17,7 +17,7 @@ import pytest
 
 from conftest import command
 
-from pgrc.records import scrub
+from pgrc.runs.records import scrub
 
 pytestmark = pytest.mark.slow  # signals sent to pgrc subprocesses
 
@@ -121,7 +121,7 @@ def test_sigterm_stops_the_process_workers_before_the_run_exits(tmp_path):
     wait_for(p, d, 2, timeout=240)
     children = [int(x) for x in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True,
                                                 text=True).stdout.split()]
-    # the process evaluator's workers (plain subprocesses running pgrc.workers._worker_main)
+    # the process evaluator's workers (plain subprocesses running pgrc.evaluation.workers._worker_main)
     workers = [c for c in children if "_worker_main" in Path(f"/proc/{c}/cmdline").read_text()]
     assert workers, "the process evaluator has workers"
     p.send_signal(signal.SIGTERM)

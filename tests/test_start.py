@@ -1,4 +1,4 @@
-"""Where learning starts (pgrc/start.py): default, named, an earlier run, overrides; best_params.yaml."""
+"""Where learning starts (pgrc/learning/start.py): default, named, an earlier run, overrides; best_params.yaml."""
 
 import math
 import subprocess
@@ -10,8 +10,8 @@ from omegaconf import OmegaConf
 from pgrc.api import run
 from pgrc.config import BudgetConfig, FinalConfig, RunConfig, ScenarioConfig
 from pgrc.errors import ConfigError
-from pgrc.learner import Learner
-from pgrc.start import StartConfig, start_overrides
+from pgrc.learning.learner import Learner
+from pgrc.learning.start import StartConfig, start_overrides
 from pgrc_plugins.soccer.gait import GAIT_GROUP
 from pgrc_plugins.soccer.groups_attack import CONTROL_GROUP, KICK_GROUP, SERVO_RANGE_DEG, reference_kick
 

@@ -17,7 +17,7 @@ import pytest
 
 from conftest import command, hydra_run
 
-from pgrc.records import scrub
+from pgrc.runs.records import scrub
 
 SMALL = ["scenario=synthetic", "rerun=off", "budget.factor=2", "final.repeats=1", "progress=false"]
 
@@ -85,7 +85,7 @@ def unfinished(finished: Path, tmp_path: Path) -> Path:
 
 
 def resume(capsys, run: Path) -> tuple[int, list[str]]:
-    from pgrc.resume_cli import main
+    from pgrc.commands.resume import main
 
     with pytest.raises(SystemExit) as stop:
         main([str(run), "progress=false"])
@@ -99,7 +99,7 @@ def scrubbed(records: list[dict]) -> list[dict]:
 
 
 def test_a_resumed_run_continues_the_journals_chain(finished, tmp_path, capsys):
-    from pgrc.journal import read_chain
+    from pgrc.runs.journal import read_chain
 
     run = unfinished(finished, tmp_path)
     code, _ = resume(capsys, run)
@@ -126,7 +126,7 @@ def test_resume_writes_nothing_through_a_link_to_a_file_outside_the_run(finished
 
 
 def test_the_journal_sink_never_opens_a_link(tmp_path):
-    from pgrc.runfiles import RunDirError, open_text, write_atomic
+    from pgrc.runs.runfiles import RunDirError, open_text, write_atomic
 
     target = tmp_path / "target"
     target.write_text("keep")
@@ -166,7 +166,7 @@ def test_removed_or_reordered_journal_lines_are_refused(finished, tmp_path, caps
 def test_compare_and_replay_refuse_an_edited_journal(finished, tmp_path, capsys):
     import shutil
 
-    from pgrc.compare import main as compare_main
+    from pgrc.commands.compare import main as compare_main
     from pgrc_plugins.rerun.replay import main as replay_main
 
     run = tmp_path / "run"
@@ -183,7 +183,7 @@ def test_compare_and_replay_refuse_an_edited_journal(finished, tmp_path, capsys)
 def test_a_journal_cut_after_the_run_ended_is_refused_against_results_json(finished, tmp_path, capsys):
     import shutil
 
-    from pgrc.compare import main as compare_main
+    from pgrc.commands.compare import main as compare_main
 
     run = tmp_path / "run"
     shutil.copytree(finished, run)
@@ -207,7 +207,7 @@ def test_run_json_is_read_as_data_and_an_interpolation_in_it_is_refused(finished
 
 
 def test_resume_says_which_plugin_modules_and_cluster_a_run_file_names_before_using_them(finished, tmp_path, capsys):
-    from pgrc.resume import load_config, trusted_names
+    from pgrc.runs.resume import load_config, trusted_names
 
     run = unfinished(finished, tmp_path)
     snapshot = json.loads((run / "run.json").read_text())

@@ -249,12 +249,12 @@ def replay(
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise PgrcError(f"replay: seed={seed!r} is invalid; give an integer >= 0")
     results = read_results(run_dir_or_results_json)
-    from pgrc.journal import verify_run
+    from pgrc.runs.journal import verify_run
 
     verify_run(results.run_dir, results.raw)  # results.json from an edited run is not replayed
     name, chain_names, learned = results.strategy(strategy)
     if registry is None:
-        from pgrc.experiment import import_plugins
+        from pgrc.evaluation.experiment import import_plugins
         from pgrc.plugins import load_registry
 
         missing = [m for m in results.plugins if m not in plugins]

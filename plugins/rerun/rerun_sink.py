@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from pgrc.errors import PgrcError
-from pgrc.sinks import RunInfo, Sink
+from pgrc.runs.sinks import RunInfo, Sink
 from pgrc.world import Trace
 
 from .blueprint import default_blueprint
@@ -56,7 +56,7 @@ def open_recording(
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
     if mode == "save":
-        from pgrc.runfiles import refuse_link
+        from pgrc.runs.runfiles import refuse_link
 
         refuse_link(path)  # Rerun opens the file itself: a link there would be written through
         rec.save(path, default_blueprint=blueprint)

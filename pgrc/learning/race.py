@@ -1,0 +1,61 @@
+"""The race that picks what a session returns (``selection.rule=race``).
+
+A session's candidates (its incumbent, its optimizer's recommendation, its best centers) are
+re-evaluated on the same fresh seeds, so that every experiment of one candidate has a twin, on
+the same seed, for every other candidate. A challenger replaces the incumbent only when the race
+shows, at one-sided confidence ``selection.confidence`` (Bonferroni over the challengers), that
+it is better: its mean paired advantage minus t·s/√n must be positive, where s is the spread of
+the paired differences pooled over the challengers and n the experiments per candidate. Among the
+challengers that pass, the best mean wins. Without such evidence — also when the race is too
+small to estimate the spread — the incumbent is kept: a noisy landscape then costs a session its
+gain, never its start.
+
+The incumbent is the session's start; in a session that ends a chain (the last layer, the only
+one that scores every term of the strategy), it is the chain's start ⁰X, and the session's own
+start (the previous layer's result) is a challenger like the others, since a result learned on
+fewer terms (the approach and the control) may serve the kick worse than ⁰X.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pgrc.stats import t_quantile  # noqa: F401  (pgrc.learning.race.t_quantile: its home before pgrc.stats)
+
+
+@dataclass
+class Verdict:
+    chosen: int  # index of the chosen candidate (0 = the incumbent)
+    means: list[float]  # mean fitness per candidate
+    advantages: list[float]  # mean paired advantage over the incumbent (0 for it)
+    lower_bounds: list[float]  # advantage − t·s/√n (nan when the spread could not be estimated)
+    tested: bool  # whether a spread was estimated (else: the best mean)
+
+
+def decide(fitness: list[np.ndarray], confidence: float) -> Verdict:
+    """``fitness[c][j]``: candidate c's experiment j, on the same seed j for every candidate;
+    candidate 0 is the incumbent. ``confidence`` 0 keeps the best mean (no test); with too few
+    experiments to estimate the spread (fewer than 2 degrees of freedom) the incumbent stays."""
+    f = [np.asarray(x, float) for x in fitness]
+    means = [float(x.mean()) for x in f]
+    n = min(len(x) for x in f)
+    diffs = [x[:n] - f[0][:n] for x in f[1:]]
+    adv = [0.0] + [float(d.mean()) for d in diffs]
+    df = len(diffs) * (n - 1)
+    if not diffs:
+        return Verdict(0, means, adv, [math.nan], False)
+    if confidence <= 0:
+        best = int(np.argmax(means))
+        return Verdict(best, means, adv, [math.nan] * len(f), False)
+    if df < 2:  # too few experiments to estimate a spread: no evidence, the incumbent stays
+        return Verdict(0, means, adv, [math.nan] * len(f), False)
+    ss = sum(float(((d - d.mean()) ** 2).sum()) for d in diffs)
+    s = math.sqrt(ss / df)
+    t = t_quantile(1 - (1 - confidence) / len(diffs), df)
+    lower = [math.nan] + [a - t * s / math.sqrt(n) for a in adv[1:]]
+    passing = [c for c in range(1, len(f)) if lower[c] > 0]
+    chosen = max(passing, key=lambda c: adv[c]) if passing else 0
+    return Verdict(chosen, means, adv, lower, True)

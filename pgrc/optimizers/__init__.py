@@ -1,0 +1,12 @@
+"""Optimizers: the ask/tell protocol (protocol.py) and the optimizers pgrc ships — PG (pg.py), PG-RC
+(pg_rc.py, with its relevance rule in relevance.py), CMA-ES (cmaes.py) and random search
+(random_search.py). A plugin's optimizer imports the protocol from here:
+
+    from pgrc.optimizers.protocol import Optimizer, Step
+"""
+
+from pgrc.optimizers.protocol import Optimizer, Step, check, finite
+from pgrc.optimizers.pg import PG
+from pgrc.optimizers.pg_rc import PGRC
+
+__all__ = ["Optimizer", "Step", "check", "finite", "PG", "PGRC"]

@@ -1,0 +1,169 @@
+"""The optimizer protocol (ask/tell) every optimizer keeps: PG (pg.py), PG-RC (pg_rc.py), CMA-ES
+(cmaes.py), random search (random_search.py) and a plugin's own.
+
+Every optimizer works in normalized coordinates u ∈ [0, 1]^n (``pgrc.params.ParameterSpace``) and
+knows nothing of strategies, budgets or layers. The learner talks to it only through
+:class:`Optimizer`: it asks for a batch of points, has them evaluated, tells the scores, and reads
+the optimizer's ``center`` (where it stands), ``recommendation()`` (what it would return now) and
+``stop_reason``. How an optimizer plugs in is in docs/writing-optimizers.md.
+
+Symbols (Cherubini et al. 2010, §4):
+    ε_j   perturbation of parameter j (``eps``, normalized: paper ε_j = 0.1·Δ_j → 0.1)
+    η     step size, in units of ε (paper η = 3): u_j ← u_j + η·ε_j·g_j
+    Λ     policies per active parameter: p = max(2, round(Λ·k)) (paper Λ = 0.7)
+    T_r   relevance threshold (paper 0.03)
+    λ     forgetting factor of the relevance average (paper 0.8)
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Optional
+
+import numpy as np
+
+from pgrc.errors import ConfigError
+
+
+@dataclass
+class Step:
+    """What one ``tell`` did, for the journal's ``iterations.jsonl``. Every field is optional:
+    an optimizer fills what it has (``None`` = not applicable)."""
+
+    gradient: Optional[np.ndarray] = None  # PG: A_j (raw finite differences, 0 for inactive j)
+    direction: Optional[np.ndarray] = None  # PG: g = A/|A| (unit vector, or zeros)
+    relevance: Optional[np.ndarray] = None  # PG-RC: R_j (nan where never active)
+    active: Optional[np.ndarray] = None  # bool mask of the parameters still learned after this step
+    newly_frozen: list[int] = field(default_factory=list)  # indices that left the active set now
+    info: dict[str, float] = field(default_factory=dict)  # anything else worth a column (e.g. CMA-ES σ)
+
+
+def check(cond: bool, key: str, value: Any, valid: str) -> None:
+    """Raise the one-line ``ConfigError`` of an optimizer option: ``algorithm.<key>=<value> is invalid``."""
+    if not cond:
+        raise ConfigError(f"algorithm.{key}={value!r} is invalid; {valid}")
+
+
+def finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+class Optimizer(abc.ABC):
+    """The ask/tell protocol between the learner and an optimizer.
+
+    The learner builds one optimizer per session: ``Cls(x0, eps, learn, rng, options)`` with
+
+    :param x0: start point, normalized, shape (n,).
+    :param eps: per-parameter perturbation ε_j, normalized (the parameters' own ε or
+        ``algorithm.eps``·Δ); optimizers may use it as a scale.
+    :param learn: bool mask of the parameters this session learns; the others must stay at x0.
+    :param rng: the only source of randomness (seeded per run, layer and session).
+    :param options: an instance of ``Cls.Options`` (a dataclass: the ``algorithm.*`` keys).
+
+    Each iteration the learner calls ``ask()`` once, evaluates every point (each counts one
+    evaluation against the session's budget), calls ``tell(fitness)`` once with the scores in the
+    same order (higher is better), then, if ``evaluates_center``, evaluates ``center`` once more
+    (counted too) for the learning curve. Before asking it checks ``stop_reason`` and that
+    ``batch_size() + evaluates_center`` evaluations fit in the budget left.
+    """
+
+    #: the ``algorithm.name`` it is registered under (set by the class)
+    name: ClassVar[str] = ""
+
+    @dataclass
+    class Options:
+        """The optimizer's ``algorithm.*`` keys, with their defaults (none here)."""
+
+    #: True: the learner evaluates (and counts) ``center`` after every ``tell`` (PG, Fig. 1 line 23).
+    #: False: nothing more is evaluated, and the iteration's ``center_fitness`` (the learning curve,
+    #: pgrc-compare's "to target") is the best fitness among the points it asked for.
+    evaluates_center: ClassVar[bool] = False
+    #: True: ``set_center`` works, so the learner may run contiguity trials (PG-RC, Fig. 1 lines 24–34).
+    accepts_center: ClassVar[bool] = False
+    #: the T_c of contiguity for this optimizer (None: no contiguity); PG-RC reads it from its options
+    contiguity_threshold: Optional[float] = None
+    #: what the learner may tell it of parameters with no effect (``exclude``/``include``):
+    #: "unread" (no experiment of the session read them), "inert" (under common random numbers, a
+    #: perturbation changed no paired experiment), "transfer" (the frozen set of ``start.from=RUN_DIR``).
+    #: Empty: nothing (PG, CMA-ES); PG-RC with pgrc's rule: its options' choice.
+    exact_relevance: frozenset[str] = frozenset()
+
+    def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
+                 options: Any = None, **kwargs: Any) -> None:
+        if options is None:  # keywords: the Python API's shorthand for the options
+            from pgrc.options import build
+
+            options = build("algorithm", type(self).Options, kwargs)
+        elif kwargs:
+            raise TypeError("give the options either as an Options instance or as keywords, not both")
+        self.options = options
+        self.x0 = np.clip(np.asarray(x0, float).copy(), 0.0, 1.0)
+        self.eps = np.asarray(eps, float)
+        self.learn = np.asarray(learn, bool).copy()
+        self.rng = rng
+        self.iteration = 0
+
+    # -- what every optimizer implements -----------------------------------------------------
+
+    @abc.abstractmethod
+    def batch_size(self) -> int:
+        """How many points the next ``ask()`` returns (0 when there is nothing left to ask)."""
+
+    @abc.abstractmethod
+    def ask(self) -> list[np.ndarray]:
+        """The next batch of points to evaluate, normalized, each of shape (n,), inside [0, 1]."""
+
+    @abc.abstractmethod
+    def tell(self, fitness: list[float] | np.ndarray) -> Step:
+        """The scores of the asked points, in order (finite; failures arrive as the penalty)."""
+
+    @property
+    @abc.abstractmethod
+    def center(self) -> np.ndarray:
+        """Where the optimizer stands now (PG: its current point; CMA-ES: its mean)."""
+
+    # -- what has a sensible default ---------------------------------------------------------
+
+    def recommendation(self) -> np.ndarray:
+        """The point the optimizer would return now (default: ``center``)."""
+        return self.center
+
+    @property
+    def active(self) -> np.ndarray:
+        """Bool mask of the parameters still being learned (default: the session's mask)."""
+        return self.learn
+
+    @property
+    def stop_reason(self) -> str:
+        """Why the optimizer has nothing more to do ("" while it runs)."""
+        return ""
+
+    def set_center(self, x: np.ndarray) -> None:
+        """Continue from ``x`` (contiguity); only called when ``accepts_center`` is True."""
+        raise NotImplementedError(f"optimizer '{self.name}' cannot move its center")
+
+    def exclude(self, indices: list[int]) -> None:
+        """Stop learning these parameters: the learner knows they have no effect (``exact_relevance``)."""
+        raise NotImplementedError(f"optimizer '{self.name}' takes no exact relevance")
+
+    def include(self, indices: list[int]) -> None:
+        """Learn these excluded parameters again (read after all, or come into effect)."""
+        raise NotImplementedError(f"optimizer '{self.name}' takes no exact relevance")
+
+    def state(self) -> dict[str, Any]:
+        """A snapshot to continue from later, for the user's own tools: pgrc never calls it (resume
+        rebuilds the optimizer and replays the journal). The instance's attributes, generator
+        included, pickled now, so later in-place changes do not leak into it."""
+        import pickle
+
+        return {"pickle": pickle.dumps(self.__dict__)}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Go back to a ``state()``: the optimizer then asks exactly what it asked after it."""
+        import pickle
+
+        self.__dict__.update(pickle.loads(state["pickle"]))
+
+

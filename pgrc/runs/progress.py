@@ -1,0 +1,265 @@
+"""The progress display, for people and for logs.
+
+In a terminal (rich): an overall bar of the run's evaluations with its ETA, one bar per session
+with its evaluations and best fitness, then a summary table of the strategies.
+
+When stderr is not a terminal (a log file, CI, a batch job): one plain line every
+``PGRC_PROGRESS_EVERY`` seconds (default 30) with the evaluations done, the best fitness so far
+and the ETA; messages as plain lines; and a final summary in plain lines that wrap instead of
+being cut at the log's width.
+
+The ETA extrapolates the pace of this process's evaluations since the replay of a resumed run ended
+(``replayed``: the evaluations its journal held) to the evaluations still in the budgets; sessions
+that stop early (every parameter frozen) make it an upper bound.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+import textwrap
+import threading
+import time
+from typing import Any, Iterator
+
+from pgrc.runs.sinks import RunInfo, Sink
+
+DEFAULT_EVERY = 30.0
+_LIVE: list[Any] = []  # the live terminal displays of this process (paused while a prompt waits)
+
+
+@contextlib.contextmanager
+def paused() -> Iterator[None]:
+    """Stop the live bars while something reads the terminal (the manual evaluator's prompt)."""
+    live = [p for p in _LIVE if p.live.is_started]
+    for p in live:
+        p.stop()
+    try:
+        yield
+    finally:
+        for p in live:
+            p.start()
+
+
+def _clock(seconds: float | None) -> str:
+    if seconds is None or not math.isfinite(seconds):
+        return "–"
+    seconds = int(round(seconds))
+    h, rest = divmod(seconds, 3600)
+    m, s = divmod(rest, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m:02d}:{s:02d}"
+
+
+class ProgressSink(Sink):
+    """The progress display on stderr (bars in a terminal, a plain line now and then elsewhere) and the summary.
+
+    :param enabled: False shows nothing but warnings (a sink dropped, a failure).
+    :param every: seconds between plain lines when not in a terminal (``PGRC_PROGRESS_EVERY``).
+    :param terminal: force the terminal (True) or the plain-line (False) display.
+    :param replayed: evaluations a resumed run replays from its journal (left out of the pace)."""
+
+    @classmethod
+    def from_run(cls, state: Any) -> dict[str, Any]:
+        """A resumed run's replayed evaluations, left out of the pace."""
+        return {"replayed": state.evaluations} if state.resume else {}
+
+    def __init__(self, run_dir: Any = None, enabled: bool = True, every: float | None = None,
+                 terminal: bool | None = None, replayed: int = 0) -> None:
+        from rich.console import Console
+
+        self.enabled = enabled
+        self.console = Console(stderr=True)
+        self.terminal = self.console.is_terminal if terminal is None else terminal
+        self.out = Console(file=sys.stdout, width=None if sys.stdout.isatty() else 110)
+        self.every = float(every if every is not None else os.environ.get("PGRC_PROGRESS_EVERY", DEFAULT_EVERY))
+        self.progress = None
+        self.tasks: dict[str, Any] = {}
+        self.overall = None
+        self.best: dict[str, float] = {}
+        self.layer = 0  # the layer of the latest evaluation
+        self.names: dict[str, str] = {}  # session -> its strategies
+        self.budgets: dict[str, int] = {}
+        self.total = 0
+        self.done = 0
+        self.run_dir = None
+        self._t0 = time.monotonic()
+        self.replayed = int(replayed)
+        self._pace_from: float | None = None  # when the evaluations counted in the pace began
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()
+
+    # -- lifecycle -----------------------------------------------------------------------------
+
+    def open(self, info: RunInfo) -> None:
+        self.run_dir = info.run_dir
+        for layer in info.layers:
+            for s in layer["sessions"]:
+                self.budgets[s["id"]] = s.get("budget", 0)
+        self.total = sum(self.budgets.values())
+        self._chains = {s["id"]: "·".join(s["prefix"]) for l in info.layers for s in l["sessions"]}
+        self._t0 = time.monotonic()
+        self._pace_from = self._t0 if self.replayed == 0 else None
+        if not self.enabled:
+            return
+        if self.terminal:
+            self.console.print(f"pgrc: {info.algorithm}, seed {info.seed}, {len(self.budgets)} sessions, at most "
+                               f"{self.total} evaluations; run directory {self.run_dir}", soft_wrap=True, highlight=False)
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self.progress = Progress(
+                TextColumn("[bold]{task.fields[session]}[/] {task.fields[chain]}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("best {task.fields[best]}"),
+                TimeElapsedColumn(),
+                TextColumn("{task.fields[eta]}"),
+                console=self.console,
+                transient=False,
+            )
+            self.progress.start()
+            _LIVE.append(self.progress)
+            self.overall = self.progress.add_task("", total=self.total or None, session="run", chain="all sessions",
+                                                  best="–", eta="ETA –")
+        else:
+            self._line(f"pgrc: {info.algorithm}, seed {info.seed}, {len(self.budgets)} sessions, at most "
+                       f"{self.total} evaluations; run directory {self.run_dir}")
+            self._thread = threading.Thread(target=self._ticker, name="pgrc-progress", daemon=True)
+            self._thread.start()
+
+    def evaluation(self, record: dict[str, Any], traces: list) -> None:
+        if record.get("role") == "final":
+            return
+        sid = record.get("session")
+        f = record.get("fitness")
+        with self._lock:
+            self.done += 1
+            if self.done == self.replayed:
+                self._pace_from = time.monotonic()
+            self.layer = int(record.get("layer") or 0)
+            self.names[sid] = ",".join(record.get("strategies") or [])
+            if f is not None and math.isfinite(f):
+                self.best[sid] = max(self.best.get(sid, -math.inf), f)
+        if self.progress is None:
+            return
+        if sid not in self.tasks:
+            self.tasks[sid] = self.progress.add_task(
+                "", total=self.budgets.get(sid) or None, session=sid, chain=self._chains.get(sid, ""), best="–", eta="")
+        self.progress.update(self.tasks[sid], advance=1, best=f"{self.best.get(sid, float('nan')):.4f}")
+        best = max(self.best.values(), default=float("nan"))
+        self.progress.update(self.overall, completed=self.done, best=f"{best:.4f}", eta=f"ETA {_clock(self.eta())}")
+
+    def message(self, text: str) -> None:
+        if not self.enabled:
+            if "failed" in text or "dropped" in text:
+                self._line(f"pgrc: {text}")
+            return
+        if self.progress is not None:
+            self.progress.console.print(text, soft_wrap=True)
+        else:
+            self._line(text)
+
+    def close(self, results: dict[str, Any]) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=1.0)
+        if not self.enabled:
+            return
+        if self.progress is not None:
+            for sid, task in self.tasks.items():  # sessions that stopped early: show where they stopped
+                self.progress.update(task, total=self.progress.tasks[task].completed)
+            self.progress.update(self.overall, total=self.done, completed=self.done, eta="")
+            self.progress.stop()
+            if self.progress in _LIVE:
+                _LIVE.remove(self.progress)
+            self._table(results)
+        else:
+            self._plain_summary(results)
+
+    # -- helpers -------------------------------------------------------------------------------
+
+    def eta(self) -> float | None:
+        """Seconds left at the pace of the evaluations run in this process."""
+        with self._lock:
+            fresh, left, start = self.done - self.replayed, max(self.total - self.done, 0), self._pace_from
+        if start is None or fresh < 1:
+            return None
+        return (time.monotonic() - start) / fresh * left
+
+    def status_line(self) -> str:
+        with self._lock:
+            done, total, layer = self.done, self.total, self.layer
+            here = {sid: f for sid, f in self.best.items() if sid.startswith(f"L{layer}.")}
+        share = f" ({100 * done / total:.0f}%)" if total else ""
+        if here:
+            sid = max(here, key=here.get)
+            best_s = f"layer {layer} best {here[sid]:.4f} ({self.names.get(sid) or sid})"
+        else:
+            best_s = "best –"
+        return (f"pgrc: {done}/{total} evaluations{share}, {best_s}, elapsed "
+                f"{_clock(time.monotonic() - self._t0)}, ETA {_clock(self.eta())}")
+
+    def _ticker(self) -> None:
+        while not self._stop.wait(self.every):
+            self._line(self.status_line())
+
+    def _line(self, text: str) -> None:
+        print(text, file=sys.stderr, flush=True)
+
+    def _table(self, results: dict[str, Any]) -> None:
+        from rich.table import Table
+
+        table = Table(title=f"pgrc · {results['algorithm']} · seed {results['seed']} · {results['scenario']}")
+        for col in ("strategy", "behaviors", "fitness (fresh seeds)", "best while learning", "evaluations"):
+            table.add_column(col, overflow="fold")
+        best = results["best"]["strategy"]
+        for name, s in results["strategies"].items():
+            re = s.get("reevaluation")
+            fit = f"{re['fitness']:.4f} ± {re['std']:.4f}" if re else "–"
+            lf = s.get("learning_fitness")
+            table.add_row(("★ " if name == best else "") + name, " › ".join(s["behaviors"]), fit,
+                          f"{lf:.4f}" if lf is not None else "–", str(s["evaluations"]))
+        self.out.print(table)
+        if results.get("status") != "ok":
+            self.out.print(f"[red]{results.get('status')}:[/] {results.get('error')}", soft_wrap=True)
+        self.out.print(f"{results['evaluations']} evaluations, {results['experiments']} experiments, "
+                       f"{results['wall_time']:.1f} s")
+        if _costs(results):
+            self.out.print(_costs(results), soft_wrap=True)
+        self.out.print(f"run directory: {self.run_dir}", soft_wrap=True)
+
+    def _plain_summary(self, results: dict[str, Any]) -> None:
+        """The summary as plain lines for a log: wrapped at 100 columns, continuation indented."""
+        out = sys.stdout
+        wrap = lambda text: textwrap.fill(text, width=100, subsequent_indent="    ", break_on_hyphens=False)  # noqa: E731
+        print(wrap(f"pgrc · {results['algorithm']} · seed {results['seed']} · {results['scenario']} · "
+                   f"status {results.get('status')}"), file=out)
+        best = results["best"]["strategy"]
+        for name, s in results["strategies"].items():
+            re = s.get("reevaluation")
+            fit = f"{re['fitness']:.4f} ± {re['std']:.4f} on fresh seeds" if re else "not re-evaluated"
+            lf = s.get("learning_fitness")
+            lf_s = f"{lf:.4f}" if lf is not None else "–"
+            print(wrap(f"{'*' if name == best else ' '} {name}: {' > '.join(s['behaviors'])}: fitness {fit}, best "
+                       f"while learning {lf_s}, {s['evaluations']} evaluations"), file=out)
+        if results.get("status") != "ok":
+            print(wrap(f"{results.get('status')}: {results.get('error')}"), file=out)
+        print(f"{results['evaluations']} evaluations, {results['experiments']} experiments, "
+              f"{results['wall_time']:.1f} s", file=out)
+        if _costs(results):
+            print(wrap(_costs(results)), file=out)
+        print(f"run directory: {self.run_dir}", file=out, flush=True)
+
+
+def _costs(results: dict[str, Any]) -> str:
+    """What of the run's evaluations went to the end-of-session races and the inert probes ("" if none)."""
+    race, probes = results.get("race") or {}, results.get("probes") or 0
+    parts = []
+    if race.get("evaluations") or race.get("reused"):
+        parts.append(f"of which the races {race['evaluations']} evaluations ({race['experiments']} experiments)"
+                     + (f", and they reused {race['reused']} earlier ones" if race.get("reused") else ""))
+    if probes:
+        parts.append(f"{'and ' if parts else 'of which '}the inert probes {probes} evaluations")
+    return "; ".join(parts)
