@@ -14,10 +14,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Iterable
 
-from pgrc.config import RunConfig, validate
+from pgrc.config import RunConfig
 from pgrc.errors import ConfigError
 from pgrc.evaluation.experiment import import_plugins
 from pgrc.learning.learner import Learner
+from pgrc.learning.planning import Plan, make_plan
 from pgrc.plugins import Registry, load_registry
 from pgrc.runs.sinks import Sink
 
@@ -57,21 +58,26 @@ def build_sinks(cfg: RunConfig, registry: Registry, run_dir: Path, state: Any = 
 
 
 def run(cfg: RunConfig, run_dir: str | Path, registry: Registry | None = None,
-        extra_sinks: Iterable[Sink] = (), extra_plugins: Iterable[object] = (), resume: bool = False) -> dict[str, Any]:
-    """Validate ``cfg``, discover plugins, learn, write the run directory; return the results.
+        extra_sinks: Iterable[Sink] = (), extra_plugins: Iterable[object] = (), resume: bool = False,
+        plan: Plan | None = None) -> dict[str, Any]:
+    """Discover plugins, plan ``cfg`` (every check), learn, write the run directory; return the results.
 
-    ``resume=True`` continues the run ``run_dir`` holds (its journal is replayed, docs/resume.md).
-    SIGINT and SIGTERM stop the run with ``results.json`` status ``interrupted`` (raising
-    ``KeyboardInterrupt``)."""
+    ``registry`` and ``plan``: what a caller has built already (the ``pgrc`` command checks its
+    input before the run directory exists, and hands both on: one registry, one validation, one
+    plan per run). ``resume=True`` continues the run ``run_dir`` holds (its journal is replayed,
+    docs/resume.md). SIGINT and SIGTERM stop the run with ``results.json`` status ``interrupted``
+    (raising ``KeyboardInterrupt``)."""
     from pgrc.runs import interrupt
     from pgrc.runs import resume as resuming
 
-    validate(cfg)
-    run_dir = Path(run_dir)
-    state = resuming.prepare(cfg, run_dir, resume)  # refuses a used directory; writes nothing
     if registry is None:
         registry = load_registry(list(import_plugins(cfg.plugins)) + list(extra_plugins))
-    learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir, state) + list(extra_sinks))
+    if plan is None:
+        plan = make_plan(cfg, registry)  # validates cfg first
+    run_dir = Path(run_dir)
+    state = resuming.prepare(cfg, run_dir, resume)  # refuses a used directory; writes nothing
+    learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir, state) + list(extra_sinks),
+                      plan=plan)
     learner.evaluator = resuming.ReplayEvaluator(
         learner.evaluator, state.records, cfg.faults.failure_penalty,
         {"run_dir": run_dir, "strategies": dict(learner.strategies), "registry": registry})

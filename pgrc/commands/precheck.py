@@ -9,6 +9,7 @@ no directory is left behind. A multirun is checked job by job for every value a 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -34,7 +35,15 @@ def _full_error() -> bool:
 MULTIRUN_FLAGS = ("-m", "--multirun")
 
 
-def precheck(argv: list[str]) -> None:
+def single_run(argv: list[str]) -> bool:
+    """The command line asks for one run: no flag (``-m``, ``--help``, ``--cfg``, ...: Hydra's), and
+    no sweep (``seed=0,1`` without ``-m`` is Hydra's to refuse)."""
+    if any(a.startswith("-") for a in argv):
+        return False
+    return not any("," in a.split("=", 1)[-1] and not a.split("=", 1)[-1].startswith(("[", "{")) for a in argv)
+
+
+def precheck(argv: list[str], known: Any = None) -> None:
     """Compose the config with the public compose API, so a bad override fails with one line
     (Hydra's own messages span several), before Hydra creates a directory. A multirun (``-m``)
     is checked job by job for every value a sweep lists (each swept key's values in turn, the
@@ -49,11 +58,11 @@ def precheck(argv: list[str]) -> None:
         if jobs is None:
             return  # Hydra says what is wrong with the sweep's syntax
         for job in jobs:
-            _precheck_job(job, multirun=True)
+            _precheck_job(job, multirun=True, known=known)
         return
     if any("," in a.split("=", 1)[-1] and not a.split("=", 1)[-1].startswith(("[", "{")) for a in argv):
         return  # a sweep without -m: Hydra's own message
-    _precheck_job(argv, multirun=False)
+    _precheck_job(argv, multirun=False, known=known)
 
 
 def sweep_samples(argv: list[str]) -> list[list[str]] | None:
@@ -87,11 +96,19 @@ def sweep_samples(argv: list[str]) -> list[list[str]] | None:
     return jobs
 
 
-def _precheck_job(argv: list[str], multirun: bool) -> None:
+@dataclasses.dataclass
+class Checked:
+    """One run's input as the precheck found it: the config, the registry of its plugins and its
+    plan (every check made), handed on to the run so that none of them is built twice."""
+
+    config: Any  # pgrc.config.RunConfig
+    registry: Any  # pgrc.plugins.Registry
+    plan: Any  # pgrc.learning.planning.Plan
+
+
+def _precheck_job(argv: list[str], multirun: bool, known: Any = None) -> None:
     from hydra import compose, initialize_config_module
     from hydra.core.global_hydra import GlobalHydra
-
-    from pgrc.config import RunConfig, validate
 
     # Hydra's own keys are Hydra's business, except the search path (it adds config options) and
     # the run directory (checked here, before Hydra creates it)
@@ -99,19 +116,10 @@ def _precheck_job(argv: list[str], multirun: bool) -> None:
     overrides = [a for a in argv if not a.startswith("hydra.") or a.startswith(keep)]
     try:
         with initialize_config_module(CONFIG_MODULE, version_base="1.3"), _searchpath_warnings():
-            run_dir = None  # a multirun's jobs get their directories from the sweep
-            if not multirun:
-                run_dir = str(compose("config", overrides=overrides, return_hydra_config=True).hydra.run.dir)
-            _check_overrides(argv, overrides, compose)
-            cfg = compose("config", overrides=overrides)
-            check_added_keys(cfg)
-            check_bools(cfg, overrides)
-            run_cfg = OmegaConf.to_object(cfg)
-            assert isinstance(run_cfg, RunConfig)
-            validate(run_cfg)
-            check_plan(run_cfg)
-        if run_dir is not None:
-            check_run_dir(run_dir)
+            cfg = compose("config", overrides=overrides, return_hydra_config=True)
+            check_composed(cfg, overrides, compose, known)
+            if not multirun:  # a multirun's jobs get their directories from the sweep
+                check_run_dir(str(cfg.hydra.run.dir))
     except PgrcError as exc:
         if _full_error():
             raise
@@ -122,6 +130,37 @@ def _precheck_job(argv: list[str], multirun: bool) -> None:
         fail(describe_composition_error(exc))
     finally:
         GlobalHydra.instance().clear()
+
+
+def check_composed(cfg: DictConfig, overrides: list[str], compose: Any, known: Any = None) -> Checked:
+    """Check a composed config (with or without its ``hydra`` node) and plan it. ``known``:
+    ``(modules, registry)``, the registry the command built for the plugin modules its command
+    line names, used when the config names the same. Raises ``PgrcError`` (or a composition
+    error) with what is wrong."""
+    from omegaconf import open_dict, read_write
+
+    from pgrc.config import RunConfig
+    from pgrc.evaluation.experiment import import_plugins
+    from pgrc.learning.planning import make_plan
+    from pgrc.plugins import load_registry
+
+    _check_overrides(overrides, compose)
+    check_added_keys(cfg)
+    check_bools(cfg, overrides)
+    task = cfg
+    if "hydra" in cfg:
+        task = cfg.copy()
+        with read_write(task), open_dict(task):
+            del task["hydra"]
+    run_cfg = OmegaConf.to_object(task)
+    assert isinstance(run_cfg, RunConfig)
+    if known is not None and list(run_cfg.plugins) == list(known[0]):
+        registry = known[1]
+    else:  # a preset or a config file names plugin modules of its own
+        registry = load_registry(import_plugins(run_cfg.plugins))
+    # every plugin the run names resolved and planned (pgrc.learning.planning, which validates the
+    # engine's keys first): unknown behaviors, terms, bad plugin options and budgets fail here
+    return Checked(run_cfg, registry, make_plan(run_cfg, registry))
 
 
 @contextlib.contextmanager
@@ -182,23 +221,13 @@ def check_added_keys(cfg: Any, path: str = "") -> None:
     if typ is not None and dataclasses.is_dataclass(typ):
         valid = [f.name for f in dataclasses.fields(typ)]
         for k in cfg.keys():
-            if k not in valid:
+            if k not in valid and not (path == "" and k == "hydra"):
                 key = f"{path}.{k}" if path else str(k)
                 raise ConfigError(f"unknown key '{key}'; valid keys of {path or 'the config'}: {', '.join(valid)}")
     for k in cfg.keys():
         if path == "" and k == "hydra":
             continue
         check_added_keys(cfg._get_node(k), f"{path}.{k}" if path else str(k))
-
-
-def check_plan(run_cfg: Any) -> None:
-    """Resolve every plugin the run names and plan it (``pgrc.learning.planning``): unknown behaviors,
-    terms, bad plugin options and budgets fail here, before any directory is created."""
-    from pgrc.evaluation.experiment import import_plugins
-    from pgrc.learning.planning import make_plan
-    from pgrc.plugins import load_registry
-
-    make_plan(run_cfg, load_registry(import_plugins(run_cfg.plugins)))
 
 
 def check_run_dir(path: str) -> None:
@@ -224,7 +253,7 @@ def check_run_dir(path: str) -> None:
                           "give a directory you can write to") from None
 
 
-def _check_overrides(argv: list[str], overrides: list[str], compose: Any) -> None:
+def _check_overrides(overrides: list[str], compose: Any) -> None:
     """Overrides Hydra accepts but that do not do what they say."""
     base = None
     for a in overrides:

@@ -44,10 +44,10 @@ def main(argv: Sequence[str] | None = None) -> None:
             read_prefix(d / ITERATIONS)
             for line in trusted_names(cfg):  # said before the plugins are imported, the cluster joined
                 print(f"pgrc-resume: {d}: {line}", file=sys.stderr)
-            check_resumable(d, cfg)
+            registry, plan = check_resumable(d, cfg)
             print(f"pgrc-resume: {d}: {status}, {n} evaluations in the journal; replaying them, then going on",
                   file=sys.stderr)
-            run(cfg, d, resume=True)
+            run(cfg, d, resume=True, registry=registry, plan=plan)
         except PgrcError as exc:
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise

@@ -7,12 +7,13 @@ a traceback; ``HYDRA_FULL_ERROR=1`` shows the traceback, as everywhere in Hydra.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import hydra
 from omegaconf import DictConfig
 
 from pgrc.errors import PgrcError
-from pgrc.commands.precheck import CONFIG_MODULE, _full_error, fail, precheck
+from pgrc.commands.precheck import CONFIG_MODULE, _full_error, fail, precheck, single_run
 
 
 def argv_plugins(argv: list[str]) -> list[str]:
@@ -25,35 +26,44 @@ def argv_plugins(argv: list[str]) -> list[str]:
     return mods
 
 
-def register_configs(argv: list[str] = ()) -> None:
+def register_configs(argv: list[str] = ()) -> tuple[list[str], Any]:
     """Put the schemas in Hydra's ConfigStore (called by the app, never at import): the run's
-    ``RunConfig`` and every installed plugin's ``Options`` as its config-group option."""
+    ``RunConfig`` and every installed plugin's ``Options`` as its config-group option. Returns
+    ``(modules, registry)``: the plugin modules the command line names and the registry built
+    for them, which the run goes on with."""
     from hydra.core.config_store import ConfigStore
 
     from pgrc.config import RunConfig
+    from pgrc.evaluation.experiment import import_plugins
     from pgrc.options import register_schemas
     from pgrc.plugins import load_registry
 
     ConfigStore.instance().store(name="pgrc_schema", node=RunConfig)
-    from pgrc.evaluation.experiment import import_plugins
-
+    modules = argv_plugins(list(argv))
     try:
-        register_schemas(load_registry(import_plugins(argv_plugins(list(argv)))))
+        registry = load_registry(import_plugins(modules))
     except PgrcError as exc:
         if _full_error():
             raise
         fail(str(exc))
+    register_schemas(registry)
+    return modules, registry
 
 
-@hydra.main(config_path=f"pkg://{CONFIG_MODULE}", config_name="config", version_base="1.3")
-def _app(cfg: DictConfig) -> float | None:
+def _job(cfg: DictConfig, checked: Any = None) -> float | None:
+    """One job: the run of ``cfg`` in the directory Hydra made for it. ``checked``: the precheck's
+    config, registry and plan of this very config (a single run), or None (a multirun's job,
+    checked and planned here)."""
     from hydra.core.hydra_config import HydraConfig
 
-    from pgrc.api import run_from_config
+    from pgrc.api import run, to_run_config
 
     run_dir = HydraConfig.get().runtime.output_dir
     try:
-        results = run_from_config(cfg, run_dir)
+        if checked is None:
+            results = run(to_run_config(cfg), run_dir)
+        else:
+            results = run(checked.config, run_dir, registry=checked.registry, plan=checked.plan)
     except PgrcError as exc:
         if _full_error():
             raise
@@ -71,6 +81,52 @@ def _app(cfg: DictConfig) -> float | None:
         raise SystemExit(exit_code())
     best = results["best"]["fitness"]
     return float(best) if best is not None else None
+
+
+@hydra.main(config_path=f"pkg://{CONFIG_MODULE}", config_name="config", version_base="1.3")
+def _app(cfg: DictConfig) -> float | None:
+    """Hydra's own app: a multirun (its launcher and sweeper), and Hydra's flags (--help, --cfg, ...)."""
+    return _job(cfg)
+
+
+def run_once(argv: list[str], known: tuple[list[str], Any]) -> None:
+    """A single run in one pass: the config composed once (Hydra's compose API: the same loader,
+    schemas and overrides as ``@hydra.main``), checked and planned once, before anything is
+    written; then Hydra's own job runner makes the run directory (``.hydra/``, the log) and runs
+    it with what the check built (pgrc.api.run: the registry and plan are not built again)."""
+    from hydra import compose, initialize_config_module
+    from hydra._internal.callbacks import Callbacks
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.utils import run_job
+    from hydra.types import HydraContext
+    from omegaconf import read_write
+
+    from pgrc.commands.precheck import _searchpath_warnings, check_composed, check_run_dir, describe_composition_error
+
+    with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
+        try:
+            with _searchpath_warnings():
+                cfg = compose("config", overrides=argv + ["hydra.mode=RUN"], return_hydra_config=True)
+            checked = check_composed(cfg, argv, compose, known)
+            with read_write(cfg.hydra):
+                cfg.hydra.run.dir = str(cfg.hydra.run.dir)  # resolved once (${now:...}): the one checked is made
+            check_run_dir(cfg.hydra.run.dir)
+        except PgrcError as exc:
+            if _full_error():
+                raise
+            fail(str(exc))
+        except Exception as exc:
+            if _full_error():
+                raise
+            fail(describe_composition_error(exc))
+        callbacks = Callbacks(cfg)
+        callbacks.on_run_start(config=cfg, config_name="config")
+        ret = run_job(hydra_context=HydraContext(config_loader=GlobalHydra.instance().config_loader(),
+                                                 callbacks=callbacks),
+                      task_function=lambda task_cfg: _job(task_cfg, checked), config=cfg,
+                      job_dir_key="hydra.run.dir", job_subdir_key=None)
+        callbacks.on_run_end(config=cfg, config_name="config", job_return=ret)
+        _ = ret.return_value  # a job that raised raises here
 
 
 from pgrc.learning.start import start_overrides  # noqa: E402
@@ -109,12 +165,16 @@ def sweep_subdir(argv: list[str]) -> list[str]:
 
 
 def main() -> None:
-    sys.argv[1:] = start_overrides(sys.argv[1:])  # start.from=X, start.set.g.p=v (pgrc/learning/start.py)
-    sys.argv[1:] = sweep_subdir(sys.argv[1:])
-    register_configs(sys.argv[1:])
-    precheck(sys.argv[1:])
-    if "hydra/sweeper=optuna" in sys.argv and not any(a.startswith("hydra.sweeper.direction=") for a in sys.argv):
-        sys.argv.append("hydra.sweeper.direction=maximize")  # a job returns its best fitness: higher is better
+    argv = start_overrides(sys.argv[1:])  # start.from=X, start.set.g.p=v (pgrc/learning/start.py)
+    argv = sweep_subdir(argv)
+    known = register_configs(argv)
+    if single_run(argv):
+        run_once(argv, known)
+        return
+    precheck(argv, known)  # a multirun: every value a sweep lists, before the sweep's directory exists
+    if "hydra/sweeper=optuna" in argv and not any(a.startswith("hydra.sweeper.direction=") for a in argv):
+        argv.append("hydra.sweeper.direction=maximize")  # a job returns its best fitness: higher is better
+    sys.argv[1:] = argv
     _app()
 
 

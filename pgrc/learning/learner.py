@@ -29,7 +29,7 @@ from pgrc.config import RunConfig
 from pgrc.errors import ConfigError, PgrcError, PluginError, TooManyFailures
 from pgrc.evaluation.experiment import Job, Outcome, RunnerSpec
 from pgrc.learning.layers import SessionPlan
-from pgrc.learning.planning import make_plan
+from pgrc.learning.planning import Plan, make_plan
 from pgrc.plugins import Registry
 from pgrc.runs.records import ROLE_CODES, EvaluationRecord, IterationRecord, experiment_seed  # noqa: F401 (re-exported)
 from pgrc.learning.selection import Selection
@@ -41,8 +41,9 @@ from pgrc.learning.start import write_best_params
 class Learner(Selection):
     """Build from a ``RunConfig`` and a plugin ``Registry``; ``run()`` returns results.json's content."""
 
-    def __init__(self, cfg: RunConfig, registry: Registry, run_dir: str | Path, sinks: list[Sink] = ()) -> None:
-        self.plan = make_plan(cfg, registry)
+    def __init__(self, cfg: RunConfig, registry: Registry, run_dir: str | Path, sinks: list[Sink] = (),
+                 plan: Plan | None = None) -> None:
+        self.plan = plan if plan is not None else make_plan(cfg, registry)  # a caller's plan of cfg, or made here
         self.cfg, self.registry, self.run_dir = cfg, registry, Path(run_dir)
         self.sinks = [s for s in sinks if s is not None]
         self.space, self.strategies, self.scenario = self.plan.space, self.plan.strategies, self.plan.scenario

@@ -310,10 +310,11 @@ def trusted_names(cfg: Any) -> list[str]:
 SNAPSHOT_FORMAT = 1
 
 
-def check_resumable(run_dir: Path, cfg: Any) -> None:
+def check_resumable(run_dir: Path, cfg: Any) -> tuple[Any, Any]:
     """Before a word is said about replaying: ``run_dir`` holds a pgrc run (a run file or a
     journal, not only ``.hydra/``), in a format and from a pgrc version this one can continue, and
-    its config still plans (``pgrc.learning.planning``: unknown keys, bad values, plugins, start)."""
+    its config still plans (``pgrc.learning.planning``: unknown keys, bad values, plugins, start).
+    Returns the registry and the plan, which the continued run goes on with."""
     from pgrc import __version__
     from pgrc.evaluation.experiment import import_plugins
     from pgrc.learning.planning import make_plan
@@ -330,7 +331,8 @@ def check_resumable(run_dir: Path, cfg: Any) -> None:
     if made is not None and _newer(str(made), __version__):
         raise ResumeError(f"{run_dir / SNAPSHOT}: the run was made by pgrc {made}, newer than this pgrc "
                           f"{__version__}; resume it with pgrc {made} or later")
-    make_plan(cfg, load_registry(import_plugins(cfg.plugins)))
+    registry = load_registry(import_plugins(cfg.plugins))
+    return registry, make_plan(cfg, registry)
 
 
 def _newer(version: str, than: str) -> bool:
