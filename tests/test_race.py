@@ -56,3 +56,16 @@ def test_the_last_session_of_a_chain_races_the_chain_start_as_its_incumbent(tmp_
         assert len(chosen) == 1
         c = chosen[0]
         assert c is race[0] or (c["lower_bound"] is not None and c["lower_bound"] > 0)
+
+
+def test_fresh_seeds_lay_out_every_comparison_seed_by_seed_and_split_it_back():
+    from pgrc.learning.race import FreshSeeds
+
+    fs = FreshSeeds()
+    fs.add("a", ["x0", "x1"], [2, 2])
+    fs.add("b", ["y0", "y1", "y2"], [1, 3, 0])  # y2 reuses all its evaluations: nothing new
+    assert [(k, c, e) for k, c, e, _ in fs.items] == [
+        ("a", 0, 0), ("a", 1, 0), ("a", 0, 1), ("a", 1, 1),  # every point's e-th evaluation, then the next
+        ("b", 0, 0), ("b", 1, 0), ("b", 1, 1), ("b", 1, 2)]
+    results = [f"{x}@{e}" for _, _, e, x in fs.items]
+    assert fs.split(results) == {"a": [["x0@0", "x0@1"], ["x1@0", "x1@1"]], "b": [["y0@0"], ["y1@0", "y1@1", "y1@2"]]}

@@ -26,6 +26,41 @@ import numpy as np
 from pgrc.stats import t_quantile  # noqa: F401  (pgrc.learning.race.t_quantile: its home before pgrc.stats)
 
 
+class FreshSeeds:
+    """Points compared on the same fresh seeds — the hand-over's two starts, a race's candidates,
+    the final re-evaluation's result, candidates and start: evaluation ``e`` of every point of a
+    comparison runs on the seeds of ``e``, so that each has a twin on the same seed for every other
+    point. The evaluations are laid out seed by seed (every point's ``e``-th, then every point's
+    ``e+1``-th), so a world can reuse what one seed's experiments share (the soccer world's prefix
+    cache). One ``FreshSeeds`` lays out the comparisons of one evaluator batch::
+
+        fs = FreshSeeds()
+        fs.add(key, [x0, x1], [6, 6])                  # 6 evaluations of each, on seeds 0..5
+        results = evaluate([(x, e) for key, c, e, x in fs.items])
+        fs.split(results)[key]                          # [[x0's 6 results], [x1's 6 results]]
+    """
+
+    def __init__(self) -> None:
+        self.items: list[tuple[object, int, int, object]] = []  # (comparison, point index, evaluation, point)
+
+    def add(self, key: object, points: list, evaluations: list[int]) -> None:
+        """A comparison: point ``c`` gets ``evaluations[c]`` fresh evaluations (on seeds 0, 1, ...)."""
+        for e in range(max(evaluations, default=0)):
+            for c, x in enumerate(points):
+                if e < evaluations[c]:
+                    self.items.append((key, c, e, x))
+
+    def split(self, results: list) -> dict[object, list[list]]:
+        """The results of ``items`` (in order), per comparison and point."""
+        out: dict[object, list[list]] = {}
+        for (key, c, _, _), r in zip(self.items, results, strict=True):
+            points = out.setdefault(key, [])
+            while len(points) <= c:
+                points.append([])
+            points[c].append(r)
+        return out
+
+
 @dataclass
 class Verdict:
     chosen: int  # index of the chosen candidate (0 = the incumbent)

@@ -17,6 +17,7 @@ import numpy as np
 from pgrc.learning import exact
 from pgrc.config import as_plain
 from pgrc.evaluation.experiment import Job
+from pgrc.learning.race import FreshSeeds
 from pgrc.runs.records import EvaluationRecord, experiment_seed
 
 
@@ -49,27 +50,24 @@ def reevaluate(learner: Any) -> dict[str, dict[str, Any]]:
     if n == 0 or not learner.sessions:
         return {}
     record = any(sk.record_rollouts("final") for sk in learner.sinks)
-    jobs, slots = [], []
-    for si, name in enumerate(learner.strategies):
-        s = final_session(learner, name)
-        points = [("candidate", x) for x in _candidates(s, cfg.final.candidates)]
+    fresh, kinds_of, index = FreshSeeds(), {}, {name: si for si, name in enumerate(learner.strategies)}
+    for name in learner.strategies:  # the same seeds for every point of a strategy: a paired comparison
+        points = [("candidate", x) for x in _candidates(final_session(learner, name), cfg.final.candidates)]
         if cfg.final.start:
             points.append(("start", first_session(learner, name).x0))
-        for ci, (kind, x) in enumerate(points):
-            params = learner.space.as_dict(x)
-            slots.append((name, kind, ci, x, len(jobs)))
-            for r in range(n):  # the same seeds for every point of a strategy: a paired comparison
-                seed = experiment_seed(cfg.seed, 0, si, 0, "final", 0, r)
-                jobs.append(Job(tuple(learner.strategies[name]), params, s.weights, seed,
-                                record and r == 0 and ci == 0))
-    outs = learner.evaluator.run(jobs)
+        kinds_of[name] = points
+        fresh.add(name, [x for _, x in points], [n] * len(points))
+    jobs = [Job(tuple(learner.strategies[name]), learner.space.as_dict(x), final_session(learner, name).weights,
+                experiment_seed(cfg.seed, 0, index[name], 0, "final", 0, e), record and e == 0 and c == 0)
+            for name, c, e, x in fresh.items]
+    outs = fresh.split(learner.evaluator.run(jobs))
     tried: dict[str, dict[str, list[dict[str, Any]]]] = {}
-    for name, kind, ci, x, start in slots:
-        o = outs[start : start + n]
-        fit = np.array([e.fitness for e in o])
-        tried.setdefault(name, {}).setdefault(kind, []).append({
-            "x": x, "outs": o, "fitness": float(fit.mean()), "std": float(fit.std(ddof=1)) if n > 1 else 0.0,
-        })
+    for name, points in kinds_of.items():
+        for (kind, x), o in zip(points, outs[name]):
+            fit = np.array([e.fitness for e in o])
+            tried.setdefault(name, {}).setdefault(kind, []).append({
+                "x": x, "outs": o, "fitness": float(fit.mean()), "std": float(fit.std(ddof=1)) if n > 1 else 0.0,
+            })
     finals = {}
     for name, kinds in tried.items():
         cands = kinds.get("candidate", [])

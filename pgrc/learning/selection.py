@@ -35,13 +35,17 @@ class Selection:
                 and not np.allclose(s.x0, self.x0, atol=1e-12) and s.budget - s.reserve - s.used >= 2 * n + 2]
         if not todo:
             return
-        reqs = [Request(s, x, "handover", 0, seed_iteration=e) for s in todo for e in range(n) for x in (s.x0, self.x0)]
-        recs = self._evaluate(reqs)
-        for k, s in enumerate(todo):
-            mine = recs[2 * n * k : 2 * n * (k + 1)]
-            own, chain = ([float(e["fitness"]) for r in mine[i::2] for e in r["experiments"]] for i in (0, 1))
+        fresh = race.FreshSeeds()
+        for s in todo:
+            fresh.add(s.plan.id, [s.x0, self.x0], [n, n])
+        by_id = {s.plan.id: s for s in todo}
+        recs = fresh.split(self._evaluate([Request(by_id[sid], x, "handover", 0, seed_iteration=e)
+                                           for sid, _, e, x in fresh.items]))
+        for s in todo:
+            mine = recs[s.plan.id]  # [the session's start's records, ⁰X's]
+            own, chain = ([float(e["fitness"]) for r in mine[i] for e in r["experiments"]] for i in (0, 1))
             for i, x in ((0, s.x0), (1, self.x0)):  # per evaluation: what the race may count where seeds pair nothing
-                s.unselected += [(np.array(x, float), [float(e["fitness"]) for e in r["experiments"]]) for r in mine[i::2]]
+                s.unselected += [(np.array(x, float), [float(e["fitness"]) for e in r["experiments"]]) for r in mine[i]]
             verdict = race.decide([np.array(own), np.array(chain)], self.cfg.selection.confidence)
             keep = verdict.chosen == 1
             s.handover = {"start": verdict.means[0], "chain start": verdict.means[1], "evaluations": n,
@@ -64,7 +68,7 @@ class Selection:
         sel = self.cfg.selection
         if sel.rule != "race":
             return
-        reqs, slots = [], []
+        fresh, slots = race.FreshSeeds(), []
         for s in sessions:
             room = s.budget - s.used
             if sel.budget is not None:  # the user's cap on the race (an expensive evaluator)
@@ -79,22 +83,20 @@ class Selection:
             if len(cands) < 2:
                 continue
             new = [max(0, evals - len(r)) for r in reused]
-            where: list[list[int]] = [[] for _ in cands]
-            for e in range(evals):  # seed by seed: a world can reuse what the candidates of one seed share
-                for c, (_, x) in enumerate(cands):
-                    if e < new[c]:
-                        where[c].append(len(reqs))
-                        reqs.append(Request(s, x, "race", 0, seed_iteration=e))
+            fresh.add(s.plan.id, [x for _, x in cands], new)
             s.race_cost = {"evaluations": sum(new), "experiments": sum(new) * self.cfg.repeats,
                            "reused": sum(min(len(r), evals) for r in reused)}
             for ci, (label, x) in enumerate(cands):
-                slots.append((s, ci, label, x, where[ci], new[ci], reused[ci][:evals]))
-        if not reqs:
+                slots.append((s, ci, label, x, new[ci], reused[ci][:evals]))
+        if not fresh.items:
             return
-        recs = self._evaluate(reqs)
+        sessions_by_id = {s.plan.id: s for s in sessions}
+        recs = fresh.split(self._evaluate([Request(sessions_by_id[sid], x, "race", 0, seed_iteration=e)
+                                           for sid, _, e, x in fresh.items]))
         by_session: dict[str, list[dict[str, Any]]] = {}
-        for s, ci, label, x, where, evals, old in slots:
-            rs = [recs[i] for i in where]
+        for s, ci, label, x, evals, old in slots:
+            rs = recs.get(s.plan.id, [])
+            rs = rs[ci] if ci < len(rs) else []
             exps = [f for o in old for f in o] + [float(e["fitness"]) for r in rs for e in r["experiments"]]
             by_session.setdefault(s.plan.id, []).append(
                 {"label": label, "x": x, "experiments": exps, "evaluations": evals, "reused": len(old), "session": s})
