@@ -53,11 +53,11 @@ def estimates(crn: bool, n: int, strategy: str, repeats: int, registry) -> tuple
     cpu = time.process_time()
     for it in range(n):
         opt = PG(x0, space.eps, learn, np.random.default_rng(it))
-        fit = []
-        for k, x in enumerate(opt.ask()):
+        fit, pts = [], opt.ask()
+        for k, x in enumerate(pts):
             seeds = [experiment_seed(0, 3, 0, it, "policy", 0 if crn else k, r) for r in range(repeats)]
             fit.append(float(np.mean([runner.run(Job(chain, space.as_dict(x), weights, s)).fitness for s in seeds])))
-        out.append(opt.tell(fit).gradient[learn])
+        out.append(opt.tell(pts, fit).gradient[learn])
     return np.array(out), (time.process_time() - cpu) / n
 
 

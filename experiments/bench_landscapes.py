@@ -183,10 +183,11 @@ def run_one(row: str, L: Landscape, seed: int) -> dict:
     while not opt.stop_reason and opt.batch_size() > 0 and \
             used + opt.batch_size() + int(opt.evaluates_center) <= budget:
         pts = np.asarray(opt.ask())
-        opt.tell(L.evaluate(pts, noise, EXPERIMENTS))
+        opt.tell(pts, L.evaluate(pts, noise, EXPERIMENTS))
         used += len(pts)
-        if opt.evaluates_center:
-            L.evaluate(np.asarray(opt.center)[None], noise, EXPERIMENTS)  # counted
+        if opt.evaluates_center:  # counted, and told, as the learner does
+            center = np.array(opt.center, float)
+            opt.tell([center], L.evaluate(center[None], noise, EXPERIMENTS), kind="center")
             used += 1
         curve.append((used, float(L.true(opt.recommendation())[0])))
     final = curve[-1][1]

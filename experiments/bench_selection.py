@@ -104,7 +104,7 @@ def gradient_spread(crn: bool, noise: float, estimates: int, registry) -> tuple[
         pts = opt.ask()
         fit = [f(x, [experiment_seed(0, 3, 0, it, "policy", 0 if crn else k, r) for r in range(2)])
                for k, x in enumerate(pts)]
-        A = opt.tell(fit).gradient
+        A = opt.tell(pts, fit).gradient
         n = np.linalg.norm(A) * np.linalg.norm(true)
         cos.append(float(A @ true / n) if n > 0 else 0.0)
     return float(np.mean(cos)), float(np.std(cos))

@@ -213,18 +213,19 @@ def gradient_z(study: Study, iterations: int, eps: float, repeats: int) -> dict[
     for it in range(iterations):
         opt = PG(study.x0, np.full(len(study.x0), eps), learn, np.random.default_rng(it))
         policies = opt.ask()
-        asked.append((opt, len(policies)))
+        asked.append((opt, policies))
         for r in range(repeats):  # common random numbers: every policy of the iteration on these seeds
             tasks.append((False, experiment_seed(0, 3, 0, it, "policy", 0, r), [study.point(x) for x in policies]))
     results = study.run(tasks)
-    for it, (opt, p) in enumerate(asked):
+    for it, (opt, policies) in enumerate(asked):
+        p = len(policies)
         per_repeat = results[it * repeats:(it + 1) * repeats]
         fit = [float(np.mean([rows[k]["F"] for rows in per_repeat])) for k in range(p)]
-        estimates.append(opt.tell(fit).gradient[study.kick])
+        estimates.append(opt.tell(policies, fit).gradient[study.kick])
     A = np.array(estimates)
     sd = A.std(axis=0, ddof=1) if iterations > 1 else np.full(A.shape[1], math.nan)
     z = np.where(sd > 0, A.mean(axis=0) / np.where(sd > 0, sd, 1.0), 0.0)
-    return {"iterations": iterations, "eps": eps, "repeats": repeats, "policies": asked[0][1],
+    return {"iterations": iterations, "eps": eps, "repeats": repeats, "policies": len(asked[0][1]),
             "z": dict(zip(study.kick_names, map(float, z)))}
 
 

@@ -48,7 +48,7 @@ def session(L, seed: int) -> list[dict]:
         pts = np.asarray(opt.ask())
         signs = opt._pending.copy()  # the policies' perturbation signs (what PG.tell regresses on)
         f = L.evaluate(pts, noise, EXPERIMENTS)
-        opt.tell(f)
+        opt.tell(pts, f)
         used += len(pts) + 1  # the center is evaluated and counted, as in the bench
         history.append((signs, f))
         row = {}

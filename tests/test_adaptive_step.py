@@ -13,7 +13,7 @@ def climb(opt, f, iterations):
     scales, centers = [], []
     for _ in range(iterations):
         pts = opt.ask()
-        opt.tell([f(x) for x in pts])
+        opt.tell(pts, [f(x) for x in pts])
         scales.append(opt.step_scale)
         centers.append(opt.x.copy())
     return scales, centers

@@ -3,6 +3,7 @@ failed experiments with their reason, and a run in which everything failed not e
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 
 import numpy as np
@@ -15,6 +16,7 @@ from pgrc.config import AlgorithmConfig, BudgetConfig, FaultConfig, FinalConfig,
 from pgrc.errors import ConfigError, PluginError, TooManyFailures
 from pgrc.hookspecs import hookimpl
 from pgrc.runs.journal import read_jsonl
+from pgrc.runs.records import scrub
 from pgrc.optimizers import PG, Optimizer, Step
 from pgrc.optimizers.pg_rc import PGRC
 from pgrc.world import FitnessTerm
@@ -39,10 +41,10 @@ def test_every_optimizer_keeps_unlearned_parameters_and_restores_exactly(cls, op
         pts = opt.ask()
         assert len(pts) == opt.batch_size()
         assert all(np.all(p[~learn] == x0[~learn]) and np.all((0 <= p) & (p <= 1)) for p in pts)
-        assert isinstance(opt.tell([f(p) for p in pts]), Step)
+        assert isinstance(opt.tell(pts, [f(p) for p in pts]), Step)
     saved = pickle.loads(pickle.dumps(opt.state()))
     first = [p.copy() for p in opt.ask()]
-    opt.tell([f(p) for p in first])
+    opt.tell(first, [f(p) for p in first])
     opt.restore(saved)
     again = opt.ask()
     assert all(np.array_equal(a, b) for a, b in zip(first, again))
@@ -85,6 +87,159 @@ def test_an_optimizer_missing_a_member_is_named_before_any_experiment(tmp_path):
 
     with pytest.raises(PluginError, match=r"algorithm 'incomplete' \(Incomplete\) does not implement ask, center, tell"):
         run(config(algorithm=AlgorithmConfig("incomplete")), tmp_path, extra_plugins=[sys.modules[__name__]])
+
+
+# -- tell: the points back, and every fitness the optimizer asked for, its center's included ------
+
+
+@pytest.mark.parametrize("cls", [PG, PGRC])
+def test_a_told_center_is_kept_and_a_foreign_point_is_adopted_only_if_it_beats_it(cls):
+    opt = cls(np.full(3, 0.5), np.full(3, 0.1), np.ones(3, bool), np.random.default_rng(0))
+    assert opt.tell([np.full(3, 0.9)], [1.0], kind="foreign").adopted is None  # a center never told: none beats it
+    pts = opt.ask()
+    opt.tell(pts, [float(p.sum()) for p in pts])
+    center = opt.center.copy()
+    assert isinstance(opt.tell([center], [0.6], kind="center"), Step) and opt.center_fitness == 0.6  # kept
+    worse = opt.tell([np.full(3, 0.1), np.full(3, 0.2)], [0.4, 0.6], kind="foreign")  # 0.6 only ties
+    assert worse.adopted is None and np.array_equal(opt.center, center) and opt.center_fitness == 0.6
+    better = opt.tell([np.full(3, 0.1), np.full(3, 0.9), np.full(3, 0.8)], [0.5, 0.7, 0.7], kind="foreign")
+    assert better.adopted == 1  # the best, the first of equals
+    assert np.array_equal(opt.center, np.full(3, 0.9)) and opt.center_fitness == 0.7
+    assert np.array_equal(opt.recommendation(), np.full(3, 0.9))  # a jump starts a new trail of centers
+    pts = opt.ask()
+    assert len(pts) == 2 and all(np.all(np.abs(p - 0.9) <= 0.1 + 1e-12) for p in pts)  # it asks from there
+    with pytest.raises(ValueError, match=r"the 2 points ask\(\) returned"):  # a batch: the points it asked
+        opt.tell([pts[0], np.full(3, 0.1)], [0.0, 0.0])
+    with pytest.raises(ValueError, match="center"):
+        opt.tell([np.full(3, 0.1)], [0.5], kind="center")  # not its center
+    with pytest.raises(ValueError, match="kind is one of batch, center, foreign"):
+        opt.tell([center], [0.5], kind="centre")
+
+
+def test_cmaes_takes_the_told_points_instead_of_the_ones_it_asked():
+    learn = np.array([True, True, False, True])
+
+    def fresh():
+        return CMAES(np.full(4, 0.3), np.full(4, 0.1), learn, np.random.default_rng(5), sigma0=0.1)
+
+    asked, other = fresh(), fresh()
+    pa, po = asked.ask(), other.ask()
+    assert all(np.array_equal(a, b) for a, b in zip(pa, po))
+    f = [float(v) for v in np.linspace(0.0, 1.0, len(pa))]
+    asked.tell(pa, f)
+    elsewhere = [np.full(4, 0.7) for _ in po]  # points it did not sample, told as its batch
+    other.tell(elsewhere, f)
+    assert np.all(np.abs(asked.center[learn] - 0.3) < 0.15)  # the asked samples keep it near its start
+    assert np.all(other.center[learn] > asked.center[learn] + 0.1)  # the told ones pulled its mean to them
+    assert asked.center[2] == other.center[2] == 0.3  # an unlearned parameter stays at the start
+    assert asked.tell([asked.center], [0.25], kind="center") == Step() and asked.mean_fitness == 0.25
+    with pytest.raises(ValueError, match="takes no foreign points"):
+        asked.tell([np.full(4, 0.5)], [1.0], kind="foreign")
+
+
+def test_random_search_takes_the_told_points():
+    opt = RandomSearch(np.full(2, 0.5), np.full(2, 0.1), np.ones(2, bool), np.random.default_rng(1), batch=3)
+    opt.ask()
+    opt.tell([np.full(2, 0.1), np.full(2, 0.2), np.full(2, 0.3)], [0.1, 0.9, 0.2])
+    assert np.array_equal(opt.center, np.full(2, 0.2))
+    with pytest.raises(ValueError, match="is told its batch only"):
+        opt.tell([opt.center], [0.5], kind="center")
+
+
+class Spy(PGRC):
+    """PG-RC noting every ``tell`` it gets: (kind, fitness)."""
+
+    name = "spy"
+    calls: list = []
+
+    def tell(self, points, fitness, kind="batch"):
+        Spy.calls.append((kind, [float(v) for v in fitness]))
+        return super().tell(points, fitness, kind)
+
+
+class SpyPlugin:
+    @staticmethod
+    @hookimpl
+    def pgrc_register_optimizers(register):
+        register("spy", Spy)
+
+
+def test_the_learner_tells_every_fitness_the_optimizer_asked_for_and_its_contiguity_trials(tmp_path):
+    """Policies as its batches, its centers (after the start) as kind="center", contiguity's trials as
+    kind="foreign": in the journal's order, nothing left out, nothing else told; the run is PG-RC's."""
+    Spy.calls = []
+    cfg = config(strategies=PAPER, algorithm=AlgorithmConfig("spy"), budget=BudgetConfig(4), seed=3)
+    spied = run(cfg, tmp_path / "spy", extra_plugins=[SpyPlugin])
+    kind_of = {"policy": "batch", "center": "center", "contiguity": "foreign"}
+    journal = [(kind_of[e["role"]], e["fitness"]) for e in read_jsonl(tmp_path / "spy" / "evaluations.jsonl")
+               if e["role"] in kind_of and not (e["role"] == "center" and e["iteration"] == 0)]
+    told = [(kind, f) for kind, fs in Spy.calls for f in fs]
+    assert told == journal and {k for k, _ in Spy.calls} == {"batch", "center", "foreign"}
+    adopted = [r for r in read_jsonl(tmp_path / "spy" / "iterations.jsonl") if r["adopted"]]
+    assert adopted  # contiguity moved a session, by the optimizer's own rule (Step.adopted)
+    plain = run(dataclasses.replace(cfg, algorithm=AlgorithmConfig("pgrc")), tmp_path / "pgrc")
+    assert scrub(plain["strategies"]) == scrub(spied["strategies"])
+
+
+def documented_optimizer(monkeypatch):
+    """docs/writing-optimizers.md's example package as a reader writes it: its my_es/__init__.py block."""
+    import sys
+    import types
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "writing-optimizers.md").read_text()
+    block = text.split("`my_es/__init__.py`:", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    module = types.ModuleType("my_es")
+    monkeypatch.setitem(sys.modules, "my_es", module)  # importable while the test runs, as if installed
+    exec(compile(block, "docs/writing-optimizers.md: my_es/__init__.py", "exec"), module.__dict__)
+    return module
+
+
+def test_the_documented_example_optimizer_runs_as_written(tmp_path, monkeypatch):
+    my_es = documented_optimizer(monkeypatch)
+    res = run(config(algorithm=AlgorithmConfig("one_plus_lambda", lam=6), budget=BudgetConfig(6)), tmp_path,
+              extra_plugins=[my_es])
+    assert res["status"] == "ok" and res["algorithm"] == "one_plus_lambda"
+    iterations = read_jsonl(tmp_path / "iterations.jsonl")
+    assert iterations and all("parent_fitness" in r["info"] for r in iterations)
+    centers = [e for e in read_jsonl(tmp_path / "evaluations.jsonl") if e["role"] == "center" and e["iteration"] > 0]
+    assert len(centers) == len(iterations)  # evaluates_center: the parent re-evaluated (and told) each generation
+
+
+class NoStep(RandomSearch):
+    name = "no_step"
+
+    def tell(self, points, fitness, kind="batch"):
+        super().tell(points, fitness, kind)
+
+
+class NoKind(RandomSearch):
+    name = "no_kind"
+    evaluates_center = True  # ... but its tell takes no kind
+
+    def tell(self, points, fitness):
+        return super().tell(points, fitness)
+
+
+class BadTells:
+    @staticmethod
+    @hookimpl
+    def pgrc_register_optimizers(register):
+        register("no_step", NoStep)
+        register("no_kind", NoKind)
+
+
+@pytest.mark.parametrize("name, message", [
+    ("no_step", r"algorithm 'no_step': tell\(\) of session L1\.S\d returned NoneType, not a pgrc.optimizers.Step"),
+    ("no_kind", r"algorithm 'no_kind': tell\(kind='center'\) of session L1\.S\d failed: TypeError: .*'kind'"),
+])
+def test_a_tell_that_breaks_the_protocol_stops_the_run_in_one_line(tmp_path, name, message):
+    with pytest.raises(PluginError, match=message) as info:
+        run(config(algorithm=AlgorithmConfig(name)), tmp_path, extra_plugins=[BadTells])
+    assert "\n" not in str(info.value)
+    import json
+
+    assert json.loads((tmp_path / "results.json").read_text())["status"] == "failed"
 
 
 def term_returning(value):

@@ -136,24 +136,33 @@ def two_sessions(tmp_path, registry):
     return learner, a, b, opt_b
 
 
+def place(learner, s, x):
+    """Put the session's PG at ``x`` with its center evaluated and told, as after an iteration."""
+    s.optimizer.x = np.array(x, float)
+    s.center_fitness = learner._evaluate([Request(s, s.optimizer.x, "center", 0)])[0]["fitness"]
+    s.optimizer.tell([s.optimizer.x], [s.center_fitness], kind="center")
+
+
 def test_contiguity_adopts_the_better_point_of_a_near_session(tmp_path, registry):
     learner, a, b, opt_b = two_sessions(tmp_path, registry)
-    a.optimizer.set_center(opt_b)  # A sits at B's optimum ...
+    a.optimizer.x = opt_b.copy()  # A sits at B's optimum (its center never told: it adopts nothing) ...
     off = opt_b.copy()
     off[0] = np.clip(off[0] + 0.2, 0, 1)  # ... and B 0.2 away from it: C = 1/1.2 > T_c = 0.75
-    b.optimizer.set_center(off)
-    b.center_fitness = learner._evaluate([Request(b, off, "center", 0)])[0]["fitness"]
+    place(learner, b, off)
+    before = b.center_fitness
     clusters = learner._contiguity([a, b])
     assert clusters[b.plan.id] == [a.plan.id]
-    assert np.allclose(b.optimizer.x, opt_b)  # B continues from A's point
+    assert np.allclose(b.optimizer.x, opt_b)  # B continues from A's point, told as a foreign point
+    assert learner.adopted == {b.plan.id: a.plan.id}  # the iteration record's `adopted`
+    assert b.center_fitness == b.optimizer.center_fitness > before  # the trial's fitness is B's center's now
     assert b.used == 2  # its own center + one contiguity trial, on its own budget
 
 
 def test_contiguity_ignores_a_far_session(tmp_path, registry):
     learner, a, b, opt_b = two_sessions(tmp_path, registry)
-    a.optimizer.set_center(opt_b)
+    a.optimizer.x = opt_b.copy()
     far = np.where(opt_b > 0.5, 0.0, 1.0)  # d ≫ 1/3
-    b.optimizer.set_center(far)
+    b.optimizer.x = far.copy()
     used = b.used
     clusters = learner._contiguity([a, b])
     assert clusters[b.plan.id] == [] and b.used == used

@@ -10,7 +10,7 @@ from pgrc.optimizers.pg_rc import PGRC
 
 def run_iteration(opt, f):
     pts = opt.ask()
-    return opt.tell([f(x) for x in pts])
+    return opt.tell(pts, [f(x) for x in pts])
 
 
 def test_gradient_has_the_sign_of_a_known_slope():
@@ -34,7 +34,8 @@ def test_empty_plus_or_minus_group_gives_a_zero_component():
     opt = PG(np.full(2, 0.5), np.full(2, 0.1), np.ones(2, bool), np.random.default_rng(2))
     opt.ask()
     opt._pending[:] = [[1, 1], [0, -1]]  # parameter 0 never perturbed by −ε
-    step = opt.tell([1.0, 0.0])
+    pts = [np.clip(opt.x + s * opt.eps, 0, 1) for s in opt._pending]  # the points of those signs
+    step = opt.tell(pts, [1.0, 0.0])
     assert step.gradient[0] == 0.0 and step.gradient[1] == 1.0
 
 
@@ -51,7 +52,7 @@ def test_points_stay_in_the_unit_box():
     for _ in range(5):
         pts = opt.ask()
         assert all((p >= 0).all() and (p <= 1).all() for p in pts)
-        opt.tell([x.sum() for x in pts])
+        opt.tell(pts, [x.sum() for x in pts])
     assert (opt.x <= 1).all()
 
 
@@ -123,7 +124,8 @@ def test_the_recommendation_is_the_mean_of_the_last_centers_and_restarts_at_a_ju
         centers.append(opt.center.copy())
         assert np.allclose(opt.recommendation(), np.mean(centers[-3:], axis=0))
     assert not np.allclose(opt.recommendation(), opt.center)  # it climbed: the mean lags
-    opt.set_center(np.array([0.2, 0.9]))
+    opt.tell([opt.center], [slope(opt.center)], kind="center")
+    assert opt.tell([np.array([0.2, 0.9])], [10.0], kind="foreign").adopted == 0  # contiguity: a jump
     assert np.array_equal(opt.recommendation(), [0.2, 0.9])
     run_iteration(opt, slope)
     assert np.allclose(opt.recommendation(), (np.array([0.2, 0.9]) + opt.center) / 2)

@@ -122,7 +122,7 @@ def run(opt, f, iterations):
         if opt.converged:
             break
         pts = opt.ask()
-        opt.tell([f(x) for x in pts])
+        opt.tell(pts, [f(x) for x in pts])
 
 
 def test_pgrc_freezes_no_effect_parameters_and_keeps_strong_ones():
@@ -157,13 +157,13 @@ def test_frozen_parameters_are_probed_but_not_stepped_and_come_back_when_they_ma
     before = opt.x[15]
     pts = np.asarray(opt.ask())
     assert len(set(np.round(pts[:, 15], 6))) > 1  # probed: the policies still perturb it
-    opt.tell([f(x) for x in pts])
+    opt.tell(pts, [f(x) for x in pts])
     assert opt.x[15] == before  # not stepped
     phase["late"] = True
     readmitted = []
     for _ in range(8):
         pts = opt.ask()
-        opt.tell([f(x) for x in pts])
+        opt.tell(pts, [f(x) for x in pts])
         readmitted += opt.readmitted
     assert 15 in readmitted and opt.active[15]
 
@@ -174,13 +174,13 @@ def test_step_length_per_active_parameter_is_kept_when_parameters_are_frozen():
     opt.active = np.array([True, False, False, False])
     x = opt.x.copy()
     pts = opt.ask()
-    opt.tell([p[0] for p in pts])
+    opt.tell(pts, [p[0] for p in pts])
     assert opt.x[0] - x[0] == pytest.approx(2.0 * 0.05 * math.sqrt(1 / 4))  # η·ε·√(|J|/k)
     paper = PGRC(np.full(4, 0.5), np.full(4, 0.05), np.ones(4, bool), np.random.default_rng(9), eta=2.0,
                  policies_factor=10, relevance_rule="evidence", relevance_step="paper")
     paper.active = np.array([True, False, False, False])
     pts = paper.ask()
-    paper.tell([p[0] for p in pts])
+    paper.tell(pts, [p[0] for p in pts])
     assert paper.x[0] - 0.5 == pytest.approx(2.0 * 0.05)
 
 
@@ -209,7 +209,7 @@ def test_a_window_longer_than_the_widening_limit_pools_that_many_iterations():
     for opt in (long, short):
         for _ in range(14):
             pts = opt.ask()
-            opt.tell([float(p[0] - p[1]) for p in pts])
+            opt.tell(pts, [float(p[0] - p[1]) for p in pts])
     assert len(long._history) == 12 and len(short._history) == 8
 
 

@@ -4,6 +4,9 @@ After each iteration of a layer, every session v measures its distance to the ot
 the layer over the layer's learned parameters, in normalized units: C(v, w) = 1/(1 + d). Each w
 with C > T_c is contiguous: v evaluates w's learned values on top of its own inherited ones (on
 its own budget, nearest first) and continues from the best of them if it beats its own center.
+That last rule is the optimizer's (it ``takes_foreign_points``): the learner tells it the trial
+points and their fitness, ``tell(points, fitness, kind="foreign")``, and its ``Step.adopted`` says
+which it continues from (``pgrc.optimizers.protocol``).
 """
 
 from __future__ import annotations
@@ -38,11 +41,14 @@ def trials(sessions: list[Any], threshold: float) -> tuple[dict[str, list[str]],
     return clusters, points
 
 
-def adopt(session: Any, x: np.ndarray, fitness: float) -> bool:
-    """Continue from ``x`` if it beats the session's center; True if adopted."""
-    session.consider(x, fitness)
-    if fitness > session.center_fitness:
-        session.center_fitness = fitness
-        session.optimizer.set_center(x)
-        return True
-    return False
+def by_session(points: list[tuple[Any, np.ndarray, int, str]],
+               fitness: list[float]) -> list[tuple[Any, list[np.ndarray], list[float], list[str]]]:
+    """``trials``' points with their fitness, per session in the order they came (nearest first):
+    [(session, points, fitness, the session each point came from)]."""
+    out: dict[str, tuple[Any, list[np.ndarray], list[float], list[str]]] = {}
+    for (v, x, _, w), f in zip(points, fitness):
+        entry = out.setdefault(v.plan.id, (v, [], [], []))
+        entry[1].append(x)
+        entry[2].append(f)
+        entry[3].append(w)
+    return list(out.values())

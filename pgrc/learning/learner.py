@@ -305,6 +305,30 @@ class Learner(Selection):
             pts.append(np.clip(x, 0.0, 1.0))
         return pts
 
+    def _tell(self, s: Session, points: list[np.ndarray], fitness: list[float], kind: str = "batch") -> Any:
+        """Tell the session's optimizer evaluated points and their fitness, in order (``kind``: the batch it
+        asked for, its center, or foreign points; ``pgrc.optimizers.protocol``); its ``Step``, checked."""
+        from pgrc.optimizers.protocol import BATCH, FOREIGN, Step
+
+        what = f"tell() of session {s.plan.id}" if kind == BATCH else f"tell(kind={kind!r}) of session {s.plan.id}"
+        try:
+            step = s.optimizer.tell(points, fitness) if kind == BATCH else s.optimizer.tell(points, fitness, kind=kind)
+        except PgrcError:
+            raise
+        except Exception as exc:
+            raise PluginError(f"algorithm '{self.plan.optimizer_name}': {what} failed: {type(exc).__name__}: "
+                              f"{_one_line(exc)} (see docs/writing-optimizers.md)") from exc
+        if not isinstance(step, Step):
+            raise PluginError(f"algorithm '{self.plan.optimizer_name}': {what} returned {type(step).__name__}, "
+                              "not a pgrc.optimizers.Step (see docs/writing-optimizers.md)")
+        i = step.adopted
+        if i is not None and (kind != FOREIGN or isinstance(i, bool) or not isinstance(i, (int, np.integer))
+                              or not 0 <= i < len(points)):
+            raise PluginError(f"algorithm '{self.plan.optimizer_name}': {what} returned Step.adopted={i!r}; "
+                              + (f"need None or the index of a told point, 0..{len(points) - 1}" if kind == FOREIGN
+                                 else "only foreign points are adopted (None otherwise)"))
+        return step
+
     def _iterate(self, sessions: list[Session]) -> dict[str, Any]:
         asked = {s.plan.id: self._ask(s) for s in sessions}
         for s in sessions:
@@ -314,7 +338,7 @@ class Learner(Selection):
         for s in sessions:
             n = len(asked[s.plan.id])
             batch = records[pos : pos + n]
-            steps[s.plan.id] = s.optimizer.tell([r["fitness"] for r in batch])
+            steps[s.plan.id] = self._tell(s, asked[s.plan.id], [r["fitness"] for r in batch])
             pos += n
             for j in steps[s.plan.id].newly_frozen:
                 s.frozen.append(self.space.names[j])
@@ -324,9 +348,12 @@ class Learner(Selection):
                 # no center is evaluated: the learning curve shows the best of the iteration's points
                 s.center_fitness = max((r["fitness"] for r in batch), default=s.center_fitness)
         centered = [s for s in sessions if s.optimizer.evaluates_center]
-        for s, rec in zip(centered, self._evaluate([Request(s, s.optimizer.center, "center", 0) for s in centered])):
+        centers = [np.array(s.optimizer.center, float) for s in centered]
+        recs = self._evaluate([Request(s, x, "center", 0) for s, x in zip(centered, centers)])
+        for s, x, rec in zip(centered, centers, recs):
             s.center_fitness = rec["fitness"]
-            s.consider(s.optimizer.center, rec["fitness"])
+            s.consider(x, rec["fitness"])
+            self._tell(s, [x], [rec["fitness"]], "center")  # the optimizer asked for it: it is told
         return steps
 
     def _contiguity(self, sessions: list[Session]) -> dict[str, list[str]]:
@@ -334,9 +361,13 @@ class Learner(Selection):
         self.adopted = {}
         if points:
             recs = self._evaluate([Request(v, x, "contiguity", k) for v, x, k, _ in points])
-            for (v, x, _, w), rec in zip(points, recs):
-                if contiguity.adopt(v, x, rec["fitness"]):
-                    self.adopted[v.plan.id] = w  # the last adopted is the best (each must beat the center)
+            for v, xs, fs, sources in contiguity.by_session(points, [r["fitness"] for r in recs]):
+                for x, f in zip(xs, fs):
+                    v.consider(x, f)
+                step = self._tell(v, xs, fs, "foreign")  # it continues from the best that beats its center, if any
+                if step.adopted is not None:
+                    v.center_fitness = fs[step.adopted]
+                    self.adopted[v.plan.id] = sources[step.adopted]
         return clusters
 
     def _iteration_record(self, s: Session, step: Any, cluster: list[str]) -> dict[str, Any]:

@@ -50,7 +50,7 @@ class Plan:
 
     @property
     def contiguity(self) -> float | None:
-        if not getattr(self.optimizer_cls, "accepts_center", False):
+        if not getattr(self.optimizer_cls, "takes_foreign_points", False):
             return None
         return getattr(self.optimizer_options, "contiguity_threshold", None)
 

@@ -41,7 +41,7 @@ class Session:
     x0: np.ndarray
     used: int = 0
     iteration: int = 0
-    center_fitness: float = float("nan")
+    center_fitness: float = float("nan")  # the iteration record's; the optimizer that asked for it is told it too
     start_fitness: float = float("nan")  # the start point's evaluation at iteration 0
     stop_reason: str = ""
     frozen: list[str] = field(default_factory=list)

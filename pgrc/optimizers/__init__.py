@@ -5,8 +5,8 @@
     from pgrc.optimizers.protocol import Optimizer, Step
 """
 
-from pgrc.optimizers.protocol import Optimizer, Step, check, finite
+from pgrc.optimizers.protocol import BATCH, CENTER, FOREIGN, KINDS, Optimizer, Step, check, finite, told
 from pgrc.optimizers.pg import PG
 from pgrc.optimizers.pg_rc import PGRC
 
-__all__ = ["Optimizer", "Step", "check", "finite", "PG", "PGRC"]
+__all__ = ["Optimizer", "Step", "check", "finite", "told", "BATCH", "CENTER", "FOREIGN", "KINDS", "PG", "PGRC"]

@@ -14,7 +14,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from pgrc.optimizers.protocol import Optimizer, Step
+from pgrc.optimizers.protocol import BATCH, CENTER, FOREIGN, Optimizer, Step, told
 from pgrc.options import check_fields, option
 
 
@@ -32,7 +32,7 @@ class CMAES(Optimizer):
     """CMA-ES over the session's learned parameters (``algorithm=cmaes``)."""
 
     name = "cmaes"
-    accepts_center = False
+    takes_foreign_points = False  # contiguity: CMA-ES keeps its own mean
 
     @dataclass
     class Options:
@@ -57,6 +57,7 @@ class CMAES(Optimizer):
         self.evaluates_center = bool(self.options.evaluate_mean)
         self._idx = np.flatnonzero(self.learn)
         self._pending: list[np.ndarray] | None = None
+        self.mean_fitness = float("nan")  # the last score told of the mean (kind="center", evaluate_mean)
         self.es = None
         if self._idx.size:
             opts = {
@@ -92,13 +93,30 @@ class CMAES(Optimizer):
         self._pending = [np.asarray(z, float) for z in self.es.ask()]
         return [self._embed(z) for z in self._pending]
 
-    def tell(self, fitness: list[float] | np.ndarray) -> Step:
+    def tell(self, points: list[np.ndarray], fitness: list[float] | np.ndarray, kind: str = BATCH) -> Step:
+        """``"batch"``: pycma's ``tell`` of the told points (their learned coordinates; pycma knows
+        the ones it sampled, and takes others as new solutions) and their scores. ``"center"``: the
+        mean's score (``evaluate_mean``), kept as ``mean_fitness``. It takes no foreign points."""
+        pts, f = told(points, fitness, kind, n=1 if kind == CENTER else None)
+        if kind == CENTER:
+            self.mean_fitness = float(f[0])
+            return Step()
+        if kind == FOREIGN:
+            raise ValueError(f"optimizer '{self.name}' takes no foreign points (takes_foreign_points is False)")
         if self._pending is None:
             raise RuntimeError("tell() without ask()")
-        z, self._pending = self._pending, None
-        f = np.asarray(fitness, float)
-        if f.shape != (len(z),) or not np.all(np.isfinite(f)):
-            raise ValueError(f"tell() needs {len(z)} finite fitness values, got {f!r}")
+        if len(pts) != len(self._pending):
+            raise ValueError(f"tell() of a batch needs the {len(self._pending)} points ask() returned; got {len(pts)}")
+        asked, self._pending = self._pending, None
+        z = []
+        for x, a in zip(pts, asked):
+            k = self._idx.size
+            if np.array_equal(x[self._idx], np.clip(a[:k], 0.0, 1.0)):
+                z.append(a)  # the sample as asked (the learner's clipping undone: pycma knows it by its bytes)
+            else:  # another point: its learned values (a dummy coordinate, k = 1, as sampled)
+                v = a.copy()
+                v[:k] = x[self._idx]
+                z.append(v)
         self.es.tell(z, list(-f))  # pycma minimizes
         self.iteration += 1
         return Step(active=self.learn.copy(), info={"sigma": float(self.es.sigma), "best_in_batch": float(f.max())})

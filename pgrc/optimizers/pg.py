@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from pgrc.optimizers.protocol import Optimizer, Step, check
+from pgrc.optimizers.protocol import BATCH, CENTER, FOREIGN, Optimizer, Step, check, told
 from pgrc.options import check_fields, option
 
 
@@ -22,7 +22,7 @@ class PG(Optimizer):
 
     name = "pg"
     evaluates_center = True
-    accepts_center = True
+    takes_foreign_points = True  # contiguity (PG-RC sets its threshold; PG's options have none)
 
     @dataclass
     class Options:
@@ -60,6 +60,7 @@ class PG(Optimizer):
         self._trail: list[np.ndarray] = [self.x.copy()]  # the last `average` centers (recommendation)
         self.step_scale = 1.0  # m: the adaptive step's multiplier of η (1 with the fixed step)
         self._last_direction: np.ndarray | None = None  # g of the last step taken (adaptive step)
+        self.center_fitness = float("nan")  # the last score told of the center (kind="center", or adopted)
 
     # -- the protocol ----------------------------------------------------------------------
 
@@ -114,16 +115,21 @@ class PG(Optimizer):
         self._pending = signs
         return [np.clip(self.x + s * self.eps, 0.0, 1.0) for s in signs]
 
-    def tell(self, fitness: list[float] | np.ndarray) -> Step:
-        """Score the asked policies; estimate the gradient and step (Fig. 1, lines 9–22)."""
+    def tell(self, points: list[np.ndarray], fitness: list[float] | np.ndarray, kind: str = BATCH) -> Step:
+        """``"batch"``: the asked policies and their scores; estimate the gradient and step (Fig. 1,
+        lines 9–22). ``"center"``: its center's score, kept (``center_fitness``). ``"foreign"``:
+        contiguity's trials (lines 24–34): continue from the best that beats the center's score."""
+        pts, f = told(points, fitness, kind, n=1 if kind == CENTER else None)
+        if kind == CENTER:
+            return self._tell_center(pts[0], float(f[0]))
+        if kind == FOREIGN:
+            return self._tell_foreign(pts, f)
         if self._pending is None:
             raise RuntimeError("tell() without ask()")
         signs, self._pending = self._pending, None
-        f = np.asarray(fitness, float)
-        if f.shape != (signs.shape[0],):
-            raise ValueError(f"tell() needs {signs.shape[0]} fitness values, got {f.shape}")
-        if not np.all(np.isfinite(f)):
-            raise ValueError("tell() got a non-finite fitness; the evaluator must replace it by its penalty")
+        asked = np.clip(self.x + signs * self.eps, 0.0, 1.0)
+        if len(pts) != len(asked) or not all(np.allclose(x, a, rtol=0.0, atol=1e-9) for x, a in zip(pts, asked)):
+            raise ValueError(f"tell() of a batch needs the {len(asked)} points ask() returned, in their order")
         self.iteration += 1
         gradient = self._gradient(signs, f)
         direction = self._step(gradient)
@@ -132,7 +138,27 @@ class PG(Optimizer):
         info = {"step_scale": self.step_scale} if self.options.step_rule == "adaptive" else {}
         return Step(gradient, direction, relevance, self._active.copy(), frozen, info=info)
 
-    def set_center(self, x: np.ndarray) -> None:
+    def _tell_center(self, x: np.ndarray, f: float) -> Step:
+        """Its center's score (the learner evaluated it after the step): kept as ``center_fitness``,
+        what foreign points must beat."""
+        if not np.allclose(x, self.x, rtol=0.0, atol=1e-9):
+            raise ValueError("tell(kind='center') needs the optimizer's center")
+        self.center_fitness = f
+        return Step()
+
+    def _tell_foreign(self, pts: list[np.ndarray], f: np.ndarray) -> Step:
+        """Points it did not ask for (contiguity, Fig. 1 lines 24–34): continue from the best (the
+        first of equals) if it beats the center's score; a center never scored is beaten by none."""
+        if not pts:
+            return Step()
+        i = int(np.argmax(f))
+        if not f[i] > self.center_fitness:
+            return Step()
+        self._jump(pts[i])
+        self.center_fitness = float(f[i])
+        return Step(adopted=i)
+
+    def _jump(self, x: np.ndarray) -> None:
         """Continue from another point (contiguity, Fig. 1 line 33); inactive parameters included."""
         self.x = np.clip(np.asarray(x, float).copy(), 0.0, 1.0)
         self._trail = [self.x.copy()]  # a jump: the centers before it are another walk

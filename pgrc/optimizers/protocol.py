@@ -3,9 +3,12 @@
 
 Every optimizer works in normalized coordinates u ∈ [0, 1]^n (``pgrc.params.ParameterSpace``) and
 knows nothing of strategies, budgets or layers. The learner talks to it only through
-:class:`Optimizer`: it asks for a batch of points, has them evaluated, tells the scores, and reads
-the optimizer's ``center`` (where it stands), ``recommendation()`` (what it would return now) and
-``stop_reason``. How an optimizer plugs in is in docs/writing-optimizers.md.
+:class:`Optimizer`: it asks for a batch of points, has them evaluated, tells the points back with
+their scores (``tell(points, fitness)``, as pycma's ``tell(solutions, f)``), tells its center's
+score when it asked for its center to be evaluated, tells points it did not ask for (another
+session's, contiguity) to an optimizer that takes them, and reads the optimizer's ``center``
+(where it stands), ``recommendation()`` (what it would return now) and ``stop_reason``. How an
+optimizer plugs in is in docs/writing-optimizers.md.
 
 Symbols (Cherubini et al. 2010, §4):
     ε_j   perturbation of parameter j (``eps``, normalized: paper ε_j = 0.1·Δ_j → 0.1)
@@ -38,6 +41,13 @@ class Step:
     active: Optional[np.ndarray] = None  # bool mask of the parameters still learned after this step
     newly_frozen: list[int] = field(default_factory=list)  # indices that left the active set now
     info: dict[str, float] = field(default_factory=dict)  # anything else worth a column (e.g. CMA-ES σ)
+    adopted: Optional[int] = None  # kind="foreign": the index of the told point it continues from (None: none)
+
+
+#: what a ``tell`` holds (its ``kind``): the batch ``ask()`` returned, the optimizer's center (an
+#: optimizer that ``evaluates_center``), or points it did not ask for (one that ``takes_foreign_points``)
+BATCH, CENTER, FOREIGN = "batch", "center", "foreign"
+KINDS = (BATCH, CENTER, FOREIGN)
 
 
 def check(cond: bool, key: str, value: Any, valid: str) -> None:
@@ -48,6 +58,22 @@ def check(cond: bool, key: str, value: Any, valid: str) -> None:
 
 def finite(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def told(points: Any, fitness: Any, kind: str = BATCH, n: Optional[int] = None) -> tuple[list[np.ndarray], np.ndarray]:
+    """What a ``tell`` got, checked: the points as float arrays and the fitness as a float array, as
+    many of each (``n`` if given), every fitness finite, ``kind`` one of ``KINDS``; a ``ValueError``
+    in one line otherwise. For an optimizer's ``tell`` (pgrc's own use it)."""
+    if kind not in KINDS:
+        raise ValueError(f"tell(kind={kind!r}): kind is one of {', '.join(KINDS)}")
+    pts = [np.asarray(x, float) for x in points]
+    f = np.asarray(fitness, float).reshape(-1)
+    if len(pts) != f.size or (n is not None and f.size != n):
+        need = f"{n} point{'s' * (n != 1)}" if n is not None else "one fitness value per point"
+        raise ValueError(f"tell(kind={kind!r}) needs {need}; got {len(pts)} points and {f.size} fitness values")
+    if not np.all(np.isfinite(f)):
+        raise ValueError("tell() got a non-finite fitness; the evaluator must replace it by its penalty")
+    return pts, f
 
 
 class Optimizer(abc.ABC):
@@ -63,10 +89,22 @@ class Optimizer(abc.ABC):
     :param options: an instance of ``Cls.Options`` (a dataclass: the ``algorithm.*`` keys).
 
     Each iteration the learner calls ``ask()`` once, evaluates every point (each counts one
-    evaluation against the session's budget), calls ``tell(fitness)`` once with the scores in the
-    same order (higher is better), then, if ``evaluates_center``, evaluates ``center`` once more
-    (counted too) for the learning curve. Before asking it checks ``stop_reason`` and that
-    ``batch_size() + evaluates_center`` evaluations fit in the budget left.
+    evaluation against the session's budget) and tells them back:
+
+    - ``tell(points, fitness)``: the batch ``ask()`` returned (as the learner clipped it to the box:
+      normalized, in order) and the scores (higher is better): the optimizer's update step;
+    - ``tell([center], [f], kind="center")``, if ``evaluates_center``: ``center`` was evaluated once
+      more (counted too; the learning curve), and this is its score;
+    - ``tell(points, fitness, kind="foreign")``, if ``takes_foreign_points`` and contiguity is on:
+      points it did not ask for (another session's learned values on its own inherited ones) and
+      their scores; it continues from the best one that beats its center's score, if any, and says
+      which in ``Step.adopted``.
+
+    The ``kind`` keyword says which (``BATCH``, ``CENTER``, ``FOREIGN``); the learner gives it only
+    for the last two, so an optimizer with neither capability may define ``tell(points, fitness)``.
+    Every ``tell`` returns a ``Step``: the batch's is the journal's, the others say ``adopted``.
+    Before asking the learner checks ``stop_reason`` and that ``batch_size() + evaluates_center``
+    evaluations fit in the budget left.
     """
 
     #: the ``algorithm.name`` it is registered under (set by the class)
@@ -76,12 +114,15 @@ class Optimizer(abc.ABC):
     class Options:
         """The optimizer's ``algorithm.*`` keys, with their defaults (none here)."""
 
-    #: True: the learner evaluates (and counts) ``center`` after every ``tell`` (PG, Fig. 1 line 23).
+    #: True: the learner evaluates (and counts) ``center`` after every batch's ``tell`` (PG, Fig. 1
+    #: line 23) and tells it the score: ``tell([center], [f], kind="center")``.
     #: False: nothing more is evaluated, and the iteration's ``center_fitness`` (the learning curve,
     #: pgrc-compare's "to target") is the best fitness among the points it asked for.
     evaluates_center: ClassVar[bool] = False
-    #: True: ``set_center`` works, so the learner may run contiguity trials (PG-RC, Fig. 1 lines 24–34).
-    accepts_center: ClassVar[bool] = False
+    #: True: the learner may tell it points it did not ask for, ``tell(points, fitness, kind="foreign")``:
+    #: contiguity's trials (PG, PG-RC; Fig. 1 lines 24–34), when its options' ``contiguity_threshold``
+    #: is set. It continues from the best told point that beats its center's fitness (``Step.adopted``).
+    takes_foreign_points: ClassVar[bool] = False
     #: the T_c of contiguity for this optimizer (None: no contiguity); PG-RC reads it from its options
     contiguity_threshold: Optional[float] = None
     #: what the learner may tell it of parameters with no effect (``exclude``/``include``):
@@ -116,8 +157,10 @@ class Optimizer(abc.ABC):
         """The next batch of points to evaluate, normalized, each of shape (n,), inside [0, 1]."""
 
     @abc.abstractmethod
-    def tell(self, fitness: list[float] | np.ndarray) -> Step:
-        """The scores of the asked points, in order (finite; failures arrive as the penalty)."""
+    def tell(self, points: list[np.ndarray], fitness: list[float] | np.ndarray, kind: str = BATCH) -> Step:
+        """Evaluated points, normalized, and their scores in the same order (finite; failures arrive
+        as the penalty): ``kind`` = ``"batch"`` the points ``ask()`` returned, ``"center"`` its
+        center (one point), ``"foreign"`` points it did not ask for (see the class docstring)."""
 
     @property
     @abc.abstractmethod
@@ -139,10 +182,6 @@ class Optimizer(abc.ABC):
     def stop_reason(self) -> str:
         """Why the optimizer has nothing more to do ("" while it runs)."""
         return ""
-
-    def set_center(self, x: np.ndarray) -> None:
-        """Continue from ``x`` (contiguity); only called when ``accepts_center`` is True."""
-        raise NotImplementedError(f"optimizer '{self.name}' cannot move its center")
 
     def exclude(self, indices: list[int]) -> None:
         """Stop learning these parameters: the learner knows they have no effect (``exact_relevance``)."""

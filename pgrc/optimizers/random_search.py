@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from pgrc.optimizers.protocol import Optimizer, Step
+from pgrc.optimizers.protocol import BATCH, Optimizer, Step, told
 from pgrc.options import check_fields, option
 
 
@@ -34,7 +34,6 @@ class RandomSearch(Optimizer):
                  options: Any = None, **kwargs: Any) -> None:
         super().__init__(x0, eps, learn, rng, options, **kwargs)
         self._best, self._best_f = self.x0.copy(), -math.inf
-        self._pending: np.ndarray | None = None
 
     def batch_size(self) -> int:
         return int(self.options.batch) if self.learn.any() else 0
@@ -49,12 +48,17 @@ class RandomSearch(Optimizer):
         pts = np.repeat(self.x0[None, :], int(self.options.batch), axis=0)
         idx = np.flatnonzero(self.learn)
         pts[:, idx] = self.rng.uniform(lo[idx], hi[idx], size=(pts.shape[0], idx.size))
-        self._pending = pts
         return list(pts)
 
-    def tell(self, fitness: list[float] | np.ndarray) -> Step:
-        pts, self._pending = self._pending, None
-        f = np.asarray(fitness, float)
+    def tell(self, points: list[np.ndarray], fitness: list[float] | np.ndarray, kind: str = BATCH) -> Step:
+        """The told points and their scores: the best of them replaces the best so far if it scores
+        higher. It evaluates no center and takes no foreign points."""
+        pts, f = told(points, fitness, kind)
+        if kind != BATCH:
+            raise ValueError(f"optimizer '{self.name}' is told its batch only (evaluates_center and "
+                             f"takes_foreign_points are False), not kind={kind!r}")
+        if not pts:
+            raise ValueError("tell() of a batch needs the points ask() returned; got none")
         i = int(np.argmax(f))
         if f[i] > self._best_f:
             self._best, self._best_f = pts[i].copy(), float(f[i])
