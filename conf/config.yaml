@@ -15,6 +15,7 @@ defaults:
 
 seed: 0                   # run seed: every experiment's seed derives from it
 repeats: 2                # experiments per evaluation (paper: 2)
+sinks: [journal, plots, progress, rerun]  # what a run writes, in order (rerun: the group above)
 
 hydra:
   help:

@@ -64,14 +64,13 @@ def run_once(name: str, overrides: list[str], runs: Path, reuse: bool, edit=None
     """Run ``pgrc <overrides>`` into ``runs/name`` (rerun off, no progress lines); with ``reuse``,
     a finished run (its results.json there) is read instead."""
     from pgrc.api import run as run_config
-    from pgrc.config import section
 
     run_dir = runs / name
     res_path = run_dir / "results.json"
     if reuse and res_path.is_file():
         return run_dir, json.loads(res_path.read_text())
     cfg = compose(overrides)
-    cfg.progress, cfg.rerun = False, {**section(cfg.rerun, "rerun"), "mode": "off"}
+    cfg.progress, cfg.sinks = False, [s for s in cfg.sinks if s != "rerun"]  # no recording
     if edit is not None:
         edit(cfg)
     t0 = time.perf_counter()

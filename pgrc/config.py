@@ -2,10 +2,13 @@
 
 ``RunConfig`` holds what the engine owns (budgets, repeats, seeds, fitness weights, final
 re-evaluation, faults). The sections that belong to a plugin — ``algorithm`` (an optimizer),
-``evaluator``, ``scenario`` and the sinks' options (``rerun``, ``sink_options``) — are plain
-mappings with a ``name``; their keys are the fields of the plugin's ``Options`` dataclass
-(``pgrc.options``), which Hydra also uses as the schema of the config-group option, so a
-misspelled key fails at composition with its key path. ``validate`` checks what types cannot.
+``evaluator``, ``scenario`` and the sinks' options (``sink_options.NAME``) — are plain mappings
+(the first three with a ``name``); their keys are the fields of the plugin's ``Options``
+dataclass (``pgrc.options``), which Hydra also uses as the schema of the config-group option, so
+a misspelled key fails at composition with its key path. ``validate`` checks what types cannot.
+A sink may also own a top-level config group (``config_group``: the Rerun plugin's ``rerun``,
+``rerun=save``, ``rerun.mode=off``): ``schema(groups)`` is ``RunConfig`` with those keys added,
+the schema Hydra composes against (the engine itself names no sink but the journal).
 
 From Python::
 
@@ -38,11 +41,6 @@ def EvaluatorConfig(name: str = "serial", **options: Any) -> dict[str, Any]:
 def ScenarioConfig(name: str = "synthetic", options: Optional[dict[str, Any]] = None) -> dict[str, Any]:
     """The ``scenario`` section: a scenario's name and its ``options`` (``Cls.Options`` fields)."""
     return {"name": name, "options": dict(options or {})}
-
-
-def RerunConfig(mode: str = "off", **options: Any) -> dict[str, Any]:
-    """The ``rerun`` sink's options: mode off | save | spawn | connect, rollouts, url, ..."""
-    return {"mode": mode, **options}
 
 
 @dataclass
@@ -123,9 +121,9 @@ class RunConfig:
     fitness: FitnessConfig = field(default_factory=FitnessConfig)
     budget: BudgetConfig = field(default_factory=BudgetConfig)
     evaluator: Any = field(default_factory=EvaluatorConfig)  # {name, <its Options>}
-    sinks: list[str] = field(default_factory=lambda: ["journal", "plots", "progress", "rerun"])  # built in order
-    rerun: Any = field(default_factory=RerunConfig)  # the rerun sink's options
-    sink_options: dict[str, dict[str, Any]] = field(default_factory=dict)  # other sinks' options, by sink name
+    # built in order; the command line's default (conf/config.yaml) adds the Rerun sink
+    sinks: list[str] = field(default_factory=lambda: ["journal", "plots", "progress"])
+    sink_options: dict[str, dict[str, Any]] = field(default_factory=dict)  # sinks' options, by sink name
     selection: SelectionConfig = field(default_factory=SelectionConfig)
     final: FinalConfig = field(default_factory=FinalConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
@@ -144,12 +142,42 @@ class RunConfig:
     progress: bool = True  # show the progress display
 
 
+_SCHEMAS: dict[tuple[str, ...], type] = {}
+
+
+def schema(groups: tuple[str, ...] | list[str] = ()) -> type:
+    """``RunConfig`` with a top-level key for each sink config group in ``groups`` (a mapping, the
+    sink's options: ``pgrc.options.sink_values``); ``RunConfig`` itself when there is none. One
+    class per set of groups, so configs composed twice have the same type."""
+    groups = tuple(sorted(set(groups)))
+    if not groups:
+        return RunConfig
+    if groups not in _SCHEMAS:
+        fields = dataclasses.fields(RunConfig)
+        clash = [g for g in groups if g in {f.name for f in fields}]
+        if clash:
+            raise ConfigError(f"a sink's config_group '{clash[0]}' is a key of the run config; name another group")
+        cls = dataclasses.make_dataclass(
+            "RunConfig", [(g, Any, field(default_factory=dict)) for g in groups], bases=(RunConfig,))
+        cls.__module__ = __name__
+        cls.__qualname__ = "RunConfig[" + ",".join(groups) + "]"
+        _SCHEMAS[groups] = cls
+    return _SCHEMAS[groups]
+
+
+def sink_groups(cfg: RunConfig) -> list[str]:
+    """The sink config groups ``cfg``'s schema carries (``schema``)."""
+    own = {f.name for f in dataclasses.fields(RunConfig)}
+    return [f.name for f in dataclasses.fields(cfg) if f.name not in own]
+
+
 def as_plain(cfg: RunConfig) -> dict[str, Any]:
     """The config as JSON-ready data (results.json's ``config``)."""
     out = {}
+    groups = sink_groups(cfg)
     for f in dataclasses.fields(cfg):
         v = getattr(cfg, f.name)
-        if f.name in ("algorithm", "scenario", "evaluator", "rerun"):
+        if f.name in ("algorithm", "scenario", "evaluator") or f.name in groups:
             v = section(v, f.name)
             if f.name == "scenario":
                 v["options"] = section(v.get("options") or {}, "scenario.options")
@@ -196,9 +224,9 @@ def validate(cfg: RunConfig) -> None:
     if cfg.layers is not None:
         _need(all(_int(x) for x in cfg.layers), "layers", cfg.layers, "a list of layer numbers (1-based)")
     _need(isinstance(cfg.sinks, (list, tuple)) and all(isinstance(s, str) for s in cfg.sinks), "sinks", cfg.sinks,
-          "a list of sink names, e.g. [journal, plots, progress, rerun]")
+          "a list of sink names, e.g. [journal, plots, progress]")
     listed = f"sinks=[{','.join(cfg.sinks)}]"
     twice = sorted({s for s in cfg.sinks if list(cfg.sinks).count(s) > 1})
     _need(not twice, listed, "", f"'{twice[0] if twice else ''}' is listed twice; name each sink once")
     _need("journal" in cfg.sinks, listed, "", "the journal is required (evaluations.jsonl, results.json, "
-          "best_params.yaml; pgrc-resume reads it): e.g. sinks=[journal] or [journal,plots,progress,rerun]")
+          "best_params.yaml; pgrc-resume reads it): e.g. sinks=[journal] or [journal,plots,progress]")

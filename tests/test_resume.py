@@ -19,7 +19,7 @@ import pytest
 from conftest import PAPER, UNUSED, command
 
 from pgrc.api import run
-from pgrc.config import BudgetConfig, EvaluatorConfig, FinalConfig, RerunConfig, RunConfig
+from pgrc.config import BudgetConfig, EvaluatorConfig, FinalConfig, RunConfig, schema
 from pgrc.errors import ConfigError
 from pgrc.runs.records import scrub  # the comparison experiments/check_resume.py makes
 from pgrc.runs.resume import ResumeError, load_config
@@ -35,7 +35,7 @@ def lines(path: Path) -> list[bytes]:
 
 def small(**kw) -> RunConfig:
     base = dict(strategies=PAPER, extra_parameters=UNUSED, progress=False, seed=3, repeats=2,
-                budget=BudgetConfig(factor=2), final=FinalConfig(repeats=2), rerun=RerunConfig(mode="off"))
+                budget=BudgetConfig(factor=2), final=FinalConfig(repeats=2))
     base.update(kw)
     return RunConfig(**base)
 
@@ -132,7 +132,10 @@ def test_a_resume_may_change_the_evaluator_but_not_what_is_computed(reference):
 def test_rerun_recording_continues_in_a_second_part_with_the_same_recording_id(tmp_path):
     from rerun.chunk import RrdReader
 
-    cfg = small(rerun=RerunConfig(mode="save", rollouts="none"), budget=BudgetConfig(factor=2), final=FinalConfig(repeats=1))
+    base = small(budget=BudgetConfig(factor=2), final=FinalConfig(repeats=1))
+    # the Rerun sink's options in its own config group, as the command line has them (pgrc.config.schema)
+    cfg = schema(["rerun"])(**{**vars(base), "sinks": ["journal", "plots", "progress", "rerun"],
+                               "rerun": {"mode": "save", "rollouts": "none"}})
     ref = tmp_path / "ref"
     run(cfg, ref)
     d = tmp_path / "run"

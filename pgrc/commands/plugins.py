@@ -106,6 +106,7 @@ def config_strategies() -> list[dict[str, Any]]:
 def collect(world: str | None = None, extra_modules: Sequence[str] = ()) -> dict[str, Any]:
     """Everything the installed plugins registered, as plain data (``world`` filters world-bound kinds)."""
     from pgrc.evaluation.experiment import import_plugins
+    from pgrc.options import sink_group
     from pgrc.plugins import Registry, make_plugin_manager
 
     pm = make_plugin_manager(import_plugins(list(extra_modules)))
@@ -147,7 +148,8 @@ def collect(world: str | None = None, extra_modules: Sequence[str] = ()) -> dict
         reg.check_strategy(s["name"], s["behaviors"], s["source"])
     for key, kind in (("optimizers", reg.optimizers), ("evaluators", reg.evaluators), ("sinks", reg.sinks)):
         data[key] = [{"name": n, "object": _qualname(t), "options": _options(t) if key != "sinks" or
-                      _is_options(t) else {}, "option_details": _details(t), "plugin": _plugin(s), "doc": _doc(t)}
+                      _is_options(t) else {}, "option_details": _details(t), "plugin": _plugin(s), "doc": _doc(t),
+                      **({"config_key": sink_group(t) or f"sink_options.{n}"} if key == "sinks" else {})}
                      for _, n, t, s in kind.items()]
     data["engine"] = engine_options()
     return data
@@ -197,7 +199,7 @@ def print_tables(data: dict[str, Any], console: Any, omit: Sequence[str] = ()) -
 
 #: the option tables: (kind in the data, the config key its options live under)
 _OPTION_KINDS = [("optimizers", "algorithm"), ("evaluators", "evaluator"), ("scenarios", "scenario.options"),
-                 ("sinks", "rerun"), ("engine", "")]
+                 ("sinks", "sink_options.NAME or the sink's own group"), ("engine", "")]
 
 
 def print_options(data: dict[str, Any], console: Any, only: str | None = None) -> int:
@@ -214,7 +216,7 @@ def print_options(data: dict[str, Any], console: Any, only: str | None = None) -
             rows = r.get("option_details") or []
             if not rows or (only and r["name"] != only):
                 continue
-            prefix = (f"{where}." if kind != "sinks" else f"{r['name']}.") if kind != "engine" else f"{r['name']}."
+            prefix = (f"{where}." if kind != "sinks" else f"{r['config_key']}.") if kind != "engine" else f"{r['name']}."
             title = f"{r['name']}'s options ({kind[:-1] if kind != 'engine' else 'engine section'}"
             title += f", {where.split('.')[0]}={r['name']})" if kind in ("optimizers", "evaluators", "scenarios") else ")"
             table = Table(title=title, title_justify="left")

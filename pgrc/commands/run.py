@@ -28,20 +28,22 @@ def argv_plugins(argv: list[str]) -> list[str]:
 
 def register_configs(argv: list[str] = ()) -> tuple[list[str], Any]:
     """Put the schemas in Hydra's ConfigStore (called by the app, never at import): the run's
-    ``RunConfig`` and every installed plugin's ``Options`` as its config-group option. Returns
+    (``RunConfig`` with the sinks' own config groups, ``pgrc.config.schema``) and every installed
+    plugin's ``Options`` as its config-group option. Returns
     ``(modules, registry)``: the plugin modules the command line names and the registry built
     for them, which the run goes on with."""
     from hydra.core.config_store import ConfigStore
 
-    from pgrc.config import RunConfig
+    from pgrc.config import schema
     from pgrc.evaluation.experiment import import_plugins
-    from pgrc.options import register_schemas
+    from pgrc.options import register_schemas, sink_group
     from pgrc.plugins import load_registry
 
-    ConfigStore.instance().store(name="pgrc_schema", node=RunConfig)
     modules = argv_plugins(list(argv))
     try:
         registry = load_registry(import_plugins(modules))
+        groups = [g for _, _, factory, _ in registry.sinks.items() if (g := sink_group(factory))]
+        ConfigStore.instance().store(name="pgrc_schema", node=schema(groups))  # RunConfig + the sinks' groups
     except PgrcError as exc:
         if _full_error():
             raise

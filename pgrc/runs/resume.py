@@ -32,7 +32,7 @@ RESULTS = "results.json"
 #: files whose presence means a directory holds a run
 RUN_FILES = (SNAPSHOT, JOURNAL, ITERATIONS, RESULTS)
 #: keys a resume may change: they change how, not what, is computed
-RESUME_KEYS = ("evaluator.", "rerun.", "progress")
+RESUME_KEYS = ("evaluator.", "progress")  # and each sink's own group (load_config)
 
 
 class ResumeError(PgrcError):
@@ -274,19 +274,27 @@ def read_snapshot(run_dir: str | Path) -> dict[str, Any]:
 
 
 def load_config(run_dir: str | Path, overrides: Sequence[str] = ()) -> Any:
-    """The ``RunConfig`` a run was started with, with the allowed ``overrides`` (evaluator.*,
-    rerun.*, progress: they change how the rest is computed, not what)."""
+    """The ``RunConfig`` a run was started with, with the allowed ``overrides`` (evaluator.*, the
+    sinks' own groups — rerun.* —, progress: they change how the rest is computed, not what). The
+    top-level keys that are not the engine's are the sinks' groups the run had (``pgrc.config.schema``;
+    ``check_resumable`` refuses one that no installed sink owns)."""
+    import dataclasses
+
     from omegaconf import OmegaConf
 
-    from pgrc.config import RunConfig
+    from pgrc.config import RunConfig, schema
 
     raw = read_snapshot(run_dir)["config"]
-    bad = [o for o in overrides if "=" not in o or not o.split("=", 1)[0].startswith(RESUME_KEYS)]
+    own = {f.name for f in dataclasses.fields(RunConfig)}
+    groups = [k for k in raw if k not in own] if isinstance(raw, dict) else []
+    allowed = (*RESUME_KEYS, *(f"{g}." for g in groups))
+    bad = [o for o in overrides if "=" not in o or not o.split("=", 1)[0].startswith(allowed)]
     if bad:
         raise ConfigError(f"pgrc-resume: override {bad[0]!r} is not allowed; a resume may change only "
-                          f"evaluator.*, rerun.* and progress (anything else would change the results)")
+                          f"evaluator.*, {''.join(g + '.*, ' for g in groups)}and progress (anything else would change "
+                          "the results)")
     try:
-        merged = OmegaConf.merge(OmegaConf.structured(RunConfig), raw, OmegaConf.from_dotlist(list(overrides)))
+        merged = OmegaConf.merge(OmegaConf.structured(schema(groups)), raw, OmegaConf.from_dotlist(list(overrides)))
         return OmegaConf.to_object(merged)
     except Exception as exc:
         raise ResumeError(f"{run_dir}: its config no longer composes ({str(exc).splitlines()[0]})") from None
@@ -316,8 +324,10 @@ def check_resumable(run_dir: Path, cfg: Any) -> tuple[Any, Any]:
     its config still plans (``pgrc.learning.planning``: unknown keys, bad values, plugins, start).
     Returns the registry and the plan, which the continued run goes on with."""
     from pgrc import __version__
+    from pgrc.config import sink_groups
     from pgrc.evaluation.experiment import import_plugins
     from pgrc.learning.planning import make_plan
+    from pgrc.options import sink_group
     from pgrc.plugins import load_registry
 
     if not (run_dir / SNAPSHOT).is_file() and not (run_dir / JOURNAL).is_file():
@@ -332,6 +342,11 @@ def check_resumable(run_dir: Path, cfg: Any) -> tuple[Any, Any]:
         raise ResumeError(f"{run_dir / SNAPSHOT}: the run was made by pgrc {made}, newer than this pgrc "
                           f"{__version__}; resume it with pgrc {made} or later")
     registry = load_registry(import_plugins(cfg.plugins))
+    owned = sorted({g for _, _, factory, _ in registry.sinks.items() if (g := sink_group(factory))})
+    for key in sink_groups(cfg):
+        if key not in owned:
+            raise ResumeError(f"{run_dir / SNAPSHOT}: unknown key '{key}' in its config (neither the engine's nor a "
+                              f"config group of an installed sink: {', '.join(owned) or 'none'})")
     return registry, make_plan(cfg, registry)
 
 
