@@ -50,7 +50,7 @@ class Learner(Selection):
         self.start = self.plan.start_info
         self.x0 = self.space.to_unit(self.plan.start)  # the first layer's sessions start here (pgrc/learning/start.py)
         self.layers, self.layer_terms = self.plan.layers, self.plan.layer_terms
-        self.contiguity = self.plan.contiguity  # T_c, None = off (or the optimizer cannot move its center)
+        self.contiguity = self.plan.contiguity  # T_c, None = off (or the optimizer takes no foreign points)
         spec = RunnerSpec(self.plan.scenario_name, dict(self.plan.scenario_options), tuple(cfg.plugins),
                           cfg.faults.failure_penalty)
         try:
