@@ -12,9 +12,7 @@ from pgrc.errors import ConfigError, PgrcError
 from pgrc.hookspecs import hookimpl
 from pgrc.runs.journal import read_jsonl
 from pgrc.learning.layers import plan_layers
-from pgrc.learning.learner import Learner
 from pgrc.plugins import load_registry
-from pgrc.learning.session import Request
 
 from conftest import PAPER, UNUSED
 
@@ -127,46 +125,51 @@ def test_final_candidates_below_one_is_refused(tmp_path):
 # -- contiguity ------------------------------------------------------------------------------
 
 
-def two_sessions(tmp_path, registry):
-    cfg = config(strategies={"A": ["fast_approach"], "B": ["aligning_approach"]}, extra_parameters={})
-    learner = Learner(cfg, registry, tmp_path)
-    a, b = (learner._session(p) for p in learner.layers[0].sessions)
-    truth = learner.scenario.ground_truth(learner.strategies, learner.space.names, {"approach": 1.0})
-    opt_b = learner.space.to_unit([truth["strategies"]["B"]["optimum"][n] for n in learner.space.names])
-    return learner, a, b, opt_b
+def _session(id, center, mask, room=10):
+    """What ``contiguity.trials`` reads of a session: its id, learned mask, center and budget left."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(plan=SimpleNamespace(id=id), mask=np.array(mask, bool), budget=room, reserve=0, used=0,
+                           optimizer=SimpleNamespace(center=np.array(center, float)))
 
 
-def place(learner, s, x):
-    """Put the session's PG at ``x`` with its center evaluated and told, as after an iteration."""
-    s.optimizer.x = np.array(x, float)
-    s.center_fitness = learner._evaluate([Request(s, s.optimizer.x, "center", 0)])[0]["fitness"]
-    s.optimizer.tell([s.optimizer.x], [s.center_fitness], kind="center")
+def test_contiguity_tries_a_near_sessions_learned_values_on_the_sessions_own_inherited_ones():
+    from pgrc.learning import contiguity
+
+    # the layer learns parameter 0 (in A) and 1 (in B); parameter 2 is inherited from earlier layers
+    a = _session("A", [0.50, 0.40, 0.9], [1, 0, 0])
+    b = _session("B", [0.55, 0.45, 0.1], [0, 1, 0])
+    far = _session("C", [0.0, 1.0, 0.5], [1, 0, 0])
+    clusters, points = contiguity.trials([a, b, far], threshold=0.75)
+    assert clusters == {"A": ["B"], "B": ["A"], "C": []}  # C = 1/(1 + d) with d ≈ 0.78: not contiguous
+    (v1, x1, k1, w1), (v2, x2, k2, w2) = points
+    assert (v1.plan.id, w1, k1, v2.plan.id, w2, k2) == ("A", "B", 0, "B", "A", 0)
+    assert np.allclose(x1, [0.55, 0.45, 0.9]) and np.allclose(x2, [0.50, 0.40, 0.1])  # own inherited value kept
+    none_left = _session("A", [0.50, 0.40, 0.9], [1, 0, 0], room=0)
+    assert contiguity.trials([none_left, b], 0.75)[0]["A"] == []  # a trial costs an evaluation of its own
 
 
-def test_contiguity_adopts_the_better_point_of_a_near_session(tmp_path, registry):
-    learner, a, b, opt_b = two_sessions(tmp_path, registry)
-    a.optimizer.x = opt_b.copy()  # A sits at B's optimum (its center never told: it adopts nothing) ...
-    off = opt_b.copy()
-    off[0] = np.clip(off[0] + 0.2, 0, 1)  # ... and B 0.2 away from it: C = 1/1.2 > T_c = 0.75
-    place(learner, b, off)
-    before = b.center_fitness
-    clusters = learner._contiguity([a, b])
-    assert clusters[b.plan.id] == [a.plan.id]
-    assert np.allclose(b.optimizer.x, opt_b)  # B continues from A's point, told as a foreign point
-    assert learner.adopted == {b.plan.id: a.plan.id}  # the iteration record's `adopted`
-    assert b.center_fitness == b.optimizer.center_fitness > before  # the trial's fitness is B's center's now
-    assert b.used == 2  # its own center + one contiguity trial, on its own budget
-
-
-def test_contiguity_ignores_a_far_session(tmp_path, registry):
-    learner, a, b, opt_b = two_sessions(tmp_path, registry)
-    a.optimizer.x = opt_b.copy()
-    far = np.where(opt_b > 0.5, 0.0, 1.0)  # d ≫ 1/3
-    b.optimizer.x = far.copy()
-    used = b.used
-    clusters = learner._contiguity([a, b])
-    assert clusters[b.plan.id] == [] and b.used == used
-    assert np.array_equal(b.optimizer.x, far)
+def test_a_session_adopts_only_a_contiguity_trial_that_beats_its_center_and_goes_on_from_it(tmp_path):
+    """A run's journal: each iteration's contiguity trials against the center evaluated before them."""
+    res = run(config(seed=3, budget=BudgetConfig(factor=4)), tmp_path)  # seed 3 adopts in layers 2 and 3
+    evals = read_jsonl(tmp_path / "evaluations.jsonl")
+    iterations = read_jsonl(tmp_path / "iterations.jsonl")
+    adopted = 0
+    for it in iterations:
+        mine = [e for e in evals if e["session"] == it["session"] and e["iteration"] == it["iteration"]]
+        center = [e for e in mine if e["role"] == "center"]
+        trials = [e for e in mine if e["role"] == "contiguity"]
+        if not trials:
+            assert it["adopted"] is None
+            continue
+        best = max(trials, key=lambda e: e["fitness"])
+        if it["adopted"] is None:
+            assert best["fitness"] <= center[-1]["fitness"]
+        else:
+            adopted += 1
+            assert best["fitness"] > center[-1]["fitness"] and it["center_fitness"] == best["fitness"]
+            assert all(math.isclose(best["params"][n], v) for n, v in it["center"].items())  # it goes on from there
+    assert adopted >= 2 and res["status"] == "ok"
 
 
 # -- bad input and faults --------------------------------------------------------------------
@@ -281,41 +284,53 @@ def test_an_interrupted_run_keeps_its_journal_and_writes_its_results(tmp_path):
 # -- the hand-over to a chain's last session (selection.handover) ------------------------------
 
 
-def _chain_to_its_last_session(tmp_path, registry, handed):
-    """S1's sessions down to its last one, whose parent returned ``handed`` (None: ⁰X's own point
-    moved to the strategy's optimum); the leaf session is built from it as the learner does."""
+def _handoff(tmp_path, handover):
+    """The handoff world (tests/plugins/handoff_world.py): the first layer's long stride serves the
+    approach and spoils the shot, which weighs 4."""
+    import sys
+    from pathlib import Path
+
+    from pgrc.config import FitnessConfig, ScenarioConfig, SelectionConfig
+
+    sys.path.insert(0, str(Path(__file__).parent / "plugins"))
+    cfg = RunConfig(scenario=ScenarioConfig("handoff"), strategies={"H": ["stride_walk", "power_shot"]},
+                    plugins=["handoff_world"], algorithm=AlgorithmConfig("pg"), seed=0, progress=False,
+                    fitness=FitnessConfig(weights={"handoff_shot": 4.0}), budget=BudgetConfig(factor=30),
+                    selection=SelectionConfig(handover=handover, handover_evaluations=3), final=FinalConfig(repeats=4))
+    return run(cfg, tmp_path / f"handover-{handover}")["strategies"]["H"]
+
+
+def _returned(layer):
+    """The point a layer's session returned: its race's chosen candidate (results.json)."""
+    return next(c for c in layer["race"] if c["chosen"])["params"]
+
+
+def test_handover_starts_the_last_session_from_the_chain_start_when_it_does_better(tmp_path):
+    on, off = _handoff(tmp_path, True), _handoff(tmp_path, False)
+    h = on["layers"]["2"]["handover"]
+    assert _returned(on["layers"]["1"])["legs.stride"] > 0.6  # the first layer learned its long stride ...
+    assert h["kept"] == "chain start" and h["chain start"] > h["start"] and h["evaluations"] == 3
+    assert on["params"]["legs.stride"] == pytest.approx(0.3)  # ... and the last session went on from ⁰X's
+    assert on["fitness"] > off["fitness"] + 0.3  # without the hand-over it learns the shot on the long stride
+
+
+def test_handover_keeps_the_previous_layers_result_when_it_does_better(tmp_path):
     from pgrc.config import SelectionConfig
+    from pgrc.learning import race
 
-    cfg = config(strategies={"S1": PAPER["S1"]}, extra_parameters={},
-                 selection=SelectionConfig(handover=True, handover_evaluations=4))
-    learner = Learner(cfg, registry, tmp_path)
-    sessions = [learner._session(lp.sessions[0]) for lp in learner.layers]
-    truth = learner.scenario.ground_truth(learner.strategies, learner.space.names,
-                                          {"approach": 1.0, "control": 1.0, "kick": 1.0})
-    best = learner.space.to_unit([truth["strategies"]["S1"]["optimum"][n] for n in learner.space.names])
-    sessions[-2].result_x = best if handed is None else handed
-    leaf = learner._session(learner.layers[-1].sessions[0])
-    return learner, leaf
-
-
-def test_handover_starts_the_last_session_from_the_chain_start_when_it_does_better(tmp_path, registry):
-    learner, leaf = _chain_to_its_last_session(tmp_path, registry, handed=None)
-    bad = np.where(learner.x0 > 0.5, 0.0, 1.0)  # a parent's result far off every optimum
-    leaf.x0 = bad
-    leaf.optimizer = learner._optimizer(leaf.plan, bad, leaf.mask)
-    learner._handover([leaf])
-    h = leaf.handover
-    assert h["kept"] == "chain start" and h["chain start"] > h["start"] and h["evaluations"] == 4
-    assert np.array_equal(leaf.x0, learner.x0) and np.array_equal(leaf.optimizer.center, learner.x0)
-    assert leaf.used == 8  # both starts, 4 fresh evaluations each, on the session's budget
-
-
-def test_handover_keeps_the_previous_layers_result_when_it_does_better(tmp_path, registry):
-    learner, leaf = _chain_to_its_last_session(tmp_path, registry, handed=None)
-    handed = leaf.x0.copy()
-    learner._handover([leaf])
-    assert leaf.handover["kept"] == "start" and leaf.handover["start"] > leaf.handover["chain start"]
-    assert np.array_equal(leaf.x0, handed) and leaf.used == 8
+    res = run(config(seed=1, budget=BudgetConfig(factor=4), selection=SelectionConfig(handover=True)), tmp_path)
+    evals = read_jsonl(tmp_path / "evaluations.jsonl")
+    for name, s in res["strategies"].items():
+        last = s["layers"][str(len(s["behaviors"]))]
+        h, session = last["handover"], last["session"]
+        mine = [e for e in evals if e["session"] == session and e["role"] == "handover"]
+        own, chain = ([x["fitness"] for e in mine[i::2] for x in e["experiments"]] for i in (0, 1))
+        verdict = race.decide([np.array(own), np.array(chain)], 0.95)  # the decision, from the journal alone
+        assert h["kept"] == ("chain start" if verdict.chosen == 1 else "start") == "start"
+        assert h["start"] == pytest.approx(np.mean(own)) and h["start"] > h["chain start"]
+        first = next(e for e in evals if e["session"] == session and e["role"] == "center")
+        previous = _returned(s["layers"][str(len(s["behaviors"]) - 1)])
+        assert all(math.isclose(first["params"][n], v) for n, v in previous.items())  # it went on from layer 2's
 
 
 def test_handover_is_off_by_default_and_recorded_when_on(tmp_path):
