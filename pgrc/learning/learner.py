@@ -293,44 +293,8 @@ class Learner(Selection):
             return False
         return True
 
-    def _ask(self, s: Session) -> list[np.ndarray]:
-        """The optimizer's points, checked (shape, finite) and clipped to the box."""
-        n = len(self.space)
-        pts = []
-        for i, x in enumerate(s.optimizer.ask()):
-            x = np.asarray(x, float)
-            if x.shape != (n,) or not np.all(np.isfinite(x)):
-                raise PluginError(f"algorithm '{self.plan.optimizer_name}': ask() point {i} of session {s.plan.id} "
-                                  f"has shape {x.shape} or non-finite values; need {n} finite values in [0, 1]")
-            pts.append(np.clip(x, 0.0, 1.0))
-        return pts
-
-    def _tell(self, s: Session, points: list[np.ndarray], fitness: list[float], kind: str = "batch") -> Any:
-        """Tell the session's optimizer evaluated points and their fitness, in order (``kind``: the batch it
-        asked for, its center, or foreign points; ``pgrc.optimizers.protocol``); its ``Step``, checked."""
-        from pgrc.optimizers.protocol import BATCH, FOREIGN, Step
-
-        what = f"tell() of session {s.plan.id}" if kind == BATCH else f"tell(kind={kind!r}) of session {s.plan.id}"
-        try:
-            step = s.optimizer.tell(points, fitness) if kind == BATCH else s.optimizer.tell(points, fitness, kind=kind)
-        except PgrcError:
-            raise
-        except Exception as exc:
-            raise PluginError(f"algorithm '{self.plan.optimizer_name}': {what} failed: {type(exc).__name__}: "
-                              f"{_one_line(exc)} (see docs/writing-optimizers.md)") from exc
-        if not isinstance(step, Step):
-            raise PluginError(f"algorithm '{self.plan.optimizer_name}': {what} returned {type(step).__name__}, "
-                              "not a pgrc.optimizers.Step (see docs/writing-optimizers.md)")
-        i = step.adopted
-        if i is not None and (kind != FOREIGN or isinstance(i, bool) or not isinstance(i, (int, np.integer))
-                              or not 0 <= i < len(points)):
-            raise PluginError(f"algorithm '{self.plan.optimizer_name}': {what} returned Step.adopted={i!r}; "
-                              + (f"need None or the index of a told point, 0..{len(points) - 1}" if kind == FOREIGN
-                                 else "only foreign points are adopted (None otherwise)"))
-        return step
-
     def _iterate(self, sessions: list[Session]) -> dict[str, Any]:
-        asked = {s.plan.id: self._ask(s) for s in sessions}
+        asked = {s.plan.id: s.ask(len(self.space), self.plan.optimizer_name) for s in sessions}
         for s in sessions:
             s.iteration += 1
         records = self._evaluate([Request(s, x, "policy", k) for s in sessions for k, x in enumerate(asked[s.plan.id])])
@@ -338,7 +302,7 @@ class Learner(Selection):
         for s in sessions:
             n = len(asked[s.plan.id])
             batch = records[pos : pos + n]
-            steps[s.plan.id] = self._tell(s, asked[s.plan.id], [r["fitness"] for r in batch])
+            steps[s.plan.id] = s.tell(self.plan.optimizer_name, asked[s.plan.id], [r["fitness"] for r in batch])
             pos += n
             for j in steps[s.plan.id].newly_frozen:
                 s.frozen.append(self.space.names[j])
@@ -353,7 +317,7 @@ class Learner(Selection):
         for s, x, rec in zip(centered, centers, recs):
             s.center_fitness = rec["fitness"]
             s.consider(x, rec["fitness"])
-            self._tell(s, [x], [rec["fitness"]], "center")  # the optimizer asked for it: it is told
+            s.tell(self.plan.optimizer_name, [x], [rec["fitness"]], "center")  # the optimizer asked for it: it is told
         return steps
 
     def _contiguity(self, sessions: list[Session]) -> dict[str, list[str]]:
@@ -364,7 +328,7 @@ class Learner(Selection):
             for v, xs, fs, sources in contiguity.by_session(points, [r["fitness"] for r in recs]):
                 for x, f in zip(xs, fs):
                     v.consider(x, f)
-                step = self._tell(v, xs, fs, "foreign")  # it continues from the best that beats its center, if any
+                step = v.tell(self.plan.optimizer_name, xs, fs, "foreign")  # it goes on from the best beating its center
                 if step.adopted is not None:
                     v.center_fitness = fs[step.adopted]
                     self.adopted[v.plan.id] = sources[step.adopted]

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from pgrc.errors import PgrcError, PluginError
 from pgrc.learning.layers import SessionPlan
 
 
@@ -62,6 +63,44 @@ class Session:
     @property
     def running(self) -> bool:
         return not self.stop_reason
+
+    # -- the optimizer protocol, checked (pgrc.optimizers.protocol) ---------------------------------
+
+    def ask(self, n: int, algorithm: str) -> list[np.ndarray]:
+        """The optimizer's points, checked (``n`` finite values each) and clipped to the box."""
+        pts = []
+        for i, x in enumerate(self.optimizer.ask()):
+            x = np.asarray(x, float)
+            if x.shape != (n,) or not np.all(np.isfinite(x)):
+                raise PluginError(f"algorithm '{algorithm}': ask() point {i} of session {self.plan.id} "
+                                  f"has shape {x.shape} or non-finite values; need {n} finite values in [0, 1]")
+            pts.append(np.clip(x, 0.0, 1.0))
+        return pts
+
+    def tell(self, algorithm: str, points: list[np.ndarray], fitness: list[float], kind: str = "batch") -> Any:
+        """Tell the optimizer evaluated points and their fitness, in order (``kind``: the batch it asked
+        for, its center, or foreign points); its ``Step``, checked. A fault of the optimizer stops the
+        run with one line naming it."""
+        from pgrc.optimizers.protocol import BATCH, FOREIGN, Step
+
+        what = f"tell() of session {self.plan.id}" if kind == BATCH else f"tell(kind={kind!r}) of session {self.plan.id}"
+        try:
+            step = self.optimizer.tell(points, fitness) if kind == BATCH else self.optimizer.tell(points, fitness, kind=kind)
+        except PgrcError:
+            raise
+        except Exception as exc:
+            raise PluginError(f"algorithm '{algorithm}': {what} failed: {type(exc).__name__}: "
+                              f"{' '.join(str(exc).split()) or type(exc).__name__} (see docs/writing-optimizers.md)") from exc
+        if not isinstance(step, Step):
+            raise PluginError(f"algorithm '{algorithm}': {what} returned {type(step).__name__}, "
+                              "not a pgrc.optimizers.Step (see docs/writing-optimizers.md)")
+        i = step.adopted
+        if i is not None and (kind != FOREIGN or isinstance(i, bool) or not isinstance(i, (int, np.integer))
+                              or not 0 <= i < len(points)):
+            raise PluginError(f"algorithm '{algorithm}': {what} returned Step.adopted={i!r}; "
+                              + (f"need None or the index of a told point, 0..{len(points) - 1}" if kind == FOREIGN
+                                 else "only foreign points are adopted (None otherwise)"))
+        return step
 
     def consider(self, x: np.ndarray, fitness: float) -> None:
         """A center (or contiguity point) was evaluated: remember it as a candidate."""
