@@ -115,11 +115,21 @@ def _precheck_job(argv: list[str], multirun: bool, known: Any = None) -> None:
     keep = ("hydra.searchpath=", "hydra.run.dir=")
     overrides = [a for a in argv if not a.startswith("hydra.") or a.startswith(keep)]
     try:
-        with initialize_config_module(CONFIG_MODULE, version_base="1.3"), _searchpath_warnings():
+        with one_line_errors(), initialize_config_module(CONFIG_MODULE, version_base="1.3"), _searchpath_warnings():
             cfg = compose("config", overrides=overrides, return_hydra_config=True)
             check_composed(cfg, overrides, compose, known)
             if not multirun:  # a multirun's jobs get their directories from the sweep
                 check_run_dir(str(cfg.hydra.run.dir))
+    finally:
+        GlobalHydra.instance().clear()
+
+
+@contextlib.contextmanager
+def one_line_errors() -> Any:
+    """A bad input (``PgrcError``, or a Hydra/OmegaConf composition error) fails with one line
+    (``fail``); ``HYDRA_FULL_ERROR=1`` raises it instead, with its traceback."""
+    try:
+        yield
     except PgrcError as exc:
         if _full_error():
             raise
@@ -128,8 +138,6 @@ def _precheck_job(argv: list[str], multirun: bool, known: Any = None) -> None:
         if _full_error():
             raise
         fail(describe_composition_error(exc))
-    finally:
-        GlobalHydra.instance().clear()
 
 
 def check_composed(cfg: DictConfig, overrides: list[str], compose: Any, known: Any = None) -> Checked:

@@ -103,24 +103,16 @@ def run_once(argv: list[str], known: tuple[list[str], Any]) -> None:
     from hydra.types import HydraContext
     from omegaconf import read_write
 
-    from pgrc.commands.precheck import _searchpath_warnings, check_composed, check_run_dir, describe_composition_error
+    from pgrc.commands.precheck import _searchpath_warnings, check_composed, check_run_dir, one_line_errors
 
     with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
-        try:
+        with one_line_errors():
             with _searchpath_warnings():
                 cfg = compose("config", overrides=argv + ["hydra.mode=RUN"], return_hydra_config=True)
             checked = check_composed(cfg, argv, compose, known)
             with read_write(cfg.hydra):
                 cfg.hydra.run.dir = str(cfg.hydra.run.dir)  # resolved once (${now:...}): the one checked is made
             check_run_dir(cfg.hydra.run.dir)
-        except PgrcError as exc:
-            if _full_error():
-                raise
-            fail(str(exc))
-        except Exception as exc:
-            if _full_error():
-                raise
-            fail(describe_composition_error(exc))
         callbacks = Callbacks(cfg)
         callbacks.on_run_start(config=cfg, config_name="config")
         ret = run_job(hydra_context=HydraContext(config_loader=GlobalHydra.instance().config_loader(),
