@@ -13,7 +13,6 @@ experiment builds its world, so plugin discovery stays cheap.
 from __future__ import annotations
 
 import math
-import time
 from collections import OrderedDict
 from collections.abc import Mapping
 import dataclasses
@@ -24,7 +23,7 @@ import numpy as np
 
 from pgrc.errors import PluginError
 from pgrc.options import check_fields, option
-from pgrc.world import Behavior, Frames, GroupParams, Phase, Scenario, Trace
+from pgrc.world import Behavior, Episode, Fault, Frames, GroupParams, Phase, Scenario, Trace
 
 from .field import FieldGeometry, SceneOptions, scene_xml
 from .gait import default_gait
@@ -77,7 +76,7 @@ class AttackLeft(Scenario):
         "fitness": {"weights": {"approach": 1.0, "control": 1.0, "kick": 1.0}},
         "extra_parameters": {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]},
     }
-    _records = False  # set once this instance has run a recorded experiment (see run)
+    _records = False  # set once this instance has run a recorded experiment (see recorder)
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
@@ -186,68 +185,83 @@ class AttackLeft(Scenario):
                                   "it must return a mapping (a dict of JSON scalars and lists)")
             KickReport.from_data({**phase_measurements(world, ball_start, cls.timeout), **own}, cls.name)
 
-    def run(
-        self,
-        chain: Sequence[Behavior],
-        params: GroupParams,
-        rng: np.random.Generator,
-        record: bool = False,
-    ) -> Trace:
-        wall = time.perf_counter()
-        behaviors = [b() if isinstance(b, type) else b for b in chain]
-        self.check_chain([type(b) for b in behaviors])
-        phases = [Phase(behavior=b.name, role=b.role) for b in behaviors]
-        key = self._prefix_key(behaviors, params, rng)
-        entry = self._prefix_cache.get(key) if key is not None else None
-        # a recorded experiment restores only a prefix whose frames were recorded with it
-        cached = entry if entry is not None and (not record or entry[1] is not None) else None
-        self._records |= record
+    # -- the world's hooks: the engine's loop (pgrc.evaluation.episode) calls them --------------
+
+    def reset(self, params: GroupParams, rng: np.random.Generator) -> "SoccerWorld":
+        """The world at the start, its noise drawn from ``rng`` (``reset_world``); a non-finite
+        gait parameter is a ``Fault`` (a failed trace)."""
+        try:
+            return self.reset_world(params, rng)
+        except ValueError as exc:  # a non-finite gait parameter
+            raise Fault(f"attack_left: {exc}") from None
+
+    def generators(self, rng: np.random.Generator) -> tuple[np.random.Generator, np.random.Generator]:
+        """The world's noise and the behaviors' draws from two children of ``rng``, so neither
+        shifts the other (and a restored prefix gives the behaviors' generator as it was)."""
         noise_rng, behavior_rng = rng.spawn(2)
-        first = 0
-        if cached is not None:  # the phases before the last: restored, not simulated
-            self._prefix_cache.move_to_end(key)
-            world = self.world_instance()
-            done_phases, behavior_rng = world.restore(cached[0])
-            phases[: len(done_phases)] = done_phases
-            first = len(done_phases)
-        else:
-            try:
-                world = self.reset_world(params, noise_rng)
-            except ValueError as exc:  # a non-finite gait parameter
-                return Trace(phases=phases, status="failed", error=f"attack_left: {exc}")
-        if cached is not None:
-            recorder = FrameRecorder.resume(world, cached[1]) if record else None
-        else:  # once this scenario has recorded, a prefix it caches keeps its frames (~1 ms)
-            recorder = FrameRecorder(world) if record or (key is not None and self._records) else None
-        status, error = "ok", ""
-        for i, (behavior, phase) in enumerate(zip(behaviors, phases)):
-            if i < first:
-                continue
-            if key is not None and i == len(behaviors) - 1 and cached is None:
-                self._keep_prefix(key, world.snapshot(phases[:i], behavior_rng),
-                                  recorder.state() if recorder is not None else None)
-                if not record:
-                    recorder = None  # the prefix's frames were for the cache only
-            self._run_phase(world, behavior, phase, params, behavior_rng, recorder)
-            if phase.outcome == "failed":
-                status, error = "failed", f"{behavior.name}: {world.fault}"
-                self._world = None  # a diverged world may be corrupt: the next experiment rebuilds it
-            if phase.outcome != "done":
-                break
-        data = {
-            "wall_time": time.perf_counter() - wall,
+        return noise_rng, behavior_rng
+
+    def begin_phase(self, world: "SoccerWorld", behavior: Behavior) -> np.ndarray:
+        """Trunk statistics from zero; the ball's position at the phase's start (for ``measure``)."""
+        world.reset_stats()
+        return world.ball_position()
+
+    def measure(self, world: "SoccerWorld", behavior: Behavior, phase: Phase, begun: np.ndarray) -> dict[str, Any]:
+        return phase_measurements(world, begun, behavior.timeout)
+
+    def end_phase(self, world: "SoccerWorld", behavior: Behavior, phase: Phase) -> None:
+        """A kick that ran to its end must have reported its ``KickReport`` (one clear line if
+        not); a fault drops the world (a diverged world may be corrupt: the next experiment
+        rebuilds it)."""
+        if behavior.role == "kick" and phase.outcome in ("done", "timeout"):
+            KickReport.from_data(phase.data, behavior.name)  # the world's contract: one clear line if broken
+        if phase.outcome == "failed":
+            self._world = None
+
+    def summarize(self, world: "SoccerWorld", trace: Trace) -> dict[str, Any]:
+        return {
             "ball_final": world.ball_position().tolist(),
             "robot_final": list(world.robot_pose()),
-            "summary": summary(phases, world.fallen),
+            "summary": summary(trace.phases, world.fallen),
         }
-        return Trace(
-            phases=phases,
-            sim_time=world.time,
-            status=status,
-            error=error,
-            data=data,
-            frames=recorder.frames() if record and recorder else None,
-        )
+
+    def restore_prefix(self, episode: Episode) -> bool:
+        """Under ``SpeedSettings.prefix == "cache"``: the phases before the last restored from a
+        snapshot of an earlier experiment with the same key (``_prefix_key``), not simulated. A
+        recorded experiment restores only a prefix whose frames were recorded with it."""
+        key = self._prefix_key(episode.behaviors, episode.params, episode.rng)
+        entry = self._prefix_cache.get(key) if key is not None else None
+        cached = entry if entry is not None and (not episode.record or entry[1] is not None) else None
+        self._records |= episode.record
+        episode.note = (key, cached)
+        if cached is None:
+            return False
+        self._prefix_cache.move_to_end(key)
+        world = self.world_instance()
+        done_phases, episode.behavior_rng = world.restore(cached[0])
+        episode.phases[: len(done_phases)] = done_phases
+        episode.first = len(done_phases)
+        episode.world = world
+        return True
+
+    def recorder(self, episode: Episode) -> "FrameRecorder | None":
+        """A ``FrameRecorder`` when recording (resumed from a restored prefix's frames); once this
+        scenario has recorded, also for a prefix it will cache, so that it keeps its frames (~1 ms)."""
+        key, cached = episode.note
+        if cached is not None:
+            return FrameRecorder.resume(episode.world, cached[1]) if episode.record else None
+        return FrameRecorder(episode.world) if episode.record or (key is not None and self._records) else None
+
+    def keep_prefix(self, episode: Episode) -> None:
+        """Cache the world's state before the last behavior (and the prefix's frames, if recorded)."""
+        key, _ = episode.note
+        if key is None:
+            return
+        recorder = episode.recorder
+        self._keep_prefix(key, episode.world.snapshot(episode.phases[:-1], episode.behavior_rng),
+                          recorder.state() if recorder is not None else None)
+        if not episode.record:
+            episode.recorder = None  # the prefix's frames were for the cache only
 
     #: prefix snapshots kept per scenario (SpeedSettings.prefix == "cache"): an iteration's seeds
     PREFIX_CACHE_SIZE = 8
@@ -281,52 +295,6 @@ class AttackLeft(Scenario):
         self._prefix_cache[key] = (snap, frames)
         while len(self._prefix_cache) > self.PREFIX_CACHE_SIZE:
             self._drop_prefix(self._prefix_cache.popitem(last=False)[1])
-
-    def _run_phase(
-        self,
-        world: "SoccerWorld",
-        behavior: Behavior,
-        phase: Phase,
-        params: GroupParams,
-        rng: np.random.Generator,
-        recorder: "FrameRecorder | None",
-    ) -> None:
-        """Start the behavior, tick until done / timeout / fall / fault; fill ``phase``."""
-        phase.start_time = world.time
-        world.reset_stats()
-        ball_start = world.ball_position()
-        behavior.start(world, {g: params[g] for g in behavior.groups if g in params}, rng)
-        deadline = world.time + behavior.timeout
-        outcome = "timeout"
-        done, act, tick, end = behavior.done, behavior.act, world.tick, deadline - 1e-9
-        while world.time < end:
-            if done(world):
-                outcome = "done"
-                break
-            act(world, rng)
-            if tick() is False and recorder is None:  # the tick says it ended nothing (None: it does not say)
-                continue
-            if recorder is not None:
-                recorder.add()
-            if world.fault:
-                outcome = "failed"
-                break
-            if world.fallen:
-                outcome = "fell"
-                break
-        else:
-            if behavior.done(world):
-                outcome = "done"
-        phase.end_time = world.time
-        phase.outcome = outcome
-        phase.data = phase_measurements(world, ball_start, behavior.timeout)
-        own = behavior.measurements(world) if hasattr(behavior, "measurements") else {}
-        if not isinstance(own, Mapping):
-            raise PluginError(f"behavior '{behavior.name}': measurements(world) returned {type(own).__name__}; "
-                              "it must return a mapping (a dict of JSON scalars and lists)")
-        phase.data.update(own)
-        if behavior.role == "kick" and outcome in ("done", "timeout"):
-            KickReport.from_data(phase.data, behavior.name)  # the world's contract: one clear line if broken
 
 
 def summary(phases: list[Phase], fell: bool) -> dict[str, Any]:

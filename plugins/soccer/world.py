@@ -13,9 +13,9 @@ opponent goal centered at (0.5, 1.5) m):
   goes through the servo speed limits.
 
 Accessors (the clock ``time`` too) read a cache refreshed after every tick (and at reset): a
-behavior that moves bodies or steps ``data`` itself must call ``mujoco.mj_forward`` and ``refresh()``. The scenario calls
-``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms by default). ``fallen``
-and ``fault`` tell it when to stop: a fall (trunk center lower than ``FALL_HEIGHT`` or its up axis
+behavior that moves bodies or steps ``data`` itself must call ``mujoco.mj_forward`` and ``refresh()``. The engine's loop
+calls ``tick()`` once per control tick (125 Hz, 4 physics steps of 2 ms by default), after the
+behavior's ``act``. ``fault`` and ``ended()`` (``fallen``) tell it when to stop: a fall (trunk center lower than ``FALL_HEIGHT`` or its up axis
 tilted more than 60°) ends the chain; a fault (MuJoCo warning, NaN/inf or absurd velocity) fails
 the experiment.
 """
@@ -33,6 +33,8 @@ try:  # numpy's clip ufunc: one call (np.clip itself goes through Python)
     from numpy._core.umath import clip as _clip_ufunc
 except ImportError:  # numpy < 2
     from numpy.core.umath import clip as _clip_ufunc
+
+from pgrc.world import World
 
 from .field import SceneOptions, scene_xml
 from .gait import TrotGait
@@ -121,8 +123,11 @@ class TrunkStats:
         return math.sqrt(max(vr, 0.0)), math.sqrt(max(vp, 0.0))
 
 
-class SoccerWorld:
-    """MjModel/MjData of the scene, the walking engine, the servos and the accessors behaviors use."""
+class SoccerWorld(World):
+    """MjModel/MjData of the scene, the walking engine, the servos and the accessors behaviors use.
+
+    As the engine's loop sees it (``pgrc.world.World``): ``time``, ``tick()`` (True when it set
+    ``fault`` or ``fallen``), ``fault`` and ``ended()`` ("fell" once the robot fell)."""
 
     def __init__(self, options: SceneOptions = SceneOptions()) -> None:
         self.options = options
@@ -466,6 +471,11 @@ class SoccerWorld:
         else:
             _mj_step(self.model, self.data, self.substeps)  # nstep positional: cheaper
         return self._observe()
+
+    def ended(self) -> str | None:
+        """How the world ends a phase: ``"fell"`` once the robot fell, else None (the engine asks
+        after a tick that returned True, or after every tick while recording)."""
+        return "fell" if self.fallen else None
 
     def _probe_steps(self) -> None:
         """The tick's physics steps one by one, summing the robot's contact forces on the ball."""

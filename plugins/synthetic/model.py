@@ -17,6 +17,8 @@ spoils the kick:
 
 n_i ~ N(0, noise²) per experiment, every term clipped to [0, 1]. At each behavior's optimum every
 term is 1, so the optimal fitness of a strategy is the sum of the weights of the terms scored.
+``scenario.Synthetic.measure`` computes a term when its behavior's phase ends (one tick of the
+synthetic world on the engine's loop), drawing n_i from the experiment's generator, phase by phase.
 """
 
 from __future__ import annotations

@@ -3,28 +3,34 @@
 It needs no physics and runs an experiment in microseconds: the tests and the optimizer
 benchmarks run on it, and its ground truth (which parameters have no effect, each strategy's
 optimum and optimal fitness) goes into ``results.json`` under ``ground_truth``.
+
+It runs on the engine's loop like any world (``pgrc.evaluation.episode``): its world,
+``SyntheticWorld``, has a clock and nothing to simulate; a tick advances the clock one simulated
+second and ends the phase ``done``, and ``Synthetic.measure`` scores the phase: the behavior's
+quality, coupled to the previous phase's, plus Gaussian noise drawn from the experiment's generator.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 
 from pgrc.options import check_fields, option
-from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace
+from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace, World
 
 from . import model
 
 
 class SyntheticBehavior(Behavior):
-    """An analytic stand-in: its quality is a quadratic of its group (``model.quality``)."""
+    """An analytic stand-in: its quality is a quadratic of its group (``model.quality``), scored
+    when its phase ends (``Synthetic.measure``). Its phase is one tick of the synthetic world."""
 
     world = model.WORLD
-    timeout = 0.0
+    timeout = 1.0  # simulated seconds: the one tick of its phase
 
-    def act(self, world: Any, rng: np.random.Generator) -> None:  # no world to act in
+    def act(self, world: Any, rng: np.random.Generator) -> None:  # nothing to command: the quality is analytic
         pass
 
     def quality(self, params: GroupParams) -> float:
@@ -59,6 +65,25 @@ BEHAVIOR_CLASSES = [
 ]
 
 
+class SyntheticWorld(World):
+    """The synthetic world of one experiment: a clock, the experiment's parameters and generator,
+    and the previous phase's quality (1 before the first phase). Nothing to simulate: ``tick``
+    advances the clock one simulated second and the phase ends there, ``done``."""
+
+    def __init__(self, params: GroupParams, rng: np.random.Generator) -> None:
+        self.params, self.rng = params, rng
+        self.time = 0.0
+        self.fault = ""
+        self.previous = 1.0
+
+    def tick(self) -> bool:
+        self.time += 1.0
+        return True  # it ended the phase
+
+    def ended(self) -> str:
+        return "done"
+
+
 @dataclass
 class SyntheticOptions:
     """``synthetic``'s options (``scenario.options.*``)."""
@@ -88,18 +113,19 @@ class Synthetic(Scenario):
         super().__init__(**options)
         self.noise = float(self.options.noise)
 
-    def run(self, chain: Sequence[Behavior], params: GroupParams, rng: np.random.Generator,
-            record: bool = False) -> Trace:
-        phases, previous = [], 1.0
-        t = 0.0
-        for b in chain:
-            b.start(None, {g: params[g] for g in b.groups}, rng)
-            q = b.quality(params)
-            coupled = q if b.role == "approach" else q * (0.5 + 0.5 * previous)
-            value = float(np.clip(coupled + rng.normal(0.0, self.noise), 0.0, 1.0))
-            phases.append(Phase(b.name, b.role, t, t + 1.0, "done", {"quality": q, "value": value}))
-            previous, t = q, t + 1.0
-        return Trace(phases, sim_time=t)
+    # -- the world's hooks (pgrc.world.Scenario): the engine's loop calls them ------------------
+
+    def reset(self, params: GroupParams, rng: np.random.Generator) -> SyntheticWorld:
+        return SyntheticWorld(params, rng)
+
+    def measure(self, world: SyntheticWorld, behavior: Behavior, phase: Phase, begun: Any) -> dict[str, float]:
+        """The phase's ``quality`` q (``behavior.quality``) and ``value``: q (an approach) or
+        q·(0.5 + 0.5·q_previous), plus N(0, noise²) from the experiment's generator, clipped to [0, 1]."""
+        q = behavior.quality(world.params)
+        coupled = q if behavior.role == "approach" else q * (0.5 + 0.5 * world.previous)
+        value = float(np.clip(coupled + world.rng.normal(0.0, self.noise), 0.0, 1.0))
+        world.previous = q
+        return {"quality": q, "value": value}
 
     def ground_truth(self, strategies: dict[str, list[str]], space_names: list[str],
                      weights: dict[str, float]) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """``careful_approach``: a slower, steadier approach for the ``synthetic`` world.
 
-The synthetic scenario calls ``behavior.quality(params)`` to score each phase (it has no physics
-to act in). This behavior's quality is the same separable quadratic as ``fast_approach``'s, with
+The synthetic world scores each phase with ``behavior.quality(params)`` when it ends (it has no
+physics: the engine's loop calls ``act`` once per phase, with nothing to command). This behavior's quality is the same separable quadratic as ``fast_approach``'s, with
 its optimum moved by a fixed shift: strategies that use it have their own, nearby optimum, so
 contiguity can relate them to the ``fast_approach`` strategies.
 
