@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 from pgrc.commands.bench import Study, shared  # noqa: E402
 from pgrc.config import RunConfig, section  # noqa: E402
 from pgrc.runs.journal import read_jsonl  # noqa: E402
-from pgrc.learning.learner import experiment_seed  # noqa: E402
+from pgrc.runs.records import experiment_seed  # noqa: E402
 from pgrc.plugins import load_registry  # noqa: E402
 from pgrc.stats import band, half_ci95  # noqa: E402
 

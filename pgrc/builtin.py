@@ -11,9 +11,9 @@ from pgrc.hookspecs import hookimpl
 @hookimpl
 def pgrc_register_optimizers(register):
     from pgrc.optimizers.cmaes import CMAES
-    from pgrc.optimizers.random_search import RandomSearch
     from pgrc.optimizers.pg import PG
     from pgrc.optimizers.pg_rc import PGRC
+    from pgrc.optimizers.random_search import RandomSearch
 
     register("pg", PG)
     register("pgrc", PGRC)
@@ -25,7 +25,9 @@ def pgrc_register_optimizers(register):
 def pgrc_register_evaluators(register):
     from pgrc.evaluation.evaluators import ProcessEvaluator, SerialEvaluator
     from pgrc.evaluation.manual import ManualEvaluator
-    from pgrc.evaluation.ray_evaluator import RayEvaluator  # imports ray only when built: an optional extra
+    from pgrc.evaluation.ray_evaluator import (
+        RayEvaluator,  # imports ray only when built: an optional extra
+    )
 
     register("serial", SerialEvaluator)
     register("process", ProcessEvaluator)

@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from pgrc.errors import ConfigError
-from pgrc.options import check_fields, option, section  # noqa: F401 (section lives in options; re-exported)
 from pgrc.learning.start import StartConfig
+from pgrc.options import check_fields, option, section  # noqa: F401 (section lives in options; re-exported)
 
 
 def AlgorithmConfig(name: str = "pgrc", **options: Any) -> dict[str, Any]:

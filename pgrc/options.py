@@ -29,7 +29,6 @@ from typing import Any, Mapping, Optional, Sequence
 
 from pgrc.errors import ConfigError, PgrcError
 
-
 #: the key of an option's ``Spec`` in its dataclass field's metadata
 META = "pgrc.option"
 

@@ -44,7 +44,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from pgrc.commands.compare_runs import CompareError, Group, group_runs, read_runs, unfinished_run_dirs
+from pgrc.commands.compare_runs import (
+    CompareError,
+    Group,
+    group_runs,
+    read_runs,
+    unfinished_run_dirs,
+)
 
 PROG = "pgrc-compare"
 

@@ -10,7 +10,15 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from pgrc.evaluation.answers import AnswerConflict, Scorer, append_answer, parse_pairs, read_answers, read_pending, terms_from
+from pgrc.evaluation.answers import (
+    AnswerConflict,
+    Scorer,
+    append_answer,
+    parse_pairs,
+    read_answers,
+    read_pending,
+    terms_from,
+)
 
 
 def _run_dir(text: str) -> Path:

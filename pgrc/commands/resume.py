@@ -11,12 +11,22 @@ from pathlib import Path
 from typing import Sequence
 
 from pgrc.errors import PgrcError
-from pgrc.runs.resume import ITERATIONS, JOURNAL, SNAPSHOT, check_resumable, load_config, read_prefix, run_dirs, status_of, trusted_names
+from pgrc.runs.resume import (
+    ITERATIONS,
+    JOURNAL,
+    SNAPSHOT,
+    check_resumable,
+    load_config,
+    read_prefix,
+    run_dirs,
+    status_of,
+    trusted_names,
+)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    from pgrc.runs import interrupt
     from pgrc.api import run
+    from pgrc.runs import interrupt
 
     parser = argparse.ArgumentParser(
         prog="pgrc-resume",

@@ -12,8 +12,14 @@ from typing import Any
 import hydra
 from omegaconf import DictConfig
 
+from pgrc.commands.precheck import (
+    CONFIG_MODULE,
+    _full_error,
+    fail,
+    precheck,
+    single_run,
+)
 from pgrc.errors import PgrcError
-from pgrc.commands.precheck import CONFIG_MODULE, _full_error, fail, precheck, single_run
 
 
 def argv_plugins(argv: list[str]) -> list[str]:
@@ -103,7 +109,12 @@ def run_once(argv: list[str], known: tuple[list[str], Any]) -> None:
     from hydra.types import HydraContext
     from omegaconf import read_write
 
-    from pgrc.commands.precheck import _searchpath_warnings, check_composed, check_run_dir, one_line_errors
+    from pgrc.commands.precheck import (
+        _searchpath_warnings,
+        check_composed,
+        check_run_dir,
+        one_line_errors,
+    )
 
     with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
         with one_line_errors():
@@ -124,7 +135,6 @@ def run_once(argv: list[str], known: tuple[list[str], Any]) -> None:
 
 
 from pgrc.learning.start import start_overrides  # noqa: E402
-
 
 #: the longest name a sweep's job directory may have (most file systems allow 255 bytes)
 NAME_MAX = 255

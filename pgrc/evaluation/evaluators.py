@@ -33,9 +33,9 @@ from multiprocessing.connection import wait
 from typing import Any, Callable, Optional, Sequence
 
 from pgrc.errors import ConfigError, PgrcError
-from pgrc.options import check_fields, option
 from pgrc.evaluation.experiment import ExperimentRunner, Job, Outcome, RunnerSpec
 from pgrc.evaluation.workers import _how, _PoolWorker
+from pgrc.options import check_fields, option
 
 #: Default wall-time limit of one experiment: this floor (the first experiment of a worker also
 #: builds its world) plus this many wall seconds per simulated second of the scenario's bound.

@@ -32,8 +32,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
-from pgrc.evaluation.answers import HELP, Scorer, append_answer, parse_pairs, read_answers, terms_from, write_pending
 from pgrc.errors import PgrcError
+from pgrc.evaluation.answers import (
+    HELP,
+    Scorer,
+    append_answer,
+    parse_pairs,
+    read_answers,
+    terms_from,
+    write_pending,
+)
 from pgrc.options import check_fields, option
 
 if TYPE_CHECKING:

@@ -23,10 +23,16 @@ from dataclasses import dataclass
 from typing import Any, Optional, Sequence
 
 from pgrc.errors import ConfigError, PgrcError
-from pgrc.evaluation.evaluators import EvaluatorError, TimeLimits, _Tracker, build_options, timeout_option
+from pgrc.evaluation.evaluators import (
+    EvaluatorError,
+    TimeLimits,
+    _Tracker,
+    build_options,
+    timeout_option,
+)
 from pgrc.evaluation.experiment import ExperimentRunner, Job, Outcome, RunnerSpec
-from pgrc.options import check_fields, option
 from pgrc.evaluation.workers import WORKER_ENV
+from pgrc.options import check_fields, option
 
 
 class _RayWorker:

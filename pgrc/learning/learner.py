@@ -21,21 +21,19 @@ from typing import Any
 
 import numpy as np
 
-from pgrc.learning import contiguity
-from pgrc.learning import exact
-from pgrc.runs import interrupt
-from pgrc.learning import results
 from pgrc.config import RunConfig
 from pgrc.errors import ConfigError, PgrcError, PluginError, TooManyFailures
 from pgrc.evaluation.experiment import Job, Outcome, RunnerSpec
+from pgrc.learning import contiguity, exact, results
 from pgrc.learning.layers import SessionPlan
 from pgrc.learning.planning import Plan, make_plan
-from pgrc.plugins import Registry
-from pgrc.runs.records import ROLE_CODES, EvaluationRecord, IterationRecord, experiment_seed  # noqa: F401 (re-exported)
 from pgrc.learning.selection import Selection
 from pgrc.learning.session import Request, Session
-from pgrc.runs.sinks import RunInfo, Sink, SinkError
 from pgrc.learning.start import write_best_params
+from pgrc.plugins import Registry
+from pgrc.runs import interrupt
+from pgrc.runs.records import EvaluationRecord, IterationRecord, experiment_seed
+from pgrc.runs.sinks import RunInfo, Sink, SinkError
 
 
 class Learner(Selection):

@@ -19,9 +19,9 @@ from pgrc import options as opts
 from pgrc.config import RunConfig, validate
 from pgrc.errors import ConfigError, PluginError
 from pgrc.learning.layers import LayerPlan, SessionPlan, plan_layers, space_groups
+from pgrc.learning.start import resolve_start
 from pgrc.params import Parameter, ParameterGroup, ParameterSpace, split_groups
 from pgrc.plugins import Registry
-from pgrc.learning.start import resolve_start
 
 
 @dataclass

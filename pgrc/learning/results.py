@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from pgrc.learning import exact
 from pgrc.config import as_plain
 from pgrc.evaluation.experiment import Job
+from pgrc.learning import exact
 from pgrc.learning.race import FreshSeeds
 from pgrc.runs.records import EvaluationRecord, experiment_seed
 

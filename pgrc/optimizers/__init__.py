@@ -5,8 +5,18 @@
     from pgrc.optimizers.protocol import Optimizer, Step
 """
 
-from pgrc.optimizers.protocol import BATCH, CENTER, FOREIGN, KINDS, Optimizer, Step, check, finite, told
 from pgrc.optimizers.pg import PG
 from pgrc.optimizers.pg_rc import PGRC
+from pgrc.optimizers.protocol import (
+    BATCH,
+    CENTER,
+    FOREIGN,
+    KINDS,
+    Optimizer,
+    Step,
+    check,
+    finite,
+    told,
+)
 
 __all__ = ["Optimizer", "Step", "check", "finite", "told", "BATCH", "CENTER", "FOREIGN", "KINDS", "PG", "PGRC"]

@@ -13,7 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from pgrc.optimizers.protocol import BATCH, CENTER, FOREIGN, Optimizer, Step, check, told
+from pgrc.optimizers.protocol import (
+    BATCH,
+    CENTER,
+    FOREIGN,
+    Optimizer,
+    Step,
+    check,
+    told,
+)
 from pgrc.options import check_fields, option
 
 

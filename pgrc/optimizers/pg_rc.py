@@ -18,7 +18,6 @@ from pgrc.optimizers.pg import PG
 from pgrc.optimizers.protocol import check
 from pgrc.options import option
 
-
 RELEVANCE_MAX_WINDOW = 16  # evidence rule: the most iterations a window may pool
 RELEVANCE_WIDEN = 8  # the most iterations the default window widens to when it has too few policies
 

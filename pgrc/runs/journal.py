@@ -28,8 +28,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from pgrc.runs import runfiles
 from pgrc.errors import PgrcError
+from pgrc.runs import runfiles
 from pgrc.runs.sinks import RunInfo, Sink
 
 #: the key of each journal line's digest; it is always the line's last key

@@ -107,7 +107,13 @@ class ProgressSink(Sink):
         if self.terminal:
             self.console.print(f"pgrc: {info.algorithm}, seed {info.seed}, {len(self.budgets)} sessions, at most "
                                f"{self.total} evaluations; run directory {self.run_dir}", soft_wrap=True, highlight=False)
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+            )
 
             self.progress = Progress(
                 TextColumn("[bold]{task.fields[session]}[/] {task.fields[chain]}"),

@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-from pgrc.runs import runfiles
 from pgrc.errors import ConfigError, PgrcError
 from pgrc.evaluation.experiment import Job, Outcome
+from pgrc.runs import runfiles
 
 SNAPSHOT = "run.json"
 JOURNAL = "evaluations.jsonl"
