@@ -30,15 +30,15 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from pgrc.errors import PluginError
-from pgrc.world import Behavior, Episode, Fault, GroupParams, Phase, Scenario, Trace
+from pgrc.traces import Episode, Fault, GroupParams, Phase, Trace
 
 #: what ``World.ended()`` may end a phase with (a fault is ``World.fault``; ``skipped`` never ran)
 ENDED_OUTCOMES = ("done", "timeout", "fell")
 
 
 def run_episode(
-    scenario: Scenario,
-    chain: Sequence[Behavior | type[Behavior]],
+    scenario: Any,  # a pgrc.world.Scenario
+    chain: Sequence[Any],  # pgrc.world.Behavior instances or classes
     params: GroupParams,
     rng: np.random.Generator,
     record: bool = False,
@@ -84,9 +84,9 @@ def run_episode(
 
 
 def run_phase(
-    scenario: Scenario,
+    scenario: Any,  # a pgrc.world.Scenario
     world: Any,
-    behavior: Behavior,
+    behavior: Any,  # a pgrc.world.Behavior
     phase: Phase,
     params: GroupParams,
     rng: np.random.Generator,
