@@ -96,7 +96,7 @@ KNOWN_BROKEN: dict[str, str] = {
     "pgrc algorithm=one_plus_lambda algorithm.lam=6 scenario=synthetic rerun=off":
         "needs the guide's my-es package installed (the reader writes it; no examples/ package ships it)",
     "pgrc scenario=penalty scenario.options.distance=2":  # inline in docs/writing-plugins.md
-        "needs the guide's Penalty scenario (the reader writes it; the guide's run() is `...`)",
+        "needs the guide's Penalty scenario installed as a plugin (the reader writes its module; none ships it)",
 }
 
 
