@@ -3,7 +3,7 @@
 # `pgrc --help` lists the groups and their options; `pgrc --cfg job` prints the composed config.
 defaults:
   - pgrc_schema           # the typed schema (pgrc.config.RunConfig): typos and wrong types fail here
-  - algorithm: pgrc       # pg | pgrc: the optimizer and its constants (η, ε, Λ; T_r, λ, T_c)
+  - algorithm: pgrc       # pgrc (PG-RC, pgrc's relevance rule) | pgrc_paper (PG-RC as the paper gives it) | pg | cmaes | random
   - scenario: attack_left # attack_left (MuJoCo soccer world) | synthetic (analytic, no physics)
   - strategies: paper     # the behavior chains to learn: the paper's S1..S5
   - fitness: paper        # weights K_WG, K_BC, K_BK of paper eq. 2, and the terms per layer

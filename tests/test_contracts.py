@@ -230,8 +230,8 @@ class BadTells:
 
 
 @pytest.mark.parametrize("name, message", [
-    ("no_step", r"algorithm 'no_step': tell\(\) of session L1\.S\d returned NoneType, not a pgrc.optimizers.Step"),
-    ("no_kind", r"algorithm 'no_kind': tell\(kind='center'\) of session L1\.S\d failed: TypeError: .*'kind'"),
+    ("no_step", r"algorithm 'no_step': tell\(\) of session L1\.\d returned NoneType, not a pgrc.optimizers.Step"),
+    ("no_kind", r"algorithm 'no_kind': tell\(kind='center'\) of session L1\.\d failed: TypeError: .*'kind'"),
 ])
 def test_a_tell_that_breaks_the_protocol_stops_the_run_in_one_line(tmp_path, name, message):
     with pytest.raises(PluginError, match=message) as info:

@@ -32,7 +32,7 @@ def test_paper_strategies_give_two_three_and_five_sessions(registry):
     layers = plan_layers(PAPER, groups)
     assert [len(l.sessions) for l in layers] == [2, 3, 5]
     l1 = {s.id: s.strategies for s in layers[0].sessions}
-    assert l1 == {"L1.S0": ["S1", "S2", "S3"], "L1.S1": ["S4", "S5"]}
+    assert l1 == {"L1.0": ["S1", "S2", "S3"], "L1.1": ["S4", "S5"]}
     assert [s.learn_groups for s in layers[2].sessions] == [["kick"]] * 5
 
 
@@ -48,8 +48,8 @@ def test_no_session_spends_more_than_its_budget(tmp_path, algorithm):
     for s in res["strategies"].values():
         for layer in s["layers"].values():
             budgets[layer["session"]] = layer["budget"]
-    assert budgets == {**{f"L1.S{i}": 110 for i in range(2)}, **{f"L2.S{i}": 40 for i in range(3)},
-                       **{f"L3.S{i}": 240 for i in range(5)}}  # 10·k: 11, 4, 23 + the 24th
+    assert budgets == {**{f"L1.{i}": 110 for i in range(2)}, **{f"L2.{i}": 40 for i in range(3)},
+                       **{f"L3.{i}": 240 for i in range(5)}}  # 10·k: 11, 4, 23 + the 24th
     assert set(used) == set(budgets)
     assert all(used[s] <= budgets[s] for s in used)
     assert res["evaluations"] == len(evals) == sum(used.values())
@@ -85,10 +85,10 @@ def test_learning_improves_on_the_start_point(tmp_path):
 def test_best_point_of_a_session_seeds_the_next_layer(tmp_path):
     res = run(config(), tmp_path)
     evals = read_jsonl(tmp_path / "evaluations.jsonl")
-    race = res["strategies"]["S1"]["layers"]["1"]["race"]  # L1.S0 raced its candidates on fresh seeds
+    race = res["strategies"]["S1"]["layers"]["1"]["race"]  # L1.0 raced its candidates on fresh seeds
     chosen = next(c for c in race if c["chosen"])  # which one wins: tests/test_race.py
     l1_best = {"params": chosen["params"]}
-    l2_start = next(e for e in evals if e["session"] == "L2.S0" and e["role"] == "center")
+    l2_start = next(e for e in evals if e["session"] == "L2.0" and e["role"] == "center")
     gait = {k: v for k, v in l1_best["params"].items() if k.startswith("gait.")}
     assert {k: l2_start["params"][k] for k in gait} == gait
 

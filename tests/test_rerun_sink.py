@@ -121,7 +121,7 @@ def _run_info(run_dir: Path) -> RunInfo:
 
 def _record(index: int, role: str, fitness: float, iteration: int = 0) -> dict[str, Any]:
     return {
-        "index": index, "layer": 1, "session": "L1.S0", "strategies": ["S1", "S2"],
+        "index": index, "layer": 1, "session": "L1.0", "strategies": ["S1", "S2"],
         "iteration": iteration, "role": role, "params": {"leg.amplitude": 0.5},
         "fitness": fitness, "terms": {"approach": fitness}, "experiments": [],
         "status": "ok", "error": "",
@@ -143,10 +143,10 @@ def _drive(run_dir: Path, **options: Any) -> tuple[RerunSink, list[Trace]]:
             center_traces = traces
         sink.evaluation(_record(index, role, fitness), traces)
     sink.iteration({
-        "layer": 1, "session": "L1.S0", "iteration": 0, "center": {"leg.amplitude": 0.6},
+        "layer": 1, "session": "L1.0", "iteration": 0, "center": {"leg.amplitude": 0.6},
         "center_fitness": 0.625, "gradient": {"leg.amplitude": 1.0},
         "relevance": {"leg.amplitude": 0.75}, "active": ["leg.amplitude"], "frozen": [],
-        "cluster": ["L1.S0"], "evaluations_used": 3,
+        "cluster": ["L1.0"], "evaluations_used": 3,
     })
     sink.close({"best": {"strategy": "S1", "fitness": 0.625, "params": {"leg.amplitude": 0.6}}})
     return sink, center_traces
@@ -242,11 +242,11 @@ def test_fitness_of_every_evaluation_is_logged_on_the_evaluation_timeline(record
         assert [(r["evaluation"], r["Scalars:scalars"][0]) for r in policies] == [(0, 0.25), (1, 0.5)]
         (center,) = _rows(chunks, f"learning/center/{strategy}/layer1")
         assert (center["evaluation"], center["Scalars:scalars"][0]) == (2, 0.625)
-    relevance = _rows(chunks, "learning/relevance/L1.S0/leg.amplitude")
+    relevance = _rows(chunks, "learning/relevance/L1.0/leg.amplitude")
     assert [(r["evaluation"], r["Scalars:scalars"][0]) for r in relevance] == [(2, 0.75)]
-    (threshold,) = _rows(chunks, "learning/relevance/L1.S0/threshold")
+    (threshold,) = _rows(chunks, "learning/relevance/L1.0/threshold")
     assert threshold["Scalars:scalars"][0] == pytest.approx(0.03)
-    (active,) = _rows(chunks, "learning/active/L1.S0")
+    (active,) = _rows(chunks, "learning/active/L1.0")
     assert active["Scalars:scalars"][0] == 1
 
 

@@ -1,4 +1,6 @@
-"""One experiment: a behavior chain, a parameter vector, a seed → a scored trace.
+"""One experiment: a behavior chain, a parameter vector, a seed → a scored trace — an experiment in
+the paper's sense (§5: one trial), not a protocol preset (``experiment=paper``, conf/experiment/)
+nor a study (experiments/, ``pgrc-bench``).
 
 ``ExperimentRunner`` is what an evaluator runs, in this process or in a worker. It is built from
 a picklable ``RunnerSpec`` (plugin discovery happens again in each worker) and turns every fault

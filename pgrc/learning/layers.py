@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 class SessionPlan:
     """One optimizer run at one layer."""
 
-    id: str  # "L1.S0"
+    id: str  # "L1.0": layer 1, its session 0 (S1..S5 are strategies)
     layer: int  # 1-based
     index: int  # within the layer
     prefix: tuple[str, ...]  # behaviors run
@@ -46,7 +46,7 @@ def plan_layers(strategies: dict[str, list[str]], groups_of: dict[str, tuple[str
                 earlier = {g for b in prefix[:-1] for g in groups_of[b]}
                 learn = [g for g in groups_of[prefix[-1]] if g not in earlier]
                 sp = SessionPlan(
-                    id=f"L{li + 1}.S{len(by_prefix)}",
+                    id=f"L{li + 1}.{len(by_prefix)}",
                     layer=li + 1,
                     index=len(by_prefix),
                     prefix=prefix,

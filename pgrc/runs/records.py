@@ -35,7 +35,7 @@ class EvaluationRecord:
 
     index: Optional[int]  # running count of the run's evaluations (None for final re-evaluations)
     layer: int
-    session: str  # "L1.S0", or "final"
+    session: str  # "L1.0" (layer 1, its session 0), or "final"
     strategies: list[str]
     iteration: int
     role: str  # policy | center | contiguity | race | final | start | handover | probe

@@ -217,7 +217,8 @@ def prepare(cfg: Any, run_dir: str | Path, resume: bool = False) -> RunState:
 def write_snapshot(cfg: Any, state: RunState) -> None:
     """run.json: the config, the provenance, the resumes (written atomically)."""
     state.run_dir.mkdir(parents=True, exist_ok=True)
-    body = {"format": 1, "config": dataclasses.asdict(cfg), "provenance": state.provenance, "resumes": state.resumes}
+    body = {"format": SNAPSHOT_FORMAT, "config": dataclasses.asdict(cfg), "provenance": state.provenance,
+            "resumes": state.resumes}
     # infinities stay (Python's json writes and reads them; e.g. evaluator.wait_s=inf)
     runfiles.write_atomic(state.run_dir / SNAPSHOT, json.dumps(body, allow_nan=True, default=str) + "\n")
 
@@ -314,8 +315,9 @@ def trusted_names(cfg: Any) -> list[str]:
     return lines
 
 
-#: the run.json format this pgrc writes and reads
-SNAPSHOT_FORMAT = 1
+#: the run.json format this pgrc writes and reads (2: sessions are named L<layer>.<n>, "L3.0";
+#: format 1 named them L<layer>.S<n>, which read like the strategies S1..S5)
+SNAPSHOT_FORMAT = 2
 
 
 def check_resumable(run_dir: Path, cfg: Any) -> tuple[Any, Any]:
