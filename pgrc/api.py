@@ -4,6 +4,10 @@
     from pgrc.config import RunConfig
     results = run(RunConfig(strategies={"S1": ["fast_approach", "rotational_carry", "head_straight_kick"]}), "out")
 
+A ``RunConfig`` built in Python holds what it is given: a world's defaults (``Scenario.defaults``:
+its terms' weights, its extra parameters), which ``scenario=NAME`` brings on the command line,
+are added with ``pgrc.options.world_defaults(ScenarioClass)``.
+
 ``results`` is the content of ``results.json``; the run directory also holds the journal and
 ``run.json`` (the config and provenance). A directory that already holds a run is refused;
 ``run(..., resume=True)`` continues it instead (docs/resume.md).
