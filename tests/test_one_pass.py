@@ -13,6 +13,7 @@ import pytest
 def _count_a_run(monkeypatch, argv):
     from hydra._internal.config_loader_impl import ConfigLoaderImpl
 
+    import pgrc.api  # noqa: F401  (imported before the wrapping: a module imported during a run would keep a wrapper)
     import pgrc.config
     import pgrc.learning.planning as planning
     import pgrc.plugins
@@ -57,3 +58,13 @@ def test_a_bad_input_is_refused_by_that_one_pass_before_anything_is_written(tmp_
     assert info.value.code == 2 and not run.exists()
     err = capsys.readouterr().err.strip()
     assert err.startswith("pgrc: error: repeats=0 is invalid") and "\n" not in err
+
+
+def test_a_multiruns_jobs_in_this_process_share_the_commands_registry(tmp_path, monkeypatch):
+    sweep = tmp_path / "sweep"
+    counts = _count_a_run(monkeypatch, ["-m", "scenario=synthetic", "seed=0,1", "rerun=off", "progress=false",
+                                        "budget.factor=2", "final.repeats=1", f"hydra.sweep.dir={sweep}"])
+    assert counts["registry"] == 1  # built for the command line, then every job's (Hydra's basic launcher)
+    assert counts["plan"] == 4  # each job planned twice: checked before the sweep directory exists, then run
+    results = [json.loads(p.read_text()) for p in sorted(sweep.glob("*/results.json"))]
+    assert [r["seed"] for r in results] == [0, 1] and all(r["status"] == "ok" for r in results)

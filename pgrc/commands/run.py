@@ -58,10 +58,15 @@ def register_configs(argv: list[str] = ()) -> tuple[list[str], Any]:
     return modules, registry
 
 
+#: (modules, registry) the command built for its command line's plugin modules: a multirun's jobs
+#: that run in this process (Hydra's basic launcher) go on with it instead of building their own
+_KNOWN: tuple[list[str], Any] | None = None
+
+
 def _job(cfg: DictConfig, checked: Any = None) -> float | None:
     """One job: the run of ``cfg`` in the directory Hydra made for it. ``checked``: the precheck's
     config, registry and plan of this very config (a single run), or None (a multirun's job,
-    checked and planned here)."""
+    planned here, with the command's registry when it names the same plugin modules)."""
     from hydra.core.hydra_config import HydraConfig
 
     from pgrc.api import run, to_run_config
@@ -69,7 +74,9 @@ def _job(cfg: DictConfig, checked: Any = None) -> float | None:
     run_dir = HydraConfig.get().runtime.output_dir
     try:
         if checked is None:
-            results = run(to_run_config(cfg), run_dir)
+            run_cfg = to_run_config(cfg)
+            same = _KNOWN is not None and list(run_cfg.plugins) == list(_KNOWN[0])
+            results = run(run_cfg, run_dir, registry=_KNOWN[1] if same else None)
         else:
             results = run(checked.config, run_dir, registry=checked.registry, plan=checked.plan)
     except PgrcError as exc:
@@ -176,6 +183,8 @@ def main() -> None:
         run_once(argv, known)
         return
     precheck(argv, known)  # a multirun: every value a sweep lists, before the sweep's directory exists
+    global _KNOWN
+    _KNOWN = known
     if "hydra/sweeper=optuna" in argv and not any(a.startswith("hydra.sweeper.direction=") for a in argv):
         argv.append("hydra.sweeper.direction=maximize")  # a job returns its best fitness: higher is better
     sys.argv[1:] = argv
