@@ -20,3 +20,8 @@ class PluginError(PgrcError):
 
 class TooManyFailures(PgrcError):
     """The share of failed experiments passed ``max_failure_rate``."""
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message folded into one line (its type's name when it has none)."""
+    return " ".join(str(exc).split()) or type(exc).__name__

@@ -12,6 +12,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from pgrc.errors import one_line
+
 
 class CompareError(Exception):
     """A user error: printed as one line."""
@@ -209,7 +211,7 @@ def load_run(path: Path) -> Run:
         try:
             loaded = yaml.safe_load(overrides_file.read_text(encoding="utf-8")) or []
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-            raise BrokenRun(f"{overrides_file}: cannot read it ({' '.join(str(exc).split())})") from None
+            raise BrokenRun(f"{overrides_file}: cannot read it ({one_line(exc)})") from None
         if not isinstance(loaded, list):
             raise BrokenRun(f"{overrides_file}: holds a {_kind(loaded)}, not a list of overrides")
         overrides = [str(o) for o in loaded]

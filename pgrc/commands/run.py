@@ -19,7 +19,7 @@ from pgrc.commands.precheck import (
     precheck,
     single_run,
 )
-from pgrc.errors import PgrcError
+from pgrc.errors import PgrcError, one_line
 
 
 def argv_plugins(argv: list[str]) -> list[str]:
@@ -86,7 +86,7 @@ def _job(cfg: DictConfig, checked: Any = None) -> float | None:
     except OSError as exc:  # the run directory cannot be written (a full or read-only disk)
         if _full_error():
             raise
-        fail(f"cannot write the run directory {run_dir}: {' '.join(str(exc).split())}; once that is fixed, "
+        fail(f"cannot write the run directory {run_dir}: {one_line(exc)}; once that is fixed, "
              f"continue it with 'pgrc-resume {run_dir}'")
     except KeyboardInterrupt:
         from pgrc.runs.interrupt import exit_code

@@ -153,6 +153,14 @@ class _Tracker:
                                  f"retries spent (evaluator.retries={self.retries})", 0))
             self.results[i].retries = self.reruns(i) - 1
 
+    def worker_lost(self, worker: Any, how: str) -> None:
+        """A worker (a pool process, a Ray actor) died with jobs in flight: the one it was running
+        (``worker.job``) is lost, those queued behind it (``worker.unsent()``) never started."""
+        i, behind = worker.job, worker.unsent()
+        worker.inflight.clear()
+        self.requeue(behind)
+        self.lost(i, how)
+
     def timed_out(self, i: int, limit: float, why: str) -> None:
         """Job ``i`` ran past its limit and was killed: retried once, then recorded failed."""
         self.timeouts[i] += 1
@@ -351,10 +359,7 @@ class ProcessEvaluator:
                 raise EvaluatorError(f"evaluator=process: {self._start_failures} workers in a row died before "
                                      f"running an experiment ({_how(code)}); see their output above")
             return
-        i, behind = w.job, w.unsent()
-        w.inflight.clear()
-        t.requeue(behind)
-        t.lost(i, _how(code))
+        t.worker_lost(w, _how(code))
 
     def close(self) -> None:
         for w in self._pool:

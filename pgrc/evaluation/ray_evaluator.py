@@ -289,10 +289,7 @@ class RayEvaluator:
                 raise EvaluatorError(f"evaluator=ray: {self._start_failures} actors in a row died before running an "
                                      f"experiment: {_summary(exc)}")
             return
-        i, behind = a.job, a.unsent()
-        a.inflight.clear()
-        t.requeue(behind)
-        t.lost(i, f"Ray: {type(exc).__name__}")
+        t.worker_lost(a, f"Ray: {type(exc).__name__}")
 
     def close(self) -> None:
         for a in self._actors:

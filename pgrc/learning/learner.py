@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from pgrc.config import RunConfig
-from pgrc.errors import ConfigError, PgrcError, PluginError, TooManyFailures
+from pgrc.errors import ConfigError, PgrcError, PluginError, TooManyFailures, one_line
 from pgrc.evaluation.experiment import Job, Outcome, RunnerSpec
 from pgrc.learning import contiguity, exact, results
 from pgrc.learning.layers import SessionPlan
@@ -163,7 +163,7 @@ class Learner(Selection):
             except Exception as exc:  # a sink never stops learning, unless learning needs it (the journal)
                 if getattr(sink, "required", False):
                     failed = failed or SinkError(
-                        f"{_sink_name(sink)} failed in {method}: {_one_line(exc)}; the run stopped there (once "
+                        f"{_sink_name(sink)} failed in {method}: {one_line(exc)}; the run stopped there (once "
                         f"that is fixed, e.g. space freed, continue it with 'pgrc-resume {self.run_dir}')")
                     if method != "close":
                         raise failed from None
@@ -210,7 +210,7 @@ class Learner(Selection):
                 self.emit("close", res)  # results.json is written whatever happened (and space allows)
                 write_best_params(self.run_dir, res)
             except (SinkError, OSError) as exc:
-                what = str(exc) if isinstance(exc, SinkError) else f"best_params.yaml: {_one_line(exc)}"
+                what = str(exc) if isinstance(exc, SinkError) else f"best_params.yaml: {one_line(exc)}"
                 fault = fault or SinkError(f"{what}; {error or 'the run had ended'}")
         if status == "interrupted":
             raise KeyboardInterrupt
@@ -369,7 +369,3 @@ class Learner(Selection):
 
 def _sink_name(sink: Sink) -> str:
     return f"sink {type(sink).__name__}"
-
-
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__

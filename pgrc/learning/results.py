@@ -51,15 +51,18 @@ def reevaluate(learner: Any) -> dict[str, dict[str, Any]]:
         return {}
     record = any(sk.record_rollouts("final") for sk in learner.sinks)
     fresh, kinds_of, index = FreshSeeds(), {}, {name: si for si, name in enumerate(learner.strategies)}
+    last = {name: final_session(learner, name) for name in learner.strategies}
+    params: dict[tuple[str, int], dict[str, float]] = {}  # (strategy, point) -> raw values, once per point
     for name in learner.strategies:  # the same seeds for every point of a strategy: a paired comparison
-        points = [("candidate", x) for x in _candidates(final_session(learner, name), cfg.final.candidates)]
+        points = [("candidate", x) for x in _candidates(last[name], cfg.final.candidates)]
         if cfg.final.start:
             points.append(("start", first_session(learner, name).x0))
         kinds_of[name] = points
+        params.update({(name, c): learner.space.as_dict(x) for c, (_, x) in enumerate(points)})
         fresh.add(name, [x for _, x in points], [n] * len(points))
-    jobs = [Job(tuple(learner.strategies[name]), learner.space.as_dict(x), final_session(learner, name).weights,
+    jobs = [Job(tuple(learner.strategies[name]), params[name, c], last[name].weights,
                 experiment_seed(cfg.seed, 0, index[name], 0, "final", 0, e), record and e == 0 and c == 0)
-            for name, c, e, x in fresh.items]
+            for name, c, e, _ in fresh.items]
     outs = fresh.split(learner.evaluator.run(jobs))
     tried: dict[str, dict[str, list[dict[str, Any]]]] = {}
     for name, points in kinds_of.items():
@@ -75,7 +78,7 @@ def reevaluate(learner: Any) -> dict[str, dict[str, Any]]:
             continue
         pick_i = max(range(len(cands)), key=lambda i: cands[i]["fitness"])
         pick = cands[pick_i]
-        o, s = pick["outs"], final_session(learner, name)
+        o, s = pick["outs"], last[name]
         finals[name] = {"fitness": pick["fitness"], "std": pick["std"], "experiments": [e.record() for e in o],
                         "params": learner.space.as_dict(pick["x"])}
         if len(cands) > 1:

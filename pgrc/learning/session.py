@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from pgrc.errors import PgrcError, PluginError
+from pgrc.errors import PgrcError, PluginError, one_line
 from pgrc.learning.layers import SessionPlan
 
 
@@ -90,7 +90,7 @@ class Session:
             raise
         except Exception as exc:
             raise PluginError(f"algorithm '{algorithm}': {what} failed: {type(exc).__name__}: "
-                              f"{' '.join(str(exc).split()) or type(exc).__name__} (see docs/writing-optimizers.md)") from exc
+                              f"{one_line(exc)} (see docs/writing-optimizers.md)") from exc
         if not isinstance(step, Step):
             raise PluginError(f"algorithm '{algorithm}': {what} returned {type(step).__name__}, "
                               "not a pgrc.optimizers.Step (see docs/writing-optimizers.md)")

@@ -29,7 +29,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from pgrc.errors import ConfigError
+from pgrc.errors import ConfigError, one_line
 from pgrc.params import ParameterSpace, split_groups
 
 BUILTIN = "default"
@@ -91,7 +91,7 @@ def _one_line(exc: BaseException) -> str:
     mark, problem = getattr(exc, "problem_mark", None), getattr(exc, "problem", None)
     if mark is not None and problem:
         return f"{problem} at line {mark.line + 1}, column {mark.column + 1}"
-    return " ".join(str(exc).split()) or type(exc).__name__
+    return one_line(exc)
 
 
 def _results_entries(results: Path, source: str) -> tuple[dict[str, dict[str, Any]], str | None, dict[str, Any]]:
