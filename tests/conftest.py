@@ -10,18 +10,26 @@
 A test is slow when it carries ``@pytest.mark.slow`` or its module sets
 ``pytestmark = pytest.mark.slow`` (with a comment saying why): a new test that needs the soccer
 world or a subprocess carries it. At the end of a run that excludes slow tests, any test over
-``FAST_TEST_LIMIT_S`` is named, so the fast tier stays fast.
+``FAST_TEST_LIMIT_S`` is named, so the fast tier stays fast — for a developer who asks
+(``PGRC_SLOW_TESTS=1``) and under CI (``CI`` set): a newcomer's run prints nothing of it.
+
+MuJoCo picks its OpenGL backend when it is first imported, and a test module imports it while
+the suite is collected: ``MUJOCO_GL`` is set here, before any test module is imported (EGL, which
+renders offscreen with no display and no GPU; ``MUJOCO_GL=osmesa`` where only OSMesa is installed).
 """
 
 import os
-import shutil
-import sys
-import tomllib
-from pathlib import Path
 
-import pytest
+os.environ.setdefault("MUJOCO_GL", "egl")  # before any module imports mujoco (collection imports test modules)
 
-from pgrc.presets import strategies
+import shutil  # noqa: E402
+import sys  # noqa: E402
+import tomllib  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+from pgrc.presets import strategies  # noqa: E402
 
 PAPER = strategies("paper")  # conf/strategies/paper.yaml: S1..S5
 UNUSED = {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]}
@@ -34,6 +42,8 @@ FAST_TEST_LIMIT_S = 5.0  # wall seconds: on a loaded machine this names tests th
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
     if "not slow" not in (config.getoption("markexpr") or ""):
         return
+    if not (os.environ.get("PGRC_SLOW_TESTS") or os.environ.get("CI")):
+        return  # a developer's check, not a newcomer's: PGRC_SLOW_TESTS=1 (or CI) asks for it
     long = sorted(((r.duration, r.nodeid) for r in terminalreporter.stats.get("passed", []) + terminalreporter.stats.get("failed", [])
                    if r.when == "call" and r.duration > FAST_TEST_LIMIT_S), reverse=True)
     for duration, nodeid in long:
@@ -50,7 +60,6 @@ def _isolated_user_dirs(tmp_path_factory, monkeypatch):
     base = tmp_path_factory.getbasetemp()
     monkeypatch.setenv("XDG_CONFIG_HOME", str(base / "xdg_config"))
     monkeypatch.setenv("XDG_DATA_HOME", str(base / "xdg_data"))
-    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
 
 
 @pytest.fixture(scope="session")
