@@ -41,7 +41,8 @@ class Spec:
     ``integer``: an ``int``, never a bool; nan is refused, and +inf unless ``inf`` says what it
     means), ``choice`` (one of ``choices``), ``bool`` (True or False, never 0/1/"yes") or ``text``
     (a non-empty string), or ``any`` (not checked: a meaning only). ``none`` says what null means (None is refused without it). ``valid``
-    replaces the generated phrase of what is valid where a plainer one exists."""
+    replaces the generated phrase of what is valid where a plainer one exists. ``unit`` is the
+    value's unit (m, rad, s; empty for none), said after the range (a measurement's: ``measurement``)."""
 
     meaning: str = ""
     kind: str = "number"
@@ -54,6 +55,7 @@ class Spec:
     none: Optional[str] = None
     inf: Optional[str] = None
     valid: Optional[str] = None
+    unit: str = ""
 
     def accepts(self, value: Any) -> bool:
         if self.kind == "any":
@@ -158,6 +160,23 @@ def option(default: Any, meaning: str, *, low: Optional[float] = None, high: Opt
     return dataclasses.field(default=default, metadata={META: spec})
 
 
+def measurement(unit: str, meaning: str, *, low: Optional[float] = None, high: Optional[float] = None,
+                low_open: bool = False, high_open: bool = False, boolean: bool = False) -> Spec:
+    """What a fitness term reads of a phase's data, declared in its ``measurements`` (``pgrc.world.FitnessTerm``):
+    the unit (``"m"``, ``"rad"``, ``"s"``, ``""`` for none), the meaning and the valid values — a finite
+    number in ``[low, high]`` (each end closed unless ``low_open``/``high_open``), or with
+    ``boolean=True`` true or false. Answers scored outside the simulator are checked against it
+    (``pgrc.evaluation.answers.check_answer``), and ``pgrc-ask`` lists it, e.g.
+
+    ``"roll_std": measurement("rad", "σ of the trunk's roll over the phase", low=0, high=math.pi)``."""
+    if boolean:
+        return Spec(meaning=meaning, kind="bool", unit=unit)
+    for end in (low, high):
+        if end is not None and (isinstance(end, bool) or not isinstance(end, numbers.Real) or not math.isfinite(end)):
+            raise ValueError(f"measurement bound {end!r} must be a finite number")
+    return Spec(meaning=meaning, kind="number", low=low, high=high, low_open=low_open, high_open=high_open, unit=unit)
+
+
 def spec_of(cls: type, name: str) -> Spec | None:
     """The ``Spec`` of field ``name`` of dataclass ``cls``: its own, else a base class's (a subclass
     that only changes a default, ``x: float = 0.2``, keeps its base's meaning and bounds)."""
@@ -258,20 +277,57 @@ def _named(opts: type | None, name: str, extra: list[tuple] = ()) -> type:
     return dataclasses.make_dataclass(f"{(opts or object).__name__}_{name}", fields, bases=bases)
 
 
-def world_defaults(scenario_cls: Any) -> dict[str, Any]:
+#: the run-config keys a world may not set in ``Scenario.defaults``: its own section is its Options
+WORLD_FORBIDS = ("scenario", "plugins")
+
+
+def world_defaults(scenario_cls: Any, registry: Any = None) -> dict[str, Any]:
     """The run-config keys a scenario's world brings (``Scenario.defaults``), checked to be keys
-    a world may set: ``fitness`` (its ``weights``) and ``extra_parameters``."""
+    a world may set: any top-level key of ``pgrc.config.RunConfig`` but ``scenario`` and ``plugins``
+    (e.g. ``strategies``, ``fitness`` with its ``weights``, ``extra_parameters``, ``repeats``,
+    ``common_random_numbers``). ``strategies`` is returned as ``{name: [behavior, ...]}``; the world
+    may give it so, or as the name of a strategy set (``conf/strategies/NAME.yaml``, e.g. ``paper``)
+    or of a strategy a plugin registers (with ``registry``). Anything else is a ``PluginError`` in
+    one line naming the scenario and the key."""
     import copy
 
+    from pgrc.config import RunConfig
     from pgrc.errors import PluginError
 
-    defaults = copy.deepcopy(dict(getattr(scenario_cls, "defaults", None) or {}))
-    allowed = {"fitness": {"weights"}, "extra_parameters": None}
-    for key, value in defaults.items():
-        if key not in allowed or (allowed[key] is not None and not set(value or {}) <= allowed[key]):
-            raise PluginError(f"scenario '{scenario_cls.name}': defaults.{key} is not a key a world may set; "
-                              "valid: fitness.weights, extra_parameters")
+    raw = getattr(scenario_cls, "defaults", None) or {}
+    who = f"scenario '{getattr(scenario_cls, 'name', scenario_cls)}'"
+    if not isinstance(raw, Mapping):
+        raise PluginError(f"{who}: defaults={raw!r} is invalid; give a dict of run-config keys, "
+                          "e.g. {'strategies': {'T1': ['reach']}, 'fitness': {'weights': {'reach': 1.0}}}")
+    defaults = copy.deepcopy(dict(raw))
+    allowed = [f.name for f in dataclasses.fields(RunConfig) if f.name not in WORLD_FORBIDS]
+    for key in defaults:
+        if key not in allowed:
+            raise PluginError(f"{who}: defaults.{key} is not a key a world may set; valid: {', '.join(allowed)}")
+    if "strategies" in defaults:
+        defaults["strategies"] = _world_strategies(who, defaults["strategies"], registry)
     return defaults
+
+
+def _world_strategies(who: str, value: Any, registry: Any) -> dict[str, list[str]]:
+    """A world's default strategies as ``{name: [behavior, ...]}`` (see ``world_defaults``)."""
+    from pgrc.errors import PluginError
+
+    if isinstance(value, str):
+        if registry is not None and value in registry.strategies.names():
+            return {value: list(registry.strategies.get(value))}
+        from pgrc import presets
+
+        try:
+            return presets.strategies(value)
+        except ConfigError as exc:
+            raise PluginError(f"{who}: defaults.strategies={value!r} names no strategy set ({exc}); give a set's "
+                              "name or {NAME: [behavior, ...]}") from None
+    if (isinstance(value, Mapping) and value and all(isinstance(k, str) for k in value)
+            and all(isinstance(c, (list, tuple)) and c and all(isinstance(b, str) for b in c) for c in value.values())):
+        return {k: list(c) for k, c in value.items()}
+    raise PluginError(f"{who}: defaults.strategies={value!r} is invalid; give {{NAME: [behavior, ...]}} or the "
+                      "name of a strategy set (conf/strategies/NAME.yaml, e.g. 'paper') or of a registered strategy")
 
 
 def register_schemas(registry: Any) -> None:
@@ -286,13 +342,24 @@ def register_schemas(registry: Any) -> None:
                 cs.store(group=group, name=name, node=_named(options_of(cls), name))
     for _, name, cls, _ in registry.scenarios.items():
         opts = options_of(cls)
+        defaults = world_defaults(cls, registry)
+        # the world's strategies are the strategies group's option of the scenario's name, which
+        # conf/config.yaml picks by default (`optional strategies: ${scenario}`): strategies=NAME
+        # replaces them, '+strategies.S6=[...]' adds to them
+        chains = defaults.pop("strategies", None)
+        if chains is not None:
+            if name in registry.strategies.names():
+                from pgrc.errors import PluginError
+
+                raise PluginError(f"scenario '{name}' and a registered strategy share the name '{name}' (the "
+                                  "strategies option of a world's default strategies): rename one")
+            cs.store(group="strategies", name=name, node=chains)
         if opts is None:
             continue
         section = _named(None, name, [("options", opts, dataclasses.field(default_factory=opts))])
-        # at the top level: `scenario=NAME` also brings its world's defaults (Scenario.defaults:
-        # the fitness weights of its terms, its extra parameters), replaced with the scenario
-        cs.store(group="scenario", name=name, package="_global_",
-                 node={"scenario": section, **world_defaults(cls)})
+        # at the top level: `scenario=NAME` also brings its world's other defaults (Scenario.defaults:
+        # the fitness weights of its terms, its extra parameters, ...), replaced with the scenario
+        cs.store(group="scenario", name=name, package="_global_", node={"scenario": section, **defaults})
     for _, name, factory, _ in registry.sinks.items():
         opts = options_of(factory)
         group = sink_group(factory)

@@ -258,6 +258,11 @@ class FitnessTerm(abc.ABC):
     world: ClassVar[str]
     role: ClassVar[str]  # the behavior role it scores; a layer counts the terms of the roles it runs
     doc: ClassVar[str] = ""
+    #: the keys of its phase's data it reads, each with its unit and valid values
+    #: (``pgrc.options.measurement``): answers scored outside the simulator (``evaluator=manual``)
+    #: are checked against them, and pgrc-ask lists them; a key it reads but does not declare
+    #: takes any finite number or true/false
+    measurements: ClassVar[Mapping[str, Any]] = {}
 
     @abc.abstractmethod
     def score(self, trace: Trace) -> float:

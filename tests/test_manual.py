@@ -66,7 +66,7 @@ def test_measurements_are_scored_by_the_worlds_own_term(registry):
 def test_an_answer_missing_a_measurement_names_it(registry):
     scorer = Scorer(registry, "soccer")
     chain = ["aligning_approach", "gradual_reach", "head_straight_kick"]
-    entry = {"terms": {"kick": 1.0}, "roles": ["approach", "control", "kick"],
+    entry = {"terms": {"kick": 1.0}, "roles": ["approach", "control", "kick"], "chain": chain,
              "measurements": {"kick": scorer.needs("kick", chain)}}
     assert "missing kick_angle_error" in scorer.check(entry, {"measurements": {"kick_progress": 1, "kick_goal_distance": 1}}) \
         or "missing" in scorer.check(entry, {"measurements": {"kick_progress": 1}})
@@ -223,7 +223,7 @@ def test_pgrc_tell_refuses_scores_outside_the_unit_interval_and_answers_twice(wa
     d = waiting
     for score in ("5", "-1", "1e308"):
         line = refused(tell(d, "1", f"approach={score}"))
-        assert f"approach={float(score)!r}" in line and "outside [0, 1]" in line
+        assert f"approach={score} " in line and "outside [0, 1]" in line
     assert "no answer to withdraw" in refused(tell(d, "1", "--undo"))
     assert "no answer to replace" in refused(tell(d, "1", "--replace", "approach=0.5"))
     assert tell(d, "1", "approach=0.5").returncode == 0

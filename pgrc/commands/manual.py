@@ -10,21 +10,23 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+from pgrc.errors import PgrcError
 from pgrc.evaluation.answers import (
     AnswerConflict,
+    AnswerError,
     Scorer,
     append_answer,
-    parse_pairs,
+    check_answer,
+    fields_of,
     read_answers,
     read_pending,
-    terms_from,
 )
 
 
-def _run_dir(text: str) -> Path:
+def _run_dir(text: str, prog: str) -> Path:
     d = Path(text)
     if not (d / "run.json").exists():
-        print(f"pgrc: error: {d} holds no pgrc run (no run.json)", file=sys.stderr)
+        print(f"{prog}: error: {d} holds no pgrc run (no run.json)", file=sys.stderr)
         raise SystemExit(2)
     return d
 
@@ -37,10 +39,14 @@ def ask_main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("run_dir")
     ap.add_argument("--unanswered", action="store_true", help="only those with no standing answer yet")
     args = ap.parse_args(argv)
-    d = _run_dir(args.run_dir)
-    entries = read_pending(d).get("experiments", [])
+    d = _run_dir(args.run_dir, "pgrc-ask")
+    try:
+        entries = read_pending(d).get("experiments", [])
+        state = read_answers(d) if args.unanswered else {}
+    except PgrcError as exc:  # a FIFO, a device or a link where a run file should be (pgrc.runs.runfiles)
+        print(f"pgrc-ask: error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     if args.unanswered:
-        state = read_answers(d)
         entries = [e for e in entries if e["id"] not in state or int(state[e["id"]].get("seed", -1)) != e["seed"]]
     print(json.dumps(entries, indent=1))
 
@@ -61,9 +67,12 @@ def tell_main(argv: Sequence[str] | None = None) -> None:
     how.add_argument("--replace", action="store_true",
                      help="replace the standing answer (without it, an experiment answered already is refused)")
     args = ap.parse_intermixed_args(argv)  # options before or after the key=value pairs
-    d = _run_dir(args.run_dir)
-    entries = read_pending(d).get("experiments", [])
-    state = read_answers(d)
+    d = _run_dir(args.run_dir, "pgrc-tell")
+    try:
+        entries = read_pending(d).get("experiments", [])
+        state = read_answers(d)
+    except PgrcError as exc:  # a FIFO, a device or a link where a run file should be (pgrc.runs.runfiles)
+        _tell_fail(str(exc))
     if args.id == "next":
         entry = next((e for e in entries if e["id"] not in state), None)
         if entry is None:
@@ -83,33 +92,29 @@ def tell_main(argv: Sequence[str] | None = None) -> None:
         print(f"pgrc-tell: experiment {entry['id']}: answer withdrawn")
         return
     standing = "some" if args.replace else "none"
-    if args.failed is not None:
-        answer = {"id": entry["id"], "seed": entry["seed"], "failed": args.failed}
-    else:
-        if not args.values:
-            _tell_fail("give the terms or measurements (key=value), or --failed")
-        try:
-            answer = {"id": entry["id"], "seed": entry["seed"], **terms_from(parse_pairs(args.values), entry["terms"])}
-        except ValueError as exc:
-            _tell_fail(str(exc))
+    if args.failed is None and not args.values:
+        _tell_fail("give the terms or measurements (key=value), or --failed")
+    if args.failed and args.failed.split("=", 1)[0].strip() in fields_of(entry):
+        _tell_fail(f"experiment {entry['id']}: --failed {args.failed!r}: a failed experiment takes a reason only, "
+                   "no scores; give the scores without --failed, or a reason that is not key=value")
+    keys = {w.split("=", 1)[0].strip() for w in args.values}
+    # measurements are scored by the world's terms: the run's plugins are loaded for them only
+    scorer = _tell_scorer(d) if args.failed is None and not keys <= set(entry["terms"]) else None
+    try:
+        answer = check_answer(entry, args.values, failed=args.failed, scorer=scorer)
+    except AnswerError as exc:
+        _tell_fail(f"experiment {entry['id']}: {exc}")
     answer["by"] = "pgrc-tell"
-    terms = answer.get("terms") or {}
     if answer.get("failed") is not None:
         _tell_append(d, answer, standing)
         print(f"pgrc-tell: experiment {entry['id']}: failed; journaled")
         return
-    if not answer.get("measurements") and set(terms) == set(entry["terms"]):
-        problem = Scorer(None, "").check(entry, answer)  # terms only: no plugin needed
-        if problem:
-            _tell_fail(f"experiment {entry['id']}: {problem}")
+    if scorer is None:  # terms only: no plugin needed
+        terms = answer["terms"]
         fitness = sum(float(w) * float(terms[t]) for t, w in entry["terms"].items())
     else:
         from pgrc.evaluation.experiment import Job
 
-        scorer = _tell_scorer(d)
-        problem = scorer.check(entry, answer)
-        if problem:
-            _tell_fail(f"experiment {entry['id']}: {problem}")
         fitness = scorer.outcome(Job(tuple(entry["chain"]), entry["params"], entry["terms"], entry["seed"]),
                                  answer).fitness
     _tell_append(d, answer, standing)
@@ -119,7 +124,7 @@ def tell_main(argv: Sequence[str] | None = None) -> None:
 def _tell_append(d: Path, answer: dict[str, Any], standing: str) -> None:
     try:
         append_answer(d, answer, standing)
-    except AnswerConflict as exc:
+    except (AnswerConflict, PgrcError) as exc:  # PgrcError: answers.jsonl is a link (pgrc.runs.runfiles)
         _tell_fail(str(exc))
 
 

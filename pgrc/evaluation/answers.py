@@ -13,9 +13,10 @@ import math
 import os
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 from pgrc.errors import PgrcError
+from pgrc.options import Spec, fmt
 
 if TYPE_CHECKING:
     from pgrc.evaluation.experiment import Job, Outcome
@@ -36,35 +37,202 @@ HELP = ("answer with the fitness terms (kick=0.6) or the measurements they need 
 
 # -- answers: parsing, checking, scoring -------------------------------------------------------
 
+#: a fitness term given directly: its score
+TERM_SCORE = Spec(meaning="the fitness term's score", low=0.0, high=1.0)
+#: the engine's keys of each role's phase, "<role>.<key>"
+PHASE_FIELDS = {
+    "outcome": Spec(meaning="how the phase ended (fell: it scores 0)", kind="choice", choices=OUTCOMES),
+    "duration": Spec(meaning="how long the phase took", low=0.0, high=3600.0, unit="s"),
+}
 
-def parse_value(key: str, text: str) -> Any:
-    """A measurement value: a number, true/false/yes/no, or an outcome for ``<role>.outcome``."""
-    if key.endswith(".outcome"):
-        if text not in OUTCOMES:
-            raise ValueError(f"{key}={text!r}: an outcome is one of {', '.join(OUTCOMES)}")
-        return text
+
+class AnswerError(PgrcError):
+    """An answer refused by ``check_answer``: ``fields`` maps each key at fault (a measurement, a
+    term, ``failed``, or ``""`` for the answer as a whole) to its one-line reason; the message is
+    their reasons on one line."""
+
+    def __init__(self, fields: dict[str, str]) -> None:
+        self.fields = dict(fields)
+        super().__init__("; ".join(self.fields.values()))
+
+
+def field_info(spec: Spec) -> dict[str, Any]:
+    """A key's ``Spec`` as JSON for pending.json and pgrc-ask: ``kind``, ``unit``, ``meaning``,
+    ``valid`` (in words), and its bounds or choices (``field_spec`` reads it back)."""
+    info: dict[str, Any] = {"kind": spec.kind, "unit": spec.unit, "meaning": spec.meaning, "valid": _valid(spec)}
+    if spec.kind == "number":
+        info.update(low=spec.low, high=spec.high, low_open=spec.low_open, high_open=spec.high_open)
+    elif spec.kind == "choice":
+        info["choices"] = list(spec.choices or ())
+    return info
+
+
+def field_spec(info: dict[str, Any]) -> Spec:
+    """The ``Spec`` written by ``field_info``."""
+    keys = ("kind", "unit", "meaning", "low", "high", "low_open", "high_open")
+    spec = {k: info[k] for k in keys if info.get(k) is not None}
+    if info.get("choices") is not None:
+        spec["choices"] = tuple(info["choices"])
+    return Spec(**spec)
+
+
+def _valid(spec: Spec) -> str:
+    words = spec.phrase("valid")[len("valid: "):] if spec.kind != "choice" else f"one of {spec.range()}"
+    return f"{words} {spec.unit}" if spec.unit and spec.kind == "number" else words
+
+
+def parse_value(key: str, text: str, spec: Spec | None = None) -> Any:
+    """A measurement value from its text: as ``spec`` says (a number, true/false, a choice), or
+    without one a number, true/false/yes/no, or an outcome for ``<role>.outcome``."""
     low = text.strip().lower()
+    if spec is not None and spec.kind == "choice" or spec is None and key.endswith(".outcome"):
+        choices = spec.choices if spec is not None else OUTCOMES
+        if text.strip() not in choices:
+            raise ValueError(f"{key}={text.strip()} is invalid; valid: one of {', '.join(choices)}")
+        return text.strip()
     if low in ("true", "yes", "y"):
-        return True
-    if low in ("false", "no", "n"):
-        return False
-    try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"{key}={text!r} is not a number (nor true/false)") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{key}={text!r} must be finite")
+        value: Any = True
+    elif low in ("false", "no", "n"):
+        value = False
+    else:
+        try:
+            value = float(text)
+        except ValueError:
+            what = _valid(spec) if spec is not None else "a number or true/false"
+            raise ValueError(f"{key}={text.strip()} is not a number; valid: {what}") from None
+    _check_value(key, value, spec, text.strip())
     return value
 
 
+def _check_value(key: str, value: Any, spec: Spec | None, text: str | None = None) -> None:
+    """``ValueError`` naming ``key``, the value as given (``text``) and what is valid, unless ``spec``
+    (None: any finite number or true/false) accepts ``value``."""
+    shown = f"{key}={text if text is not None else _show(value)}"
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if spec is None:
+        if not number or math.isfinite(value):
+            return
+        raise ValueError(f"{shown} is not finite; valid: a finite number or true/false")
+    if spec.accepts(value):
+        return
+    about = f" ({spec.meaning})" if spec.meaning else ""
+    if spec.kind == "number" and number and math.isfinite(value):
+        raise ValueError(f"{shown} is outside {_valid(spec).removeprefix('a number in ')}{about}")
+    if spec.kind == "number" and number:
+        raise ValueError(f"{shown} is not finite; valid: {_valid(spec)}{about}")
+    raise ValueError(f"{shown} is invalid; valid: {_valid(spec)}{about}")
+
+
+def _show(value: Any) -> str:
+    return value if isinstance(value, str) else fmt(value)
+
+
 def parse_pairs(words: Sequence[str]) -> dict[str, Any]:
+    """``key=value`` words as a mapping (values parsed without a spec; a repeated key refused)."""
     out = {}
-    for w in words:
-        if "=" not in w:
-            raise ValueError(f"{w!r}: give key=value (e.g. kick=0.6)")
-        k, v = w.split("=", 1)
-        out[k.strip()] = parse_value(k.strip(), v.strip())
+    for k, v in _pairs(words).items():
+        out[k] = parse_value(k, v)
     return out
+
+
+def _pairs(given: Any) -> dict[str, Any]:
+    """``given`` (``key=value`` words, (key, value) pairs or a mapping) as a dict; ``ValueError``
+    for a word without ``=``, an empty key, and a key given twice."""
+    if isinstance(given, Mapping):
+        items = list(given.items())
+    else:
+        items = []
+        for w in given:
+            if isinstance(w, str):
+                if "=" not in w:
+                    raise ValueError(f"{w!r}: give key=value (e.g. kick=0.6)")
+                k, v = w.split("=", 1)
+                items.append((k.strip(), v.strip()))
+            else:
+                k, v = w
+                items.append((str(k).strip(), v))
+    out: dict[str, Any] = {}
+    for k, v in items:
+        if not k:
+            raise ValueError(f"={v}: a value without its key; give key=value (e.g. kick=0.6)")
+        if k in out:
+            raise ValueError(f"{k} is given twice ({k}={_show(out[k])}, {k}={_show(v)}); give each key once")
+        out[k] = v
+    return out
+
+
+def fields_of(entry: dict[str, Any]) -> dict[str, Spec | None]:
+    """Every key an answer to ``entry`` (a pending experiment, as pgrc-ask lists it) may give, with
+    its ``Spec`` (None: a measurement its term does not declare): its terms, their measurements and
+    each role's ``<role>.outcome`` and ``<role>.duration``."""
+    declared = entry.get("fields") or {}
+    out: dict[str, Spec | None] = {t: TERM_SCORE for t in entry["terms"]}
+    for t in entry["terms"]:
+        for k in entry.get("measurements", {}).get(t, []):
+            out.setdefault(k, None)
+    for k, info in declared.items():
+        out[k] = field_spec(info) if isinstance(info, dict) else None
+    for r in entry.get("roles", []):
+        for k, spec in PHASE_FIELDS.items():
+            out[f"{r}.{k}"] = spec
+    return out
+
+
+def check_answer(entry: dict[str, Any], given: Any = (), *, failed: str | None = None,
+                 scorer: Scorer | None = None) -> dict[str, Any]:
+    """The answer to the pending experiment ``entry`` (as pgrc-ask lists it, with its ``fields``),
+    checked: what pgrc-tell, the terminal prompt and any other front end give before anything is
+    written.
+
+    ``given`` is what was typed: ``key=value`` words, (key, text) pairs, or a mapping key → text
+    (or → an already typed value, as answers.jsonl holds it). ``failed`` (a reason, possibly
+    empty) marks the experiment failed and takes no values. Returns the answer to journal,
+    ``{"id", "seed", "terms", "measurements"}`` or ``{"id", "seed", "failed"}``. Refuses, as an
+    ``AnswerError`` with one one-line reason per key at fault (``AnswerError.fields``): a word
+    without ``=``, a key given twice, an unknown key (naming the valid ones), a value that is not
+    a number or true/false as its key needs, NaN, ±inf, a value outside its key's declared range
+    (with its unit), a term neither given nor computable from its measurements, a score with
+    ``failed``, and — with a ``scorer`` (the run's plugins) — a term that cannot score the given
+    measurements or scores them outside [0, 1]."""
+    base = {"id": entry.get("id"), "seed": entry.get("seed")}
+    try:
+        pairs = _pairs(given)
+    except ValueError as exc:
+        raise AnswerError({"": str(exc)}) from None
+    if failed is not None:
+        if pairs:
+            raise AnswerError({"failed": f"a failed experiment takes a reason only, no scores (it counts with the "
+                                         f"failure penalty); drop {', '.join(pairs)} or the failure"})
+        return {**base, "failed": str(failed)}
+    if not pairs:
+        raise AnswerError({"": "give the terms or the measurements they need (key=value), or mark it failed"})
+    specs = fields_of(entry)
+    problems: dict[str, str] = {}
+    values: dict[str, Any] = {}
+    for k, raw in pairs.items():
+        if k not in specs:
+            problems[k] = f"unknown key {k!r}; this experiment takes {', '.join(sorted(specs))}"
+            continue
+        try:
+            if isinstance(raw, str):
+                values[k] = parse_value(k, raw, specs[k])
+            else:
+                _check_value(k, raw, specs[k])
+                values[k] = raw
+        except ValueError as exc:
+            problems[k] = str(exc)
+    terms = entry["terms"]
+    for t in terms:
+        if t not in pairs:
+            missing = [k for k in entry.get("measurements", {}).get(t, []) if k not in pairs]
+            if missing:
+                problems[t] = f"term {t!r}: give {t}=<0..1> or its measurements; missing {', '.join(missing)}"
+    answer = {**base, **terms_from(values, terms)}
+    if not problems and scorer is not None and scorer.registry is not None:
+        problems.update(scorer.unscorable(entry, answer))
+    if problems:
+        raise AnswerError(problems)
+    return answer
 
 
 class Scorer:
@@ -112,26 +280,52 @@ class Scorer:
             self._needs[key] = list(dict.fromkeys(asked))
         return self._needs[key]
 
-    def check(self, entry: dict[str, Any], answer: dict[str, Any]) -> str:
-        """'' if ``answer`` scores every term of ``entry``; else what is missing or unknown."""
-        if answer.get("failed") is not None:
-            return ""
-        terms, meas = answer.get("terms") or {}, answer.get("measurements") or {}
-        known = set(entry["terms"]) | {k for t in entry["terms"] for k in entry["measurements"].get(t, [])}
-        known |= {f"{r}.{k}" for r in entry.get("roles", []) for k in PHASE_KEYS}
-        unknown = [k for k in list(terms) + list(meas) if k not in known]
-        if unknown:
-            return f"unknown key {unknown[0]!r}; this experiment takes {', '.join(sorted(known))}"
+    def fields(self, terms: Sequence[str], chain: Sequence[str]) -> dict[str, dict[str, Any]]:
+        """``field_info`` of every measurement the ``terms`` declare (``FitnessTerm.measurements``)
+        and of each role's phase keys: what a pending experiment's ``fields`` list."""
+        from pgrc.errors import PluginError
+
+        out: dict[str, dict[str, Any]] = {t: field_info(TERM_SCORE) for t in terms}
+        for t in terms:
+            declared = getattr(self.registry.term(t, self.world), "measurements", None) or {}
+            for k, spec in dict(declared).items():
+                if not isinstance(spec, Spec):
+                    raise PluginError(f"fitness term '{t}': measurements[{k!r}] is {spec!r}; declare it with "
+                                      "pgrc.options.measurement(unit, meaning, low=..., high=...)")
+                out.setdefault(k, field_info(spec))
+        for _, role, _ in self.roles(chain):
+            for k, spec in PHASE_FIELDS.items():
+                out[f"{role}.{k}"] = field_info(spec)
+        return out
+
+    def unscorable(self, entry: dict[str, Any], answer: dict[str, Any]) -> dict[str, str]:
+        """The terms of ``entry`` that ``answer``'s measurements do not score: the term raised, or
+        gave a value that is not a number in [0, 1] (term → one-line reason)."""
+        from pgrc.errors import one_line
+
+        given = answer.get("terms") or {}
+        trace = self.trace(entry["chain"], dict(answer.get("measurements") or {}))
+        out = {}
         for t in entry["terms"]:
-            if t in terms:
-                if not isinstance(terms[t], (int, float)) or isinstance(terms[t], bool):
-                    return f"term {t}={terms[t]!r} must be a number"
-                if not 0.0 <= float(terms[t]) <= 1.0:
-                    return f"term {t}={terms[t]!r} is outside [0, 1] (a fitness term scores from 0 to 1)"
+            if t in given:
                 continue
-            missing = [k for k in entry["measurements"].get(t, []) if k not in meas]
-            if missing:
-                return f"term {t!r}: give {t}=<value> or its measurements; missing {', '.join(missing)}"
+            try:
+                value = float(self.registry.term(t, self.world)().score(trace))
+            except Exception as exc:  # a term's own arithmetic on what it was given
+                out[t] = f"term {t!r} cannot score these measurements ({one_line(exc)}); check their values"
+                continue
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                out[t] = f"term {t!r} scores these measurements {value:g}, outside [0, 1]; check their values"
+        return out
+
+    def check(self, entry: dict[str, Any], answer: dict[str, Any]) -> str:
+        """'' if ``answer`` (as answers.jsonl holds it) scores every term of ``entry`` with valid
+        values (``check_answer``); else why not, in one line."""
+        given = {**(answer.get("terms") or {}), **(answer.get("measurements") or {})}
+        try:
+            check_answer(entry, given, failed=answer.get("failed"), scorer=self)
+        except AnswerError as exc:
+            return str(exc)
         return ""
 
     def outcome(self, job: Job, answer: dict[str, Any]) -> Outcome:
@@ -226,7 +420,9 @@ def read_answers(run_dir: Path) -> dict[int, dict[str, Any]]:
     line, from a kill, is ignored)."""
     state: dict[int, dict[str, Any]] = {}
     try:
-        raw = (run_dir / ANSWERS).read_bytes()
+        from pgrc.runs import runfiles
+
+        raw = runfiles.read_bytes(run_dir / ANSWERS, limit=None)  # a regular file only (a FIFO never waited on)
     except FileNotFoundError:
         return state
     lines = []
@@ -257,6 +453,8 @@ def write_pending(run_dir: Path, entries: list[dict[str, Any]]) -> None:
 
 def read_pending(run_dir: Path) -> dict[str, Any]:
     try:
-        return json.loads((run_dir / PENDING).read_text(encoding="utf-8"))
+        from pgrc.runs import runfiles
+
+        return runfiles.read_json(run_dir / PENDING)  # a regular file only, bounded (RunDirError: one line)
     except FileNotFoundError:
         return {"experiments": []}

@@ -35,11 +35,11 @@ from typing import TYPE_CHECKING, Any, Sequence
 from pgrc.errors import PgrcError
 from pgrc.evaluation.answers import (
     HELP,
+    AnswerError,
     Scorer,
     append_answer,
-    parse_pairs,
+    check_answer,
     read_answers,
-    terms_from,
     write_pending,
 )
 from pgrc.options import check_fields, option
@@ -118,6 +118,7 @@ class ManualEvaluator:
             "params": {k: v for k, v in job.params.items() if k.split(".", 1)[0] in groups},
             "terms": dict(job.weights),
             "measurements": {t: scorer.needs(t, job.chain) for t in job.weights},
+            "fields": scorer.fields(list(job.weights), job.chain),
         }
 
     def run_numbered(self, jobs: Sequence[Job], numbers: Sequence[int]) -> list[Outcome]:
@@ -175,9 +176,10 @@ class ManualEvaluator:
         per = max(1, 96 // max(width, 1))
         for i in range(0, len(items), per):
             lines.append("     " + "".join(s.ljust(width) for s in items[i : i + per]))
+        fields = e.get("fields") or {}
         for t, w in e["terms"].items():
-            need = e["measurements"].get(t) or []
-            lines.append(f"   term {t} (weight {w:g}): {t}=<0..1>" + (f"  or  {' '.join(k + '=' for k in need)}" if need else ""))
+            need = [f"{k}={_unit(fields.get(k))}" for k in e["measurements"].get(t) or []]
+            lines.append(f"   term {t} (weight {w:g}): {t}=<0..1>" + (f"  or  {' '.join(need)}" if need else ""))
         roles = ", ".join(f"{r}.outcome=done|timeout|fell {r}.duration=<s>" for r in e.get("roles", []))
         lines.append(f"   optional: {roles}; u undo, l later, f [reason] failed, ? help")
         print("\n".join(lines), file=sys.stderr, flush=True)
@@ -223,18 +225,14 @@ class ManualEvaluator:
                     if len(queue) == 1:
                         print("this is the last one of the batch", file=sys.stderr)
                     continue
+                failed = None
                 if reply.lower().split(" ", 1)[0] in ("f", "fail", "failed"):
-                    answer = {"id": i, "seed": e["seed"], "failed": reply.split(" ", 1)[1] if " " in reply else ""}
-                else:
-                    try:
-                        answer = {"id": i, "seed": e["seed"], **terms_from(parse_pairs(reply.split()), e["terms"])}
-                    except ValueError as exc:
-                        print(f"  {exc}", file=sys.stderr)
-                        continue
-                    problem = scorer.check(e, answer)
-                    if problem:
-                        print(f"  {problem}", file=sys.stderr)
-                        continue
+                    failed = reply.split(" ", 1)[1] if " " in reply else ""
+                try:
+                    answer = check_answer(e, reply.split() if failed is None else (), failed=failed, scorer=scorer)
+                except AnswerError as exc:
+                    print(f"  {exc}", file=sys.stderr)
+                    continue
                 answer["by"] = "terminal"
                 append_answer(self.run_dir, answer)
                 got[i] = answer
@@ -255,3 +253,9 @@ class ManualEvaluator:
             print("\npgrc: end of input; stopping (answers so far are kept; pgrc-resume goes on)", file=sys.stderr)
             interrupt.stop("waiting")
             raise
+
+
+def _unit(info: dict[str, Any] | None) -> str:
+    """What a measurement's prompt shows after ``key=``: its unit, or true|false."""
+    info = info or {}
+    return "<true|false>" if info.get("kind") == "bool" else f"<{info['unit']}>" if info.get("unit") else ""

@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from pgrc.options import check_fields, option
+from pgrc.options import check_fields, measurement, option
 from pgrc.world import Behavior, FitnessTerm, GroupParams, Phase, Scenario, Trace, World
 
 from . import model
@@ -103,8 +103,10 @@ class Synthetic(Scenario):
     world: ClassVar[str] = model.WORLD
     doc: ClassVar[str] = "analytic stand-in of attack_left: no physics, known optimum (tests, benchmarks)"
     Options: ClassVar[type] = SyntheticOptions
-    #: as the soccer world's (its stand-in): K = 1 per term (paper eq. 2), the paper's 24th kick parameter
+    #: as the soccer world's (its stand-in): the paper's strategies, K = 1 per term (paper eq. 2),
+    #: the paper's 24th kick parameter
     defaults: ClassVar[dict[str, Any]] = {
+        "strategies": "paper",
         "fitness": {"weights": {"approach": 1.0, "control": 1.0, "kick": 1.0}},
         "extra_parameters": {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]},
     }
@@ -154,6 +156,8 @@ class Synthetic(Scenario):
 
 class _RoleTerm(FitnessTerm):
     world = model.WORLD
+    #: what the term reads: the phase's noisy value (``Synthetic.measure``), as a supervisor gives it
+    measurements = {"value": measurement("", "the phase's value, the term's score", low=0, high=1)}
 
     def score(self, trace: Trace) -> float:
         p = trace.phase(self.role)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+from pgrc.options import measurement
 from pgrc.world import FitnessTerm, Trace
 
 SPEED_WEIGHT = 0.4
@@ -15,6 +16,12 @@ PRECISION_WEIGHT = 0.35
 STABILITY_WEIGHT = 0.25
 READY_SIGMA = 0.05  # m: ready-point error at which precision's distance factor is e^-1
 SWAY_SIGMA = 0.08  # rad: trunk sway at which stability is e^-1
+#: m: the longest distance on the field (540 × 360 cm, diagonal 6.5 m), rounded up: a distance
+#: measured on it is at most this
+FIELD_SPAN = 10.0
+#: the measurements f_WG reads, as a robot's supervisor gives them (a simulated phase fills them itself)
+HEADING = measurement("rad", "the ball→goal direction minus the robot's heading at the end, wrapped",
+                      low=-math.pi, high=math.pi)
 
 
 class ApproachTerm(FitnessTerm):
@@ -37,6 +44,12 @@ class ApproachTerm(FitnessTerm):
     world = "soccer"
     role = "approach"
     doc = "f_WG: time to reach the ball, ball-relative pose and alignment at the end, trunk stability"
+    measurements = {
+        "ready_distance": measurement("m", "the ball's distance from the ready point at the end", low=0, high=FIELD_SPAN),
+        "heading_error_to_goal": HEADING,
+        "roll_std": measurement("rad", "standard deviation of the trunk's roll over the phase", low=0, high=math.pi),
+        "pitch_std": measurement("rad", "standard deviation of the trunk's pitch over the phase", low=0, high=math.pi),
+    }
 
     def score(self, trace: Trace) -> float:
         phase = trace.finished("approach")

@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import math
 
+from pgrc.options import measurement
 from pgrc.world import FitnessTerm, Trace
+
+from .approach import FIELD_SPAN, HEADING
 
 KEEP_WEIGHT = 0.6
 HEADING_WEIGHT = 0.4
@@ -36,6 +39,12 @@ class ControlTerm(FitnessTerm):
     world = "soccer"
     role = "control"
     doc = "f_BC: ball kept near the chin during the phase, heading toward the goal at release"
+    measurements = {
+        "chin_gap_mean": measurement("m", "mean gap between the chin tip and the ball over the phase", low=0,
+                                     high=FIELD_SPAN),
+        "ball_lost": measurement("", "the gap ever exceeded 10 cm during the phase", boolean=True),
+        "heading_error_to_goal": HEADING,
+    }
 
     def score(self, trace: Trace) -> float:
         phase = trace.finished("control")

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import math
 
+from pgrc.options import measurement
 from pgrc.world import FitnessTerm, Trace
 
 from ...soccer.reports import KickReport
+from .approach import FIELD_SPAN
 
 CLOSENESS_WEIGHT = 0.1  # w_c: the share of f_BK that rewards reaching the ball at all
 CLOSENESS_SCALE = 0.05  # m: the closeness exp(−gap/0.05) of a head that missed the ball by gap
@@ -56,6 +58,19 @@ class KickTerm(FitnessTerm):
     world = "soccer"
     role = "kick"
     doc = "f_BK: the kick's power (progress toward the goal) times its precision (aim), and closeness to the ball"
+    #: the KickReport's keys (b₀, b₁ the ball at the kick's start and end, u the unit vector b₀ → goal center)
+    measurements = {
+        "kick_progress": measurement("m", "(b₁ − b₀)·u, the ball's travel toward the goal (negative: away)",
+                                     low=-FIELD_SPAN, high=FIELD_SPAN),
+        "kick_goal_distance": measurement("m", "|goal center − b₀|", low=0, high=FIELD_SPAN, low_open=True),
+        "kick_travel": measurement("m", "|b₁ − b₀|, the ball's travel", low=0, high=FIELD_SPAN),
+        "kick_angle_error": measurement("rad", "angle between b₁ − b₀ and u (π if the ball did not move)", low=0,
+                                        high=math.pi),
+        "goal": measurement("", "the ball crossed the goal line between the posts", boolean=True),
+        "head_strike": measurement("", "the ball was struck with the head", boolean=True),
+        "kick_head_gap": measurement("m", "the closest the head came to the ball (0: it touched)", low=0,
+                                     high=FIELD_SPAN),
+    }
 
     def score(self, trace: Trace) -> float:
         phase = trace.finished("kick")
