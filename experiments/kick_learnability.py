@@ -245,15 +245,17 @@ def report(strategy: str, noise: dict, coarse: list, fine: list, effects: list, 
         print(f"  {c:16} {v['share']:6.1%}  f_BK {v['f_BK']:.3f}")
     print(f"  share of f_BK's variance between outcome classes: {noise['between_share']:.1%}; "
           f"experiments with 0.7 < f_BK < 0.9: {noise['f_BK_in_0.7_0.9']}")
-    print("noise-free neighbor jumps (median per line):")
-    for i, (c, f) in enumerate(zip(coarse, fine)):
+    for i, (c, f) in enumerate(zip(coarse or [], fine or [])):
+        if i == 0:
+            print("noise-free neighbor jumps (median per line):")
         print(f"  line {i}: F at 0.05 hw {median(c['F']):.4f} (max {max(c['F']):.3f}, goals {c['goals']}, "
               f"strikers {','.join(c['strikers'])}); at 0.0025 hw: launch {median(f['launch']):.4f} m/s, "
               f"travel {median(f['travel']):.4f} m (max {max(f['travel']):.3f}), direction {median(f['direction']):.2f}° "
               f"(strikers {','.join(f['strikers'])})")
-    f_medians = ", ".join(f"{median(c['F']):.3f}" for c in coarse)
-    travel_medians = ", ".join(f"{median(f['travel']):.3f}" for f in fine)
-    print(f"  F at 0.05 hw, the lines' medians: {f_medians}; travel at 0.0025 hw: {travel_medians} m")
+    if coarse:
+        f_medians = ", ".join(f"{median(c['F']):.3f}" for c in coarse)
+        travel_medians = ", ".join(f"{median(f['travel']):.3f}" for f in fine)
+        print(f"  F at 0.05 hw, the lines' medians: {f_medians}; travel at 0.0025 hw: {travel_medians} m")
     strong = [e for e in effects if abs(e["t"]) > 3]
     inert = [e["name"] for e in effects if e["inert"]]
     print(f"per-parameter d = F(⁰X+εe_j) − F(⁰X−εe_j), ε = 0.1·Δ:")
@@ -261,7 +263,8 @@ def report(strategy: str, noise: dict, coarse: list, fine: list, effects: list, 
         print(f"  {e['name']:10} mean d {e['mean']:+.4f}  t {e['t']:+6.2f}{'  inert' if e['inert'] else ''}")
     print(f"  |t| > 3: {len(strong)} of {len(effects)} ({', '.join(e['name'] for e in strong) or 'none'})")
     print(f"  inert (d = 0 on every seed): {len(inert)} ({', '.join(inert) or 'none'})")
-    report_gradient(grad)
+    if grad is not None:
+        report_gradient(grad)
 
 
 def report_gradient(grad: dict) -> None:
@@ -281,6 +284,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--repeats", type=int, default=2, help="experiments per policy for the gradient's z")
     ap.add_argument("--iterations", type=int, default=None, help="gradient estimates (default 30; smoke 2)")
     ap.add_argument("--gradient-only", action="store_true", help="section 4 alone (compare protocols)")
+    ap.add_argument("--effects-only", action="store_true", help="sections 1 and 3 alone (a start's noise and per-parameter t)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--first-seed", type=int, default=50_000, help="the fresh seeds of sections 1 and 3")
     ap.add_argument("--out", default="outputs/kick_learnability", help="directory of <strategy>.json")
@@ -298,11 +302,14 @@ def main(argv: list[str] | None = None) -> None:
             noise = coarse = fine = effects = None
         else:
             noise = noise_at_start(study, list(range(args.first_seed, args.first_seed + sd_seeds)))
-            lines = directions(study, n_lines)
-            coarse = line_jumps(study, lines, coarse_pts, 0.05)
-            fine = line_jumps(study, lines, fine_pts, 0.0025)
+            if args.effects_only:
+                coarse = fine = None
+            else:
+                lines = directions(study, n_lines)
+                coarse = line_jumps(study, lines, coarse_pts, 0.05)
+                fine = line_jumps(study, lines, fine_pts, 0.0025)
             effects = parameter_effects(study, list(range(args.first_seed + 1000, args.first_seed + 1000 + t_seeds)))
-        grad = gradient_z(study, iterations, args.eps, args.repeats)
+        grad = None if args.effects_only else gradient_z(study, iterations, args.eps, args.repeats)
     finally:
         study.close()
     if args.gradient_only:

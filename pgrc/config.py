@@ -62,17 +62,25 @@ class FinalConfig:
 @dataclass
 class SelectionConfig:
     # How a session picks the point it returns (and the next layer starts from):
-    #   race: re-evaluate its incumbent (its start; ⁰X in a chain's last session), its optimizer's
-    #         recommendation and its best centers on the same fresh seeds inside its budget; a
-    #         challenger replaces the incumbent only if it is better at `confidence` (pgrc.learning.race)
+    #   race: re-evaluate its incumbent (its start, what the layers below handed it), its optimizer's
+    #         recommendation and its best centers on fresh seeds inside its budget; a challenger
+    #         replaces the incumbent only if it is better at `confidence` (pgrc.learning.race)
     #   best: the best noisy center seen (the paper's "best iterate", Fig. 1 line 38)
     rule: str = option("race", "race: the session's incumbent, recommendation and best centers re-evaluated on the "
                        "same fresh seeds, a challenger wins only at `confidence` | best: the best noisy center seen "
                        "(the paper's best iterate)", choices=("race", "best"))
     candidates: int = option(3, "race: the best centers raced, besides the incumbents and the recommendation", low=0,
                              high=100, integer=True)
-    evaluations: int = option(0, "race: fresh evaluations per candidate (0: as many as selection.max_share allows)",
-                              low=0, high=100, integer=True)
+    race: str = option("confirm", "race: confirm: every candidate screened on `screen` paired evaluations, then the "
+                       "leading challenger alone against the incumbent on fresh seeds (one test) | all: every "
+                       "candidate on the same seeds, tested together (Bonferroni)", choices=("confirm", "all"))
+    screen: int = option(3, "race=confirm: paired evaluations per candidate that pick the challenger to confirm",
+                         low=1, high=100, integer=True)
+    incumbent: str = option("start", "race: what a chain's last session must beat — start: its own start (the lower "
+                            "layers' result; the hand-over compared it with ⁰X) | chain_start: the chain's start ⁰X",
+                            choices=("start", "chain_start"))
+    evaluations: int = option(0, "race: fresh evaluations per candidate (race=confirm: of each of the two confirmed; "
+                              "0: as many as selection.max_share allows)", low=0, high=100, integer=True)
     max_share: float = option(0.25, "race: at most this share of a session's budget is reserved for it", low=0,
                               high=1, high_open=True)
     budget: Optional[int] = option(None, "race: at most this many evaluations per session's race", low=2,
@@ -86,10 +94,11 @@ class SelectionConfig:
                          "hand-over's) as race evaluations instead of repeating them")
     confidence: float = option(0.95, "race: one-sided confidence a challenger must beat the incumbent at (0: the best "
                                "mean, no test)", low=0, high=1, high_open=True)
-    # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
-    # when ⁰X is better with evidence on the same fresh seeds (`handover_evaluations` each, the
-    # race's test at `confidence`; pgrc.learning.selection)
-    handover: bool = option(False, "a chain's last session starts from ⁰X instead of the previous layers' result "
+    # beyond the paper (on by default since 2026-12-25): a chain's last session starts from ⁰X instead
+    # of the previous layers' result when ⁰X is better with evidence on the same fresh seeds
+    # (`handover_evaluations` each, the race's test at `confidence`; pgrc.learning.selection): a walk
+    # learned on f_WG alone cannot spoil the kick unseen
+    handover: bool = option(True, "a chain's last session starts from ⁰X instead of the previous layers' result "
                             "when ⁰X is better with evidence on the same fresh seeds")
     handover_evaluations: int = option(6, "evaluations of each of the two starts of the hand-over", low=2, high=100,
                                        integer=True)

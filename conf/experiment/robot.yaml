@@ -24,4 +24,5 @@ common_random_numbers: false  # a robot cannot replay an experiment's seed (so n
 selection:
   budget: 12        # the end-of-session race: at most 12 robot evaluations (24 experiments)
   reuse: true       # it counts the start's evaluation instead of repeating it
+  race: all         # 12 evaluations are too few to screen and then confirm: every candidate on every seed
 # start=RUN_DIR (start.from=RUN_DIR): the simulated run whose S4 parameters start learning (pgrc/learning/start.py)

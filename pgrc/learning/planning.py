@@ -239,6 +239,15 @@ def race_size(cfg: RunConfig) -> int:
     return 3 + cfg.selection.candidates
 
 
+def race_cost(cfg: RunConfig) -> int:
+    """Evaluations a session's race needs at ``selection.evaluations`` (given, > 0): every candidate
+    that many times (``selection.race=all``), or every candidate screened and the two confirmed."""
+    sel = cfg.selection
+    if sel.race == "confirm":
+        return race_size(cfg) * sel.screen + 2 * sel.evaluations
+    return race_size(cfg) * sel.evaluations
+
+
 def _budgets(plan: Plan) -> None:
     """budget.factor · k_layer evaluations per session (paper 10·k); the race's share is reserved
     in it; a learned session must afford its start evaluation and one iteration."""
@@ -250,7 +259,7 @@ def _budgets(plan: Plan) -> None:
         reserve = 0
         if k and cfg.selection.rule == "race":
             share = int(cfg.selection.max_share * budget)
-            reserve = share if not cfg.selection.evaluations else min(race_size(cfg) * cfg.selection.evaluations, share)
+            reserve = share if not cfg.selection.evaluations else min(race_cost(cfg), share)
             if cfg.selection.budget is not None:  # the user's cap on the race (an expensive evaluator)
                 reserve = min(reserve, int(cfg.selection.budget))
         plan.budgets[sp.id], plan.reserves[sp.id] = budget, reserve
@@ -279,9 +288,14 @@ def _check_race_evaluations(plan: Plan) -> None:
         return
     tight = min(learned, key=lambda sp: plan.reserves[sp.id])
     reserve = plan.reserves[tight.id]
-    if size * sel.evaluations > reserve:
+    if race_cost(plan.cfg) > reserve:
         raise ConfigError(
             f"selection.evaluations={sel.evaluations!r} is too many: session {tight.id} races up to {size} "
-            f"candidates ({size * sel.evaluations} evaluations) but keeps {reserve} of its {plan.budgets[tight.id]} "
+            f"candidates ({race_cost(plan.cfg)} evaluations, selection.race={sel.race}) but keeps {reserve} of its {plan.budgets[tight.id]} "
             f"evaluations for it (selection.max_share={sel.max_share:g}); valid: 0 (as many as the reserve allows)"
-            + (f" or 1..{reserve // size}" if reserve >= size else "") + ", or a larger budget.factor")
+            + _valid_evaluations(sel, size, reserve) + ", or a larger budget.factor")
+
+
+def _valid_evaluations(sel: Any, size: int, reserve: int) -> str:
+    most = (reserve - size * sel.screen) // 2 if sel.race == "confirm" else reserve // size
+    return f" or 1..{most}" if most >= 1 else ""

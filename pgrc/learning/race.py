@@ -10,10 +10,20 @@ challengers that pass, the best mean wins. Without such evidence — also when t
 small to estimate the spread — the incumbent is kept: a noisy landscape then costs a session its
 gain, never its start.
 
-The incumbent is the session's start; in a session that ends a chain (the last layer, the only
-one that scores every term of the strategy), it is the chain's start ⁰X, and the session's own
-start (the previous layer's result) is a challenger like the others, since a result learned on
-fewer terms (the approach and the control) may serve the kick worse than ⁰X.
+The incumbent is the session's start: what the layers below handed it, their gains included
+(``selection.incumbent=start``). In a chain's last session, the hand-over has already compared that
+start with the chain's start ⁰X on every term of the strategy; where it did not run, ⁰X is a
+challenger. ``selection.incumbent=chain_start`` makes ⁰X the incumbent of a chain's last session
+(before 2026-12-25 the only rule): a lower layer's gain then survives only with a kick shown better
+than ⁰X on top of it.
+
+``selection.race=confirm`` (the default) races in two stages: every candidate is *screened* on
+``selection.screen`` paired evaluations, and only the leading challenger is then *confirmed* against
+the incumbent on the rest of the race's evaluations, on seeds of its own (the screening chose the
+leader on its seeds: they would flatter it). One test of one challenger needs no correction for
+multiplicity, and the confirmation's experiments all go to the two points it compares, so a real
+gain is confirmed more often for the same cost than by ``selection.race=all`` (every candidate on
+every seed, tested together with a Bonferroni correction).
 """
 
 from __future__ import annotations
@@ -43,12 +53,13 @@ class FreshSeeds:
     def __init__(self) -> None:
         self.items: list[tuple[object, int, int, object]] = []  # (comparison, point index, evaluation, point)
 
-    def add(self, key: object, points: list, evaluations: list[int]) -> None:
-        """A comparison: point ``c`` gets ``evaluations[c]`` fresh evaluations (on seeds 0, 1, ...)."""
+    def add(self, key: object, points: list, evaluations: list[int], first: int = 0) -> None:
+        """A comparison: point ``c`` gets ``evaluations[c]`` fresh evaluations (on the seeds of
+        ``first``, ``first + 1``, ...: a second stage of a comparison starts past the first's seeds)."""
         for e in range(max(evaluations, default=0)):
             for c, x in enumerate(points):
                 if e < evaluations[c]:
-                    self.items.append((key, c, e, x))
+                    self.items.append((key, c, first + e, x))
 
     def split(self, results: list) -> dict[object, list[list]]:
         """The results of ``items`` (in order), per comparison and point."""

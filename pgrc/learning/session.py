@@ -122,13 +122,14 @@ class Session:
                 break
         return out
 
-    def race_candidates(self, extra: int, chain_start: np.ndarray | None = None) -> list[tuple[str, np.ndarray]]:
-        """The incumbent first (``chain_start`` ⁰X when given, else the session's start), then the
-        session's start, the optimizer's recommendation and the ``extra`` best centers, distinct."""
+    def race_candidates(self, extra: int, chain_start: np.ndarray | None = None,
+                        chain_incumbent: bool = True) -> list[tuple[str, np.ndarray]]:
+        """The incumbent first — ``chain_start`` ⁰X when given and ``chain_incumbent``, else the
+        session's start —, then the other of the two, the optimizer's recommendation and the
+        ``extra`` best centers, distinct."""
         cands: list[tuple[str, np.ndarray]] = []
-        if chain_start is not None:
-            cands.append(("chain start", np.asarray(chain_start, float)))
-        cands.append(("start", self.x0))
+        chain = [("chain start", np.asarray(chain_start, float))] if chain_start is not None else []
+        cands += (chain + [("start", self.x0)]) if chain_incumbent else ([("start", self.x0)] + chain)
         rec = np.asarray(self.optimizer.recommendation(), float)
         cands.append(("recommendation", rec))
         cands += [(f"center {i + 1}", x) for i, (_, x) in enumerate(self.top(extra))]

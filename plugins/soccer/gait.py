@@ -46,7 +46,7 @@ from .robot import LEG_SIGNS, RobotGeometry
 #: of swing, 5–6 mm of stance; the leg IK and the servo ranges are the physical limits, inside
 #: the world (an unreachable paw target is clamped by ``leg_ik``, a joint target by the servo).
 GAIT_PARAMETERS = (
-    Parameter("period", 0.35, 0.65, 0.5, doc="T: duration of one step cycle (s)"),
+    Parameter("period", 0.25, 0.65, 0.5, doc="T: duration of one step cycle (s)"),
     Parameter("ground_fraction", 0.45, 0.70, 0.55, doc="β: fraction of the cycle a paw is on the ground"),
     Parameter("max_stride", 0.03, 0.09, 0.06, doc="L: stride at full command (m)"),
     Parameter("swing_height_front", 0.01, 0.04, 0.025, doc="front paw lift (m)"),

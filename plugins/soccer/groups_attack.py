@@ -17,9 +17,10 @@ the pan at 0, B6 adds its own pan sweep around the keyframes' pan, B7 adds a lat
 
 Each parameter's bounds are its search window around a nominal value (a designer's range, so
 that the paper's ε = 0.1·Δ is a few degrees); the servo ranges are clip limits inside the world.
-The initial values are the hand-tuned start ⁰X (paper §5); ``named_starts()`` gives the reference
-start, the best kick known (``start.from=reference``). See docs/soccer-world.md, "Search windows"
-and "Starts".
+The initial values are the first try ⁰X (paper §5: a hand-made start, well below what learning
+finds): the tuned dive with its widest swings held back (``first_try_kick_deg``); ``named_starts()``
+gives the tuned start (``start.from=tuned``, the dive as written) and the reference kick
+(``start.from=reference``). See docs/soccer-world.md, "Search windows" and "Starts".
 """
 
 from __future__ import annotations
@@ -76,11 +77,12 @@ KICK_WINDOW_DEG = 25.0
 #: Half-width (s) of the window around each nominal hold time: ε = 0.03 s.
 HOLD_WINDOW_S = 0.15
 
-#: The hand-tuned start ⁰X of the kick (deg): the dive described in words — k1 crouch behind the
-#: ball with the head keeping the trap, k2 rear up with the legs reaching forward, k3 drop with the
-#: neck fully down on the ball — written down as a designer would: round 5–10° values, left and
-#: right legs alike, pan 0 (B6 sweeps around it), both holds 0.4 s. No search: it is where learning
-#: starts (paper §5: one hand-tuned ⁰X for all strategies), well below the reference kick.
+#: The tuned dive (deg), each keyframe's window center and ``start.from=tuned``: the dive described
+#: in words — k1 crouch behind the ball with the head keeping the trap, k2 rear up with the legs
+#: reaching forward, k3 drop with the neck fully down on the ball — written down as a designer would
+#: (round 5–10° values, left and right legs alike, pan 0: B6 sweeps around it, both holds 0.4 s)
+#: and polished over many sessions at the simulator: it sits within a few percent of the best
+#: points found. The first try ⁰X (below) is where learning starts.
 KICK_NOMINAL_DEG = {
     1: {"tilt1": -65.0, "pan": 0.0, "tilt2": 30.0, "fl_j1": -60.0, "fl_j3": 100.0, "fr_j1": -60.0, "fr_j3": 100.0},
     2: {"tilt1": -20.0, "pan": 0.0, "tilt2": 40.0, "fl_j1": 80.0, "fl_j3": -10.0, "fr_j1": 80.0, "fr_j3": -10.0},
@@ -108,6 +110,13 @@ KICK_REFERENCE_DEG = {
 KICK_REFERENCE_HOLDS = {"hold_1": 0.4633, "hold_2": 0.3694}  # s
 _HOLD_LIMITS = (0.05, 0.8)  # s: what the kick player accepts
 
+#: The first try's rule (docs/soccer-world.md, "Starts"): a person writing the dive for the first
+#: time keeps the widest swings short of the servos' ends — the two head tilts and the front legs'
+#: rotators J1, in every keyframe, pulled this share of their window toward the middle of the
+#: joint's servo range; knees, pan and holds as written.
+FIRST_TRY_SHARE = 0.3
+FIRST_TRY_JOINTS = ("tilt1", "tilt2", "fl_j1", "fr_j1")
+
 _JOINT_DOC = {
     "tilt1": "neck tilt1",
     "pan": "head pan",
@@ -126,15 +135,31 @@ def kick_window_deg(suffix: str, nominal: float) -> tuple[float, float]:
     return max(lo, nominal - KICK_WINDOW_DEG), min(hi, nominal + KICK_WINDOW_DEG)
 
 
+def first_try_kick_deg() -> dict[int, dict[str, float]]:
+    """The first try's keyframes (deg): the tuned dive with ``FIRST_TRY_JOINTS`` moved
+    ``FIRST_TRY_SHARE`` of their window toward the middle of their servo range (never past it,
+    never out of the window)."""
+    out = {}
+    for k, pose in KICK_NOMINAL_DEG.items():
+        out[k] = dict(pose)
+        for suffix in FIRST_TRY_JOINTS:
+            nominal = pose[suffix]
+            lo, hi = kick_window_deg(suffix, nominal)
+            middle = sum(SERVO_RANGE_DEG[suffix]) / 2
+            step = min(FIRST_TRY_SHARE * (hi - lo), abs(middle - nominal))
+            out[k][suffix] = min(hi, max(lo, nominal + math.copysign(step, middle - nominal)))
+    return out
+
+
 def _kick_parameters() -> tuple[Parameter, ...]:
     out = []
+    first = first_try_kick_deg()
     for k in (1, 2, 3):
         for suffix, _joint in KICK_JOINTS:
             nominal = KICK_NOMINAL_DEG[k][suffix]
             lo, hi = kick_window_deg(suffix, nominal)
-            out.append(
-                Parameter(f"k{k}_{suffix}", _D(lo), _D(hi), _D(nominal), doc=f"keyframe {k} ({_STAGE[k]}): {_JOINT_DOC[suffix]} (rad)")
-            )
+            out.append(Parameter(f"k{k}_{suffix}", _D(lo), _D(hi), _D(first[k][suffix]),
+                                 doc=f"keyframe {k} ({_STAGE[k]}): {_JOINT_DOC[suffix]} (rad)"))
     for name in ("hold_1", "hold_2"):
         nominal = KICK_NOMINAL_HOLDS[name]
         lo, hi = max(_HOLD_LIMITS[0], nominal - HOLD_WINDOW_S), min(_HOLD_LIMITS[1], nominal + HOLD_WINDOW_S)
@@ -159,11 +184,21 @@ def reference_kick() -> dict[str, float]:
     return out
 
 
+def tuned_kick() -> dict[str, float]:
+    """{short name: raw value} of the tuned dive (rad, s): every keyframe angle at its window's center."""
+    out = {f"k{k}_{s}": _D(KICK_NOMINAL_DEG[k][s]) for k in (1, 2, 3) for s, _ in KICK_JOINTS}
+    out.update(KICK_NOMINAL_HOLDS)
+    return out
+
+
 def named_starts() -> dict[str, dict[str, float]]:
     """The soccer world's named start points, {name: {qualified parameter: raw value}}, on top of
-    the groups' initial values (``start.from=NAME``). ``reference``: the best kick known (the gait
-    and control keep their initial values, which no search has beaten by much)."""
-    return {"reference": {f"kick.{n}": v for n, v in reference_kick().items()}}
+    the groups' initial values (``start.from=NAME``; ``default`` is the first try ⁰X). ``tuned``:
+    the tuned dive (the start of earlier versions, within a few percent of the best points found);
+    ``reference``: the kick searched in an earlier world. The gait and control keep their initial
+    values in both."""
+    return {"tuned": {f"kick.{n}": v for n, v in tuned_kick().items()},
+            "reference": {f"kick.{n}": v for n, v in reference_kick().items()}}
 
 
 def default_values(group: ParameterGroup) -> dict[str, float]:
