@@ -11,6 +11,8 @@ from pgrc.hookspecs import hookimpl
 @hookimpl
 def pgrc_register_optimizers(register):
     from pgrc.optimizers.cmaes import CMAES
+    from pgrc.optimizers.nevergrad import Nevergrad  # imports nevergrad only when used: an optional extra
+    from pgrc.optimizers.optuna import Optuna  # imports optuna only when used: an optional extra
     from pgrc.optimizers.pg import PG
     from pgrc.optimizers.pg_rc import PGRC
     from pgrc.optimizers.random_search import RandomSearch
@@ -19,6 +21,8 @@ def pgrc_register_optimizers(register):
     register("pgrc", PGRC)
     register("cmaes", CMAES)
     register("random", RandomSearch)
+    register("nevergrad", Nevergrad)
+    register("optuna", Optuna)
 
 
 @hookimpl

@@ -101,7 +101,9 @@ class Learner(Selection):
 
     def _optimizer(self, sp: SessionPlan, x0: np.ndarray, mask: np.ndarray) -> Any:
         rng = np.random.default_rng(np.random.SeedSequence(self.cfg.seed, spawn_key=(sp.layer, sp.index, 1 << 20)))
-        return self.plan.make_optimizer(x0, mask, rng)
+        opt = self.plan.make_optimizer(x0, mask, rng)
+        opt.budget = max(0, self.plan.budgets[sp.id] - self.plan.reserves[sp.id] - 1)  # Optimizer.budget
+        return opt
 
     # -- evaluation ------------------------------------------------------------------------
 

@@ -60,6 +60,18 @@ def finite(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def require(extra: str, module: str, what: str) -> Any:
+    """Import ``module``, an optional extra's library, or refuse in one line (``ConfigError``) naming
+    the extra's install command: for an optimizer's ``Options`` check (Nevergrad, Optuna)."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise ConfigError(f"{what} needs the Python package '{module}', which is not installed; install it with: "
+                          f'pip install -e ".[{extra}]"') from None
+
+
 def told(points: Any, fitness: Any, kind: str = BATCH, n: Optional[int] = None) -> tuple[list[np.ndarray], np.ndarray]:
     """What a ``tell`` got, checked: the points as float arrays and the fitness as a float array, as
     many of each (``n`` if given), every fitness finite, ``kind`` one of ``KINDS``; a ``ValueError``
@@ -130,6 +142,11 @@ class Optimizer(abc.ABC):
     #: perturbation changed no paired experiment), "transfer" (the frozen set of ``start.from=RUN_DIR``).
     #: Empty: nothing (PG, CMA-ES); PG-RC with pgrc's rule: its options' choice.
     exact_relevance: frozenset[str] = frozenset()
+    #: the evaluations the learner plans to give it: its session's budget less the start's
+    #: evaluation and the race's reserve (at most: a hand-over spends some first); set after it is
+    #: built, before the first ``ask()``. None: not known (built outside a session). An optimizer
+    #: that plans for a budget reads it (Nevergrad's NGOpt); the learner stops it at its budget anyway.
+    budget: Optional[int] = None
 
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:
