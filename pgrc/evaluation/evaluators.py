@@ -50,9 +50,18 @@ class EvaluatorError(PgrcError):
 # -- options ---------------------------------------------------------------------------------
 
 
+#: the bounds of ``evaluator.timeout_s``. At least 1 s: the limit is wall time, measured across a
+#: worker's pipe, and a loaded machine's scheduling alone can take tenths of a second from an
+#: experiment that computes for microseconds (below it every experiment would be killed). At most
+#: 10⁶ s (11.6 days): the waits that enforce it take milliseconds as a C int, which ends at 24.8
+#: days; a longer limit is no limit, ``inf``.
+TIMEOUT_BOUNDS_S = (1.0, 1e6)
+
+
 def timeout_option() -> Any:
     """``evaluator.timeout_s``, as every evaluator that enforces a wall-time limit declares it."""
-    return option(None, "wall s per experiment", low=0, low_open=True, inf="no limit",
+    low, high = TIMEOUT_BOUNDS_S
+    return option(None, "wall s per experiment", low=low, high=high, inf="no limit",
                   none="derived from the scenario")
 
 

@@ -103,7 +103,8 @@ class RayEvaluator:
         workers: Optional[int] = option(None, "actors", low=1, integer=True, none="one actor per CPU: the "
                                         "cluster's CPUs / cpus_per_worker")
         cpus_per_worker: float = option(1.0, "Ray CPUs each actor reserves, a finite number (e.g. 1, or 0.5 for two "
-                                        "actors per CPU)", low=0, high=1e6, low_open=True, high_open=True)
+                                        "actors per CPU; Ray counts in steps of 0.0001)", low=1e-4, high=1e6,
+                                        high_open=True)
         timeout_s: Optional[float] = timeout_option()
         retries: int = option(2, "re-runs of an experiment whose actor died (its process, its node)", low=0,
                               integer=True)
