@@ -3,13 +3,13 @@
 # `pgrc --help` lists the groups and their options; `pgrc --cfg job` prints the composed config.
 defaults:
   - pgrc_schema           # the typed schema (pgrc.config.RunConfig): typos and wrong types fail here
+  - _self_                # the keys below: a world's defaults and the preset may change them
   - algorithm: pgrc       # pgrc (PG-RC, pgrc's relevance rule) | pgrc_paper (PG-RC as the paper gives it) | pg | cmaes | random
-  - scenario: attack_left # attack_left (MuJoCo soccer world) | synthetic (analytic, no physics)
-  - strategies: paper     # the behavior chains to learn: the paper's S1..S5
+  - scenario: attack_left # attack_left (MuJoCo soccer world) | synthetic (analytic, no physics); with its world's defaults
+  - strategies: ${scenario}  # the chains to learn: the world's own (attack_left, synthetic: paper, S1..S5); strategies=NAME replaces them
   - fitness: paper        # weights K_WG, K_BC, K_BK of paper eq. 2, and the terms per layer
   - evaluator: serial     # serial | process | ray (docs/cluster.md)
   - rerun: save           # off | save | spawn | connect
-  - _self_                # the keys below, before the preset so that a preset can change them
   - experiment: demo      # a preset that sets budgets and repeats: demo | paper | ...
   - optional experiment_algorithm: ${experiment}_${algorithm}  # what a preset sets for one optimizer
 

@@ -224,7 +224,8 @@ def validate(cfg: RunConfig) -> None:
     check_fields(cfg.selection, "selection")
     check_fields(cfg.faults, "faults")
     _need(isinstance(cfg.strategies, dict) and bool(cfg.strategies), "strategies", cfg.strategies,
-          "give at least one strategy (name: [behaviors]); to replace the set: '~strategies' '+strategies={S6: [...]}'")
+          "give at least one strategy (name: [behaviors]): strategies=NAME (a set or a registered strategy), "
+          "'+strategies.S6=[...]'; a world brings its own as Scenario.defaults['strategies']")
     for name, chain in cfg.strategies.items():
         _need(isinstance(chain, (list, tuple)) and len(chain) > 0 and all(isinstance(b, str) for b in chain),
               f"strategies.{name}", chain, "a strategy is a non-empty list of behavior names")

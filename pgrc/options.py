@@ -343,17 +343,15 @@ def register_schemas(registry: Any) -> None:
     for _, name, cls, _ in registry.scenarios.items():
         opts = options_of(cls)
         defaults = world_defaults(cls, registry)
-        # the world's strategies are the strategies group's option of the scenario's name, which
-        # conf/config.yaml picks by default (`optional strategies: ${scenario}`): strategies=NAME
+        # the world's strategies (none: {}) are the strategies group's option of the scenario's name,
+        # which conf/config.yaml picks by default (`strategies: ${scenario}`): strategies=NAME
         # replaces them, '+strategies.S6=[...]' adds to them
-        chains = defaults.pop("strategies", None)
-        if chains is not None:
-            if name in registry.strategies.names():
-                from pgrc.errors import PluginError
+        if name in registry.strategies.names():
+            from pgrc.errors import PluginError
 
-                raise PluginError(f"scenario '{name}' and a registered strategy share the name '{name}' (the "
-                                  "strategies option of a world's default strategies): rename one")
-            cs.store(group="strategies", name=name, node=chains)
+            raise PluginError(f"scenario '{name}' and a registered strategy share the name '{name}' (the "
+                              "strategies option of a world's default strategies): rename one")
+        cs.store(group="strategies", name=name, node=defaults.pop("strategies", {}))
         if opts is None:
             continue
         section = _named(None, name, [("options", opts, dataclasses.field(default_factory=opts))])

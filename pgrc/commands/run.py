@@ -50,11 +50,11 @@ def register_configs(argv: list[str] = ()) -> tuple[list[str], Any]:
         registry = load_registry(import_plugins(modules))
         groups = [g for _, _, factory, _ in registry.sinks.items() if (g := sink_group(factory))]
         ConfigStore.instance().store(name="pgrc_schema", node=schema(groups))  # RunConfig + the sinks' groups
+        register_schemas(registry)  # a world's bad defaults: one line
     except PgrcError as exc:
         if _full_error():
             raise
         fail(str(exc))
-    register_schemas(registry)
     return modules, registry
 
 

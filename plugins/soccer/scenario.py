@@ -70,9 +70,11 @@ class AttackLeft(Scenario):
     world = "soccer"
     doc = "AIBO-like attacker, ball 50 cm ahead, goal to its left (MuJoCo)"
     Options = AttackLeftOptions
-    #: what `scenario=attack_left` brings to the run config (pgrc.world.Scenario.defaults): K_WG,
-    #: K_BC, K_BK of paper eq. 2, and the paper's 24th kick parameter, which no kick reads
+    #: what `scenario=attack_left` brings to the run config (pgrc.world.Scenario.defaults): the
+    #: paper's five strategies (conf/strategies/paper.yaml), K_WG, K_BC, K_BK of paper eq. 2, and
+    #: the paper's 24th kick parameter, which no kick reads
     defaults = {
+        "strategies": "paper",
         "fitness": {"weights": {"approach": 1.0, "control": 1.0, "kick": 1.0}},
         "extra_parameters": {"kick": [{"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}]},
     }
