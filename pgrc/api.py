@@ -82,6 +82,7 @@ def run(cfg: RunConfig, run_dir: str | Path, registry: Registry | None = None,
     state = resuming.prepare(cfg, run_dir, resume)  # refuses a used directory; writes nothing
     learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir, state) + list(extra_sinks),
                       plan=plan)
+    learner.held = (state.evaluations, state.iterations)  # re-sent to the sinks marked replayed
     learner.evaluator = resuming.ReplayEvaluator(
         learner.evaluator, state.records, cfg.faults.failure_penalty,
         {"run_dir": run_dir, "strategies": dict(learner.strategies), "registry": registry})

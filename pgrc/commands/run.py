@@ -32,6 +32,14 @@ def argv_plugins(argv: list[str]) -> list[str]:
     return mods
 
 
+def sink_option_overrides(argv: list[str]) -> list[str]:
+    """``sink_options.NAME.KEY=VALUE`` as the docs write it: Hydra's struct config refuses a key the
+    composed config lacks unless it is added with ``+`` (and refuses ``+`` on one a preset already
+    set), so pgrc passes it on as ``++sink_options.NAME.KEY=VALUE`` (add or override). The sink's
+    ``Options`` check the key and value at planning, in one line."""
+    return [f"++{a}" if a.startswith("sink_options.") and "=" in a else a for a in argv]
+
+
 def register_configs(argv: list[str] = ()) -> tuple[list[str], Any]:
     """Put the schemas in Hydra's ConfigStore (called by the app, never at import): the run's
     (``RunConfig`` with the sinks' own config groups, ``pgrc.config.schema``) and every installed
@@ -177,6 +185,7 @@ def sweep_subdir(argv: list[str]) -> list[str]:
 
 def main() -> None:
     argv = start_overrides(sys.argv[1:])  # start.from=X, start.set.g.p=v (pgrc/learning/start.py)
+    argv = sink_option_overrides(argv)  # sink_options.NAME.KEY=v without '+'
     argv = sweep_subdir(argv)
     known = register_configs(argv)
     if single_run(argv):

@@ -58,6 +58,10 @@ class Learner(Selection):
         except TypeError as exc:
             raise ConfigError(f"evaluator '{self.plan.evaluator_name}': bad option ({exc})") from None
         self.index = 0  # evaluations so far
+        #: what a resumed run's journal already holds (pgrc.api.run sets it): (evaluations, iterations);
+        #: the sinks get those records again, marked ``replayed: True``, so an appending sink skips them
+        self.held = (0, 0)
+        self._iterations_sent = 0
         self.experiments = 0
         self.failed_experiments = 0
         self.sessions: dict[str, Session] = {}
@@ -158,6 +162,12 @@ class Learner(Selection):
             )
 
     def emit(self, method: str, *args: Any) -> None:
+        if method == "evaluation" and args[0].get("index") is not None and args[0]["index"] < self.held[0]:
+            args = ({**args[0], "replayed": True}, *args[1:])
+        elif method == "iteration":
+            self._iterations_sent += 1
+            if self._iterations_sent <= self.held[1]:
+                args = ({**args[0], "replayed": True}, *args[1:])
         failed: SinkError | None = None
         for sink in list(self.sinks):
             try:

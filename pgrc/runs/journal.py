@@ -185,6 +185,7 @@ class JournalSink(Sink):
         """A replayed record should be the file's line; say once per file if it is not (the code
         changed between the parts of the run: their versions are in run.json's resumes)."""
         held = self._held.get(name, [])
+        record = {k: v for k, v in record.items() if k != "replayed"}  # the learner's mark for the other sinks
         if name in self._warned or n >= len(held) or held[n] == dumps(record).encode():
             return
         self._warned.add(name)
