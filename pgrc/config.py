@@ -66,9 +66,12 @@ class SelectionConfig:
     #         recommendation and its best centers on fresh seeds inside its budget; a challenger
     #         replaces the incumbent only if it is better at `confidence` (pgrc.learning.race)
     #   best: the best noisy center seen (the paper's "best iterate", Fig. 1 line 38)
+    #   recommendation: the optimizer's own recommendation() (pycma's mean, Nevergrad's recommend(),
+    #         Optuna's best trial), as the library run alone returns it; no evaluation spent on choosing
     rule: str = option("race", "race: the session's incumbent, recommendation and best centers re-evaluated on the "
                        "same fresh seeds, a challenger wins only at `confidence` | best: the best noisy center seen "
-                       "(the paper's best iterate)", choices=("race", "best"))
+                       "(the paper's best iterate) | recommendation: the optimizer's own recommendation, no "
+                       "evaluation spent on it", choices=("race", "best", "recommendation"))
     candidates: int = option(3, "race: the best centers raced, besides the incumbents and the recommendation", low=0,
                              high=100, integer=True)
     race: str = option("confirm", "race: confirm: every candidate screened on `screen` paired evaluations, then the "

@@ -253,7 +253,21 @@ class Learner(Selection):
             for s in stepping:
                 self.emit("iteration", self._iteration_record(s, steps[s.plan.id], clusters.get(s.plan.id, [])))
             self._exact(stepping)
-        self._race([s for s in sessions if s.mask.any()])
+        if self.cfg.selection.rule == "recommendation":
+            self._recommend([s for s in sessions if s.mask.any()])
+        else:
+            self._race([s for s in sessions if s.mask.any()])
+
+    @staticmethod
+    def _recommend(sessions: list[Session]) -> None:
+        """``selection.rule=recommendation``: each session returns its optimizer's ``recommendation()``
+        (pycma's mean, Nevergrad's ``recommend()``, Optuna's best trial, PG's average of its last
+        centers), no evaluation spent on choosing; its learning-time estimate is the noisy fitness of
+        that point where it was evaluated as a candidate (else none)."""
+        for s in sessions:
+            x = np.clip(np.asarray(s.optimizer.recommendation(), float), 0.0, 1.0)
+            seen = [f for f, y in s.seen if np.allclose(x, y, atol=1e-12)]
+            s.result_x, s.result_fitness = x, (max(seen) if seen else float("nan"))
 
     def _exact(self, sessions: list[Session]) -> None:
         """Exact relevance (``pgrc.learning.exact``): exclude what no experiment read, include what was read
