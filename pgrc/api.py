@@ -79,16 +79,19 @@ def run(cfg: RunConfig, run_dir: str | Path, registry: Registry | None = None,
     if plan is None:
         plan = make_plan(cfg, registry)  # validates cfg first
     run_dir = Path(run_dir)
-    state = resuming.prepare(cfg, run_dir, resume)  # refuses a used directory; writes nothing
-    learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir, state) + list(extra_sinks),
-                      plan=plan)
-    learner.held = (state.evaluations, state.iterations)  # re-sent to the sinks marked replayed
-    learner.evaluator = resuming.ReplayEvaluator(
-        learner.evaluator, state.records, cfg.faults.failure_penalty,
-        {"run_dir": run_dir, "strategies": dict(learner.strategies), "registry": registry})
-    resuming.write_snapshot(cfg, state)
-    with interrupt.handlers():
-        return learner.run()
+    state = resuming.prepare(cfg, run_dir, resume)  # claims the directory (its lock) or refuses it
+    try:
+        learner = Learner(cfg, registry, run_dir, build_sinks(cfg, registry, run_dir, state) + list(extra_sinks),
+                          plan=plan)
+        learner.held = (state.evaluations, state.iterations)  # re-sent to the sinks marked replayed
+        learner.evaluator = resuming.ReplayEvaluator(
+            learner.evaluator, state.records, cfg.faults.failure_penalty,
+            {"run_dir": run_dir, "strategies": dict(learner.strategies), "registry": registry})
+        resuming.write_snapshot(cfg, state)
+        with interrupt.handlers():
+            return learner.run()
+    finally:
+        state.release()  # the lock this call took (the pgrc command holds its own until it exits)
 
 
 def run_from_config(cfg: Any, run_dir: str | Path) -> dict[str, Any]:

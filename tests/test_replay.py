@@ -37,7 +37,10 @@ def edited(run: Path, tmp_path: Path, edit) -> Path:
     shutil.copytree(run, copy)
     results = json.loads((copy / "results.json").read_text())
     edit(results)
-    (copy / "results.json").write_text(json.dumps(results))
+    from pgrc.runs.journal import sealed
+
+    # digest recomputed (it has no key: a forger can): what replay checks beyond it
+    (copy / "results.json").write_text(json.dumps(sealed(results)))
     return copy
 
 

@@ -51,6 +51,7 @@ from pgrc.commands.compare_runs import (
     read_runs,
     unfinished_run_dirs,
 )
+from pgrc.errors import PgrcError
 
 PROG = "pgrc-compare"
 
@@ -191,8 +192,14 @@ def plot(groups: list[Group], target: float, out: Path, title: str) -> Path:
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
+    import io
+
+    from pgrc.runs import runfiles
+
+    png = io.BytesIO()
+    fig.savefig(png, dpi=120, format="png")
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
+    runfiles.write_file(out, png.getvalue())  # never through a link (symbolic or hard), never half written
     return out
 
 
@@ -248,7 +255,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         compare(args.dirs, args.target, args.output, success=args.success, include_stopped=args.include_stopped)
-    except CompareError as exc:
+    except (CompareError, PgrcError) as exc:  # PgrcError: the plot's file is a link (pgrc.runs.runfiles)
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
 

@@ -6,6 +6,7 @@ reading each one's results.json and learning curve (``Run``), skipping a broken 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -203,25 +204,29 @@ def load_run(path: Path) -> Run:
     except OSError as exc:
         raise BrokenRun(f"{path / 'results.json'}: cannot read it ({exc})") from None
     check_results(results, str(path / "results.json"))
+    from pgrc.runs import runfiles
+    from pgrc.runs.journal import read_chain, verify_run
+
+    try:  # an edited results.json or journal line, or a journal that is not the one the run ended with: refused
+        verify_run(path, results)
+    except PgrcError as exc:
+        raise BrokenRun(str(exc)) from None
     overrides: list[str] = []
     overrides_file = path / ".hydra" / "overrides.yaml"
     if overrides_file.is_file():
         import yaml
 
         try:
-            loaded = yaml.safe_load(overrides_file.read_text(encoding="utf-8")) or []
-        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+            loaded = yaml.safe_load(runfiles.read_text(overrides_file)) or []
+        except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError, PgrcError) as exc:
             raise BrokenRun(f"{overrides_file}: cannot read it ({one_line(exc)})") from None
         if not isinstance(loaded, list):
             raise BrokenRun(f"{overrides_file}: holds a {_kind(loaded)}, not a list of overrides")
         overrides = [str(o) for o in loaded]
     centers, last, bad = [], -1, 0
     journal = path / "evaluations.jsonl"
-    if journal.is_file():
-        from pgrc.runs.journal import read_chain, verify_run
-
-        try:  # an edited line, or a journal that is not the one the run ended with: refused
-            verify_run(path, results)
+    if os.path.lexists(journal):
+        try:
             records = read_chain(journal)[0]
         except PgrcError as exc:
             raise BrokenRun(str(exc)) from None

@@ -243,6 +243,12 @@ def check_run_dir(path: str) -> None:
     here; a used directory is continued with pgrc-resume, docs/resume.md)."""
     from pgrc.runs.resume import refuse_used_dir
 
+    if not str(path).strip():
+        raise ConfigError("hydra.run.dir='' is empty: the run would write into the working directory; give a "
+                          "directory path (hydra.run.dir=runs/NAME)")
+    if os.path.islink(path):
+        raise ConfigError(f"hydra.run.dir={path}: is a symbolic link{'' if os.path.exists(path) else ' to nothing'}; "
+                          "a run writes only into a directory it creates: give a path that does not exist yet")
     refuse_used_dir(path)
     p = Path(path).absolute()
     probe = p

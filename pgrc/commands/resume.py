@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Sequence
 
 from pgrc.errors import PgrcError
+from pgrc.runs import runfiles
 from pgrc.runs.resume import (
     ITERATIONS,
     JOURNAL,
@@ -21,6 +22,7 @@ from pgrc.runs.resume import (
     run_dirs,
     status_of,
     trusted_names,
+    verify_finished,
 )
 
 
@@ -34,7 +36,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                     "replayed (no experiment runs twice) and the run goes on; the final results.json is the one "
                     "an uninterrupted run writes. A multirun directory: every unfinished run in it.")
     parser.add_argument("run_dir", help="the run directory (or a multirun directory)")
-    parser.add_argument("overrides", nargs="*", help="evaluator.*, rerun.* or progress=... (e.g. evaluator.workers=4)")
+    parser.add_argument("overrides", nargs="*", help="evaluator=NAME, evaluator.*, rerun.* or progress=... (e.g. evaluator=process evaluator.workers=4)")
     args = parser.parse_args(argv)
     root = Path(args.run_dir)
     if not root.is_dir():
@@ -44,11 +46,14 @@ def main(argv: Sequence[str] | None = None) -> None:
         _fail(f"{root} holds no pgrc run (no {SNAPSHOT} in it or in its subdirectories)")
     code = 0
     for d in dirs:
-        status = status_of(d)
-        if status == "ok":
-            print(f"pgrc-resume: {d}: finished already (results.json status ok)", file=sys.stderr)
-            continue
+        claimed = False
         try:
+            claimed = runfiles.claim_existing(d)  # first: a live run, or another resume of it, is refused here
+            status = status_of(d)
+            if status == "ok":
+                verify_finished(d)  # its results.json and journal as the run wrote them
+                print(f"pgrc-resume: {d}: finished already (results.json status ok)", file=sys.stderr)
+                continue
             cfg = load_config(d, args.overrides)
             n = len(read_prefix(d / JOURNAL)[0])  # the journal's chain checked: data first
             read_prefix(d / ITERATIONS)
@@ -68,6 +73,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         except KeyboardInterrupt:
             print(f"pgrc-resume: {d}: interrupted again; resume it with 'pgrc-resume {d}'", file=sys.stderr)
             raise SystemExit(interrupt.exit_code())
+        finally:
+            if claimed:
+                runfiles.release(d)
     raise SystemExit(code)
 
 

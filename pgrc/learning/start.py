@@ -8,6 +8,7 @@
                                     that one, the best of the earlier run's that it learns
     start=RUN_DIR                   the same (short spelling)
     start.from=RUN_DIR:S4           strategy S4 of that run
+    start.from=RUN_DIR/results.json the same as RUN_DIR (…/results.json:S4 too)
     start.from=FILE.yaml            a best_params.yaml (its ``best`` strategy), FILE.yaml:S4 one of them
     start.set.kick.k1_tilt1=-1.1    one parameter on top, raw units, checked against its bounds
 
@@ -21,8 +22,8 @@ in raw units, grouped as the behaviors read them, ready to load on a robot or to
 
 from __future__ import annotations
 
-import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -80,8 +81,17 @@ def _split_source(source: str) -> tuple[str, str | None]:
 def _load_yaml(path: Path, source: str) -> Any:
     from omegaconf import OmegaConf
 
+    from pgrc.errors import PgrcError
+    from pgrc.runs import runfiles
+
     try:
-        return OmegaConf.to_container(OmegaConf.load(path))
+        text = runfiles.read_text(path)  # a regular file only, bounded
+    except PgrcError as exc:
+        raise ConfigError(f"start.from={source}: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"start.from={source}: cannot read {path} ({one_line(exc)})") from None
+    try:
+        return OmegaConf.to_container(OmegaConf.create(text))
     except Exception as exc:
         raise ConfigError(f"start.from={source}: {path} is not valid YAML ({_one_line(exc)})") from None
 
@@ -96,10 +106,20 @@ def _one_line(exc: BaseException) -> str:
 
 def _results_entries(results: Path, source: str) -> tuple[dict[str, dict[str, Any]], str | None, dict[str, Any]]:
     """A results.json's strategies ({name: {params, fitness}}), its best, and what else it says."""
+    from pgrc.errors import PgrcError
+    from pgrc.runs import runfiles
+    from pgrc.runs.journal import verify_run
+
     try:
-        res = json.loads(results.read_text(encoding="utf-8"))
+        res = runfiles.read_json(results)  # a regular file only, bounded
     except (ValueError, UnicodeDecodeError) as exc:
         raise ConfigError(f"start.from={source}: {results} is not valid JSON ({exc})") from None
+    except PgrcError as exc:
+        raise ConfigError(f"start.from={source}: {exc}") from None
+    try:  # the run as it was written: results.json's digest, the journal's chains
+        verify_run(results.parent, res)
+    except PgrcError as exc:
+        raise ConfigError(f"start.from={source}: {exc}") from None
     strategies = res.get("strategies") if isinstance(res, dict) else None
     if not isinstance(strategies, dict) or not all(isinstance(e, dict) for e in strategies.values()):
         raise ConfigError(f"start.from={source}: {results} is not a pgrc results.json (no 'strategies' mapping "
@@ -130,9 +150,9 @@ def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str,
     about: dict[str, Any] = {}
     if path.is_dir():
         results, best_params = path / "results.json", path / "best_params.yaml"
-        if results.is_file():
+        if os.path.lexists(results):
             entries, best, about = _results_entries(results, source)
-        elif best_params.is_file():
+        elif os.path.lexists(best_params):
             entries, best, about = _best_params_entries(best_params, source)
         elif (path / "run.json").is_file() or (path / "evaluations.jsonl").is_file():
             raise ConfigError(f"start.from={source}: the run in {path} has not finished (no results.json); "
@@ -140,6 +160,8 @@ def _from_run(source: str, learning: list[str] | None = None) -> tuple[dict[str,
         else:
             raise ConfigError(f"start.from={source}: {path} holds neither results.json nor best_params.yaml; "
                               "valid: default, a named start, RUN_DIR, RUN_DIR:STRATEGY, FILE.yaml")
+    elif path.name == "results.json" and os.path.lexists(path):  # a run's results.json: the run it ends
+        entries, best, about = _results_entries(path, source)
     elif path.is_file() and path.suffix in (".yaml", ".yml"):
         entries, best, about = _best_params_entries(path, source)
     else:

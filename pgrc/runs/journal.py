@@ -14,7 +14,13 @@ digest under ``journal``. A line edited, removed, reordered or moved between fil
 from there on, and every reader (``read_chain``: pgrc-resume, pgrc-compare, start.from, the
 experiments) refuses the file in one line naming the first bad line. The chain has no secret: it
 shows an edit, not who made it, and someone who recomputes every digest can forge a whole file.
-Files are written through ``pgrc.runs.runfiles`` (never through a link).
+
+``results.json`` carries ``"digest"``: the SHA-256 of the rest of its content (written canonically:
+sorted keys, no spaces), which includes the journal files' ends, so it is tied to their chains.
+``verify_run`` checks it with the chains (pgrc-compare, pgrc-replay, start.from, pgrc-resume of a
+finished run): an edited fitness is refused. It has no secret either.
+Files are written through ``pgrc.runs.runfiles`` (never through a link) and read through it too
+(regular files only, bounded).
 """
 
 from __future__ import annotations
@@ -71,6 +77,44 @@ def chained(record: dict[str, Any], previous: str) -> tuple[str, str]:
     return f'{body[:-1]}, "{CHAIN}": "{digest}"}}', digest
 
 
+#: the key of results.json's own digest
+DIGEST = "digest"
+
+
+def results_digest(results: dict[str, Any]) -> str:
+    """The digest of results.json's content (every key but ``digest``), over its canonical JSON."""
+    body = {k: v for k, v in results.items() if k != DIGEST}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False, ensure_ascii=True)
+    return hashlib.sha256(b"pgrc results " + text.encode()).hexdigest()
+
+
+def sealed(results: dict[str, Any]) -> dict[str, Any]:
+    """``results`` as results.json holds it: as JSON reads it back, with its ``digest``."""
+    data = json.loads(json.dumps(_clean({k: v for k, v in results.items() if k != DIGEST}), allow_nan=False))
+    data[DIGEST] = results_digest(data)
+    return data
+
+
+def verify_results(results: Any, path: str | Path) -> None:
+    """Refuse a results.json whose content does not match its digest (edited after the run wrote
+    it), or that has lost its digest while it names the journal it ends (``journal``)."""
+    if not isinstance(results, dict):
+        return  # the readers say what a results.json must be
+    held = results.get(DIGEST)
+    if held is None:
+        if "journal" in results:
+            raise JournalError(f"{path} carries no digest; pgrc reads no edited results: use the run as it was "
+                               f"written, or start a fresh run")
+        return
+    try:
+        ok = held == results_digest(results)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise JournalError(f"{path} does not match its digest (it was edited after the run wrote it); pgrc reads no "
+                           f"edited results: use the run as it was written, or start a fresh run")
+
+
 def read_chain(path: str | Path) -> tuple[list[dict[str, Any]], int, str]:
     """The records of a journal file (without their digests), the bytes they take, and the last
     digest. A last line without its newline is a torn write (kill -9, a full disk) and is left
@@ -81,7 +125,7 @@ def read_chain(path: str | Path) -> tuple[list[dict[str, Any]], int, str]:
         return [], 0, previous
     records: list[dict[str, Any]] = []
     size = 0
-    with open(path, "rb") as f:
+    with runfiles.open_lines(path) as f:
         for number, raw in enumerate(f, 1):
             if not raw.endswith(b"\n"):
                 break  # torn: the run stopped while writing it
@@ -93,7 +137,7 @@ def read_chain(path: str | Path) -> tuple[list[dict[str, Any]], int, str]:
                 raise JournalError(f"{path} line {number} {why}; pgrc reads no edited journal: use the run as it "
                                    f"was written, or start a fresh run")
             try:
-                record = json.loads(body)
+                record = runfiles.loads(body, f"{path} line {number}")
             except ValueError:  # unreachable for lines pgrc wrote: the digest covers the text
                 raise JournalError(f"{path} line {number} is not a JSON record") from None
             records.append(record)
@@ -202,18 +246,22 @@ class JournalSink(Sink):
         if self._evals is not None:
             results["journal"] = {name: {"lines": self._lines[name], "digest": self._chain[name]}
                                   for name in ("evaluations.jsonl", "iterations.jsonl")}
-        runfiles.write_atomic(self.run_dir / "results.json", json.dumps(_clean(results), indent=2, allow_nan=False))
+        data = sealed(results)
+        results[DIGEST] = data[DIGEST]
+        runfiles.write_atomic(self.run_dir / "results.json", json.dumps(data, indent=2, allow_nan=False))
 
 
 def verify_run(run_dir: str | Path, results: Any = None) -> None:
-    """Refuse a run whose journal files are edited (``read_chain``), or do not end where the run's
-    ``results.json`` (``results``, read from it if absent) says they ended."""
+    """Refuse a run whose ``results.json`` (``results``, read from it if absent) does not match its
+    digest (``verify_results``), whose journal files are edited (``read_chain``), or do not end
+    where results.json says they ended."""
     run_dir = Path(run_dir)
-    if results is None and (run_dir / "results.json").is_file():
+    if results is None and os.path.lexists(run_dir / "results.json"):
         try:
-            results = json.loads((run_dir / "results.json").read_text(encoding="utf-8"))
-        except ValueError:
+            results = runfiles.read_json(run_dir / "results.json")
+        except (ValueError, FileNotFoundError):
             results = None
+    verify_results(results, run_dir / "results.json")
     held = results.get("journal") if isinstance(results, dict) else None
     for name in ("evaluations.jsonl", "iterations.jsonl"):
         records, _, digest = read_chain(run_dir / name)

@@ -91,9 +91,11 @@ RESULTS_KEYS = ("algorithm", "seed", "scenario", "status", "evaluations", "best"
 
 def load_results(path: str | Path) -> dict[str, Any]:
     """Read a ``results.json``, or raise ``PgrcError`` with one line saying what is wrong with it."""
+    from pgrc.runs.runfiles import read_json
+
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = read_json(path)  # a regular file only, bounded (a FIFO or /dev/zero is refused)
     except FileNotFoundError:
         raise PgrcError(f"{path}: no such file") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:

@@ -185,6 +185,12 @@ class RunState:
     iterations: int = 0  # whole lines of iterations.jsonl
     provenance: dict[str, Any] = field(default_factory=dict)
     resumes: list[dict[str, Any]] = field(default_factory=list)
+    claimed: bool = False  # the lock on run_dir was taken for this run (``release`` gives it up)
+
+    def release(self) -> None:
+        if self.claimed:
+            runfiles.release(self.run_dir)
+            self.claimed = False
 
     @property
     def evaluations(self) -> int:
@@ -195,17 +201,26 @@ class RunState:
 
 
 def prepare(cfg: Any, run_dir: str | Path, resume: bool = False) -> RunState:
-    """Refuse a used directory (unless resuming); read what a resume needs. Writes nothing."""
+    """Claim the run directory (``runfiles.claim_fresh``: created here, its lock held; a used one
+    refused) or, resuming, take its lock (``runfiles.claim_existing``) and read what a resume
+    needs. Nothing but the directory and its lock file is written."""
     from pgrc.runs import provenance
 
     run_dir = Path(run_dir)
     if not resume:
         refuse_used_dir(run_dir)
-        return RunState(run_dir, False, provenance=provenance.collect())
-    snap = read_snapshot(run_dir)
-    state = RunState(run_dir, True)
-    state.records, _ = read_prefix(run_dir / JOURNAL)
-    state.iterations = len(read_prefix(run_dir / ITERATIONS)[0])
+        claimed = runfiles.claim_fresh(run_dir)
+        return RunState(run_dir, False, provenance=provenance.collect(), claimed=claimed)
+    claimed = runfiles.claim_existing(run_dir)
+    try:
+        snap = read_snapshot(run_dir)
+        state = RunState(run_dir, True, claimed=claimed)
+        state.records, _ = read_prefix(run_dir / JOURNAL)
+        state.iterations = len(read_prefix(run_dir / ITERATIONS)[0])
+    except BaseException:
+        if claimed:
+            runfiles.release(run_dir)
+        raise
     state.provenance = snap.get("provenance") or {}
     state.resumes = list(snap.get("resumes") or [])
     me = provenance.collect()
@@ -249,8 +264,8 @@ def read_snapshot(run_dir: str | Path) -> dict[str, Any]:
     raw: Any = None
     if path.exists():
         try:
-            body = json.loads(path.read_text(encoding="utf-8"))
-        except ValueError as exc:
+            body = runfiles.read_json(path)
+        except (ValueError, UnicodeDecodeError) as exc:
             raise ResumeError(f"{path}: unreadable ({exc})") from None
         if not isinstance(body, dict) or not isinstance(body.get("config"), dict):
             raise ResumeError(f"{path}: not a pgrc run file (no config object)")
@@ -260,7 +275,12 @@ def read_snapshot(run_dir: str | Path) -> dict[str, Any]:
         if hydra_cfg.exists():
             from omegaconf import OmegaConf
 
-            config = OmegaConf.to_container(OmegaConf.load(hydra_cfg), resolve=False)
+            try:
+                config = OmegaConf.to_container(OmegaConf.create(runfiles.read_text(hydra_cfg)), resolve=False)
+            except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+                raise ResumeError(f"{hydra_cfg}: unreadable ({' '.join(str(exc).split())[:200]})") from None
+            except Exception as exc:  # YAML's own errors
+                raise ResumeError(f"{hydra_cfg}: not valid YAML ({' '.join(str(exc).split())[:200]})") from None
             if not isinstance(config, dict):
                 raise ResumeError(f"{hydra_cfg}: not a pgrc config")
             config.pop("hydra", None)
@@ -289,16 +309,47 @@ def load_config(run_dir: str | Path, overrides: Sequence[str] = ()) -> Any:
     own = {f.name for f in dataclasses.fields(RunConfig)}
     groups = [k for k in raw if k not in own] if isinstance(raw, dict) else []
     allowed = (*RESUME_KEYS, *(f"{g}." for g in groups))
-    bad = [o for o in overrides if "=" not in o or not o.split("=", 1)[0].startswith(allowed)]
+    bad = [o for o in overrides if "=" not in o or not (o.split("=", 1)[0] == "evaluator"
+                                                         or o.split("=", 1)[0].startswith(allowed))]
     if bad:
-        raise ConfigError(f"pgrc-resume: override {bad[0]!r} is not allowed; a resume may change only "
+        raise ConfigError(f"override {bad[0]!r} is not allowed; a resume may change only evaluator=NAME, "
                           f"evaluator.*, {''.join(g + '.*, ' for g in groups)}and progress (anything else would change "
                           "the results)")
+    raw, overrides = _evaluator_change(raw, list(overrides))
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema(groups)), raw, OmegaConf.from_dotlist(list(overrides)))
         return OmegaConf.to_object(merged)
     except Exception as exc:
         raise ResumeError(f"{run_dir}: its config no longer composes ({str(exc).splitlines()[0]})") from None
+
+
+#: evaluators whose outcomes are not the simulation's: a resume does not switch to or from them
+SCORED_BY_HAND = ("manual",)
+
+
+def _evaluator_change(raw: dict[str, Any], overrides: list[str]) -> tuple[dict[str, Any], list[str]]:
+    """``evaluator=NAME`` (or ``evaluator.name=NAME``) on a resume: where the rest of the experiments
+    run. Every experiment's outcome depends on its seed and parameters only, so serial, process and
+    Ray workers give the same results; the new evaluator starts from its own defaults, with the
+    ``evaluator.*`` overrides given. A switch to or from a person scoring the experiments
+    (``manual``) is refused: their scores are not the simulation's."""
+    old = raw.get("evaluator") if isinstance(raw.get("evaluator"), dict) else {}
+    new = None
+    rest = []
+    for o in overrides:
+        key, _, value = o.partition("=")
+        if key in ("evaluator", "evaluator.name"):
+            new = value.strip()
+        else:
+            rest.append(o)
+    if new is None or new == old.get("name"):
+        return raw, rest
+    for name in (old.get("name"), new):
+        if name in SCORED_BY_HAND:
+            raise ConfigError(f"evaluator={new}: this run's experiments were run by evaluator={old.get('name')}; a "
+                              f"resume may change where experiments run (serial, process, ray), not who scores them "
+                              f"(a person's scores are not the simulation's): start a fresh run")
+    return {**raw, "evaluator": {"name": new}}, rest
 
 
 def trusted_names(cfg: Any) -> list[str]:
@@ -364,12 +415,22 @@ def _newer(version: str, than: str) -> bool:
 def status_of(run_dir: Path) -> str:
     """ok | interrupted | stopped | unfinished (no results.json yet)."""
     path = run_dir / RESULTS
-    if not path.exists():
+    if not os.path.lexists(path):
         return "unfinished"
     try:
-        return str(json.loads(path.read_text(encoding="utf-8")).get("status", "unfinished"))
-    except ValueError:
+        body = runfiles.read_json(path)
+    except (ValueError, UnicodeDecodeError, FileNotFoundError):
         return "unfinished"
+    return str(body.get("status", "unfinished")) if isinstance(body, dict) else "unfinished"
+
+
+def verify_finished(run_dir: Path) -> None:
+    """A finished run, as it was written: its results.json's digest and its journal's chains
+    (``pgrc.runs.journal.verify_run``), checked before a resume says it is finished."""
+    from pgrc.runs.journal import verify_run
+
+    runfiles.check_run_dir(run_dir)
+    verify_run(run_dir)
 
 
 def run_dirs(root: Path) -> list[Path]:

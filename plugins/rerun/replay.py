@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,10 +79,14 @@ def read_results(run_dir_or_results_json: str | Path) -> RunResults:
     """Read ``results.json`` (given directly or inside a run directory) and the scenario's options."""
     path = Path(run_dir_or_results_json)
     results_path = path / "results.json" if path.is_dir() else path
-    if not results_path.is_file():
+    from pgrc.runs import runfiles
+
+    if not os.path.lexists(results_path):
         raise PgrcError(f"replay: no results.json at {results_path}")
     try:
-        results = json.loads(results_path.read_text(encoding="utf-8"))
+        results = runfiles.read_json(results_path)  # a regular file only, bounded, nesting checked
+    except runfiles.RunDirError as exc:
+        raise PgrcError(f"replay: {exc}") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise PgrcError(f"replay: cannot read {results_path} ({exc}); is the run unfinished?") from None
     if not isinstance(results, dict):
@@ -278,6 +283,8 @@ def replay(
         raise PgrcError(f"replay: scenario '{results.scenario}' recorded no frames; nothing to show in Rerun")
     if out is not None:
         path = Path(out)
+        if mode == "save":
+            check_out(path)
     else:
         path = results.run_dir / f"replay-{safe_name(name)}-seed{seed}.rrd"
         if path.resolve().parent != results.run_dir.resolve():  # safe_name makes this unreachable
@@ -289,6 +296,20 @@ def replay(
     finally:
         close_recording(rec)
     return path if mode == "save" else None
+
+
+def check_out(path: Path) -> None:
+    """``--out``: a new Rerun recording, never a file of a run (results.json, the journal, the run's
+    own recording ``pgrc.rrd``...) nor a link (Rerun opens the file itself)."""
+    from pgrc.runs import runfiles
+
+    if path.suffix != ".rrd":
+        raise PgrcError(f"replay: --out {path}: a recording is a .rrd file; give a path ending in .rrd")
+    if re.fullmatch(r"pgrc(\.part\d+)?\.rrd", path.name) and os.path.lexists(path):
+        raise PgrcError(f"replay: --out {path}: is a run's own recording; give a new .rrd path")
+    if path.is_dir():
+        raise PgrcError(f"replay: --out {path}: is a directory; give a .rrd file path")
+    runfiles.refuse_link(path)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
