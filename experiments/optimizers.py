@@ -1,0 +1,337 @@
+"""pycma, Nevergrad and Optuna run directly and through pgrc, and every optimizer pgrc ships, on the
+24-D noisy landscapes of ``landscapes.py``: the parity of each library with itself, and the comparison.
+
+    python experiments/optimizers.py --seeds 10 --data outputs/optimizers      # every arm (long: TPE)
+    python experiments/optimizers.py --seeds 10 --data outputs/optimizers --arms tpe-direct tpe-rec
+    python experiments/optimizers.py --seeds 10 --data outputs/optimizers --out docs/reports   # the report
+    python experiments/optimizers.py --smoke                                    # seconds: 1 seed, 2 arms
+
+Protocol, the same for every arm: a landscape of ``landscapes.py`` (start 0.5 in every coordinate,
+optimum 1), 240 evaluations (10·k, k = 24), each the mean of 2 noisy experiments, run seeds
+0..N−1. The result of an arm is the point it returns, scored noise-free (``Landscape.true``).
+
+Direct arms (``*-direct``) run the library alone, as its user would, with its own ask/tell and the
+landscape's noise (``Landscape.evaluate``), for 240 evaluations, and return the library's own
+recommendation: pycma (σ0 0.1, bounds [0, 1]) its mean; Nevergrad (an ``ng.p.Array`` in [0, 1],
+noisy, budget 240, one worker) ``recommend()``; Optuna (``suggest_float`` in [0, 1], seeded sampler)
+its best trial. pgrc arms run ``pgrc.api.run`` on the same landscape as a world
+(``_landscape_world.py``: one behavior, one group of 24 parameters, one term): the start is
+evaluated first and counted, and the session returns what ``selection.rule`` says —
+``*-rec``: ``selection.rule=recommendation`` (the library's own pick, no evaluation spent on it;
+pgrc's ``cmaes`` with ``evaluate_mean=false``, so its ask/tell is pycma's alone); ``*-race``:
+pgrc's defaults (the race at the session's end keeps up to 25 % of the budget, and returns a
+challenger only if it beats the start on fresh seeds), without (``-race``) and with
+(``-race-crn``) common random numbers. Common random numbers make the points of one iteration
+share seeds; a batch of one point (Nevergrad and Optuna at ``batch=1``) shares with nothing, so
+those arms are run without.
+
+Columns: the noise-free final value (mean and 95 % interval over seeds); the evaluations until the
+first evaluated point within 90 % of the optimum (noise-free; median over the seeds that got
+there, and how many did); results worse than the start (noise-free); the race's evaluations; the
+wall time per run (this machine, shared: an upper bound). Parity: per library and landscape, the
+pgrc arm against the direct one paired by seed (Wilcoxon signed-rank p, mean difference); they
+agree when p > 0.05 or |mean difference| < 0.01 of the optimum.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from pgrc.commands.bench import Study, shared
+from pgrc.stats import mean_ci95, wilcoxon
+
+shared(__file__, "_common", "landscapes")  # experiments/_common.py and landscapes.py, importable by name
+from _common import command_line, default_out  # noqa: E402
+from landscapes import landscapes  # noqa: E402
+
+STUDY = Study(
+    doc="pycma, Nevergrad and Optuna directly and through pgrc, and every optimizer, on the 24-D landscapes",
+    smoke=["--smoke"], expect="parity", seeds="--seeds", out="--out",
+)
+
+BUDGET, EXPERIMENTS, K = 240, 2, 24
+LANDSCAPES = ["sep0-near", "sep50-far", "rot0-near", "chain25-far", "heavy50-near"]
+SIGMA0 = 0.1  # pycma's σ0, directly and through pgrc (pgrc's cmaes default)
+TARGET = 0.9  # of the optimum (1)
+
+# the libraries' direct runs: arm -> (library, what)
+DIRECT = {"pycma-direct": ("pycma", None), "ngopt-direct": ("nevergrad", "NGOpt"),
+          "tbpsa-direct": ("nevergrad", "TBPSA"), "optuna-cmaes-direct": ("optuna", "cmaes"),
+          "tpe-direct": ("optuna", "tpe")}
+# the optimizers through pgrc: name -> algorithm section
+ALGORITHMS = {
+    "pg": {"name": "pg"}, "pgrc": {"name": "pgrc"}, "cmaes": {"name": "cmaes"}, "random": {"name": "random"},
+    "ngopt": {"name": "nevergrad", "optimizer": "NGOpt"}, "tbpsa": {"name": "nevergrad", "optimizer": "TBPSA"},
+    "optuna-cmaes": {"name": "optuna", "sampler": "cmaes"}, "tpe": {"name": "optuna", "sampler": "tpe"},
+}
+BATCH_ONE = {"ngopt", "tbpsa", "optuna-cmaes", "tpe"}  # one point per iteration: common random numbers share nothing
+# the parity pairs: library -> (direct arm, pgrc's own pick, pgrc's defaults)
+PARITY = {"pycma (CMA-ES)": ("pycma-direct", "cmaes-rec", "cmaes-race"),
+          "Nevergrad NGOpt": ("ngopt-direct", "ngopt-rec", "ngopt-race"),
+          "Nevergrad TBPSA": ("tbpsa-direct", "tbpsa-rec", "tbpsa-race"),
+          "Optuna CMA-ES": ("optuna-cmaes-direct", "optuna-cmaes-rec", "optuna-cmaes-race"),
+          "Optuna TPE": ("tpe-direct", "tpe-rec", "tpe-race")}
+COMPARISON = ["pg", "pgrc", "cmaes", "ngopt", "tbpsa", "optuna-cmaes", "tpe", "random"]
+LABEL = {"pg": "PG", "pgrc": "PG-RC", "cmaes": "CMA-ES (pycma)", "ngopt": "Nevergrad NGOpt",
+         "tbpsa": "Nevergrad TBPSA", "optuna-cmaes": "Optuna CMA-ES", "tpe": "Optuna TPE", "random": "random search"}
+
+
+def arms() -> list[str]:
+    out = list(DIRECT)
+    out += [f"{a}-rec" for a in ("cmaes", "ngopt", "tbpsa", "optuna-cmaes", "tpe")]
+    out += [f"{a}-race" for a in ALGORITHMS]
+    out += [f"{a}-race-crn" for a in ALGORITHMS if a not in BATCH_ONE]
+    return out
+
+
+# -- the direct runs -----------------------------------------------------------------------------
+
+
+def first_hit(values: list[float]) -> int | None:
+    """1-based index of the first evaluation whose noise-free value reaches the target."""
+    return next((i + 1 for i, v in enumerate(values) if v >= TARGET), None)
+
+
+def direct(arm: str, L, seed: int) -> dict:
+    lib, what = DIRECT[arm]
+    noise = np.random.default_rng([31, seed])  # the landscape's noise of this run
+    true: list[float] = []
+
+    def evaluate(z: np.ndarray) -> float:
+        true.append(float(L.true(z)[0]))
+        return float(L.evaluate(z[None, :], noise, EXPERIMENTS)[0])
+
+    if lib == "pycma":
+        import cma
+
+        es = cma.CMAEvolutionStrategy(list(L.x0), SIGMA0, {"bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9,
+                                                           "verb_log": 0, "verb_disp": 0})
+        while len(true) + es.popsize <= BUDGET and not es.stop():
+            zs = es.ask()
+            es.tell(zs, [-evaluate(np.clip(z, 0, 1)) for z in zs])
+        x = np.clip(es.mean, 0, 1)
+    elif lib == "nevergrad":
+        import nevergrad as ng
+
+        p = ng.p.Array(init=L.x0.copy(), lower=0.0, upper=1.0)
+        p.function.deterministic = False
+        p.random_state = np.random.RandomState(seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            opt = ng.optimizers.registry[what](parametrization=p, budget=BUDGET, num_workers=1)
+            for _ in range(BUDGET):
+                c = opt.ask()
+                opt.tell(c, -evaluate(np.asarray(c.value, float)))
+            x = np.asarray(opt.recommend().value, float)
+    else:
+        import optuna
+
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        names = [f"u{j}" for j in range(K)]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sampler = (optuna.samplers.CmaEsSampler(x0=dict(zip(names, map(float, L.x0))), seed=seed,
+                                                    warn_independent_sampling=False)
+                       if what == "cmaes" else optuna.samplers.TPESampler(seed=seed, warn_independent_sampling=False))
+            study = optuna.create_study(direction="maximize", sampler=sampler)
+            for _ in range(BUDGET):
+                t = study.ask()
+                z = np.array([t.suggest_float(n, 0.0, 1.0) for n in names])
+                study.tell(t, evaluate(z))
+        x = np.array([study.best_params[n] for n in names])
+    return {"value": float(L.true(x)[0]), "evaluations": len(true), "to_target": first_hit(true), "race": 0}
+
+
+# -- the runs through pgrc -------------------------------------------------------------------------
+
+
+def through_pgrc(arm: str, L, seed: int, root: Path) -> dict:
+    from pgrc.api import run
+    from pgrc.config import FinalConfig, RunConfig, ScenarioConfig, SelectionConfig
+    from pgrc.runs.journal import read_jsonl
+
+    name, _, rule = arm.partition("-r")  # "<algorithm>-rec" | "<algorithm>-race[-crn]"
+    rule = "r" + rule
+    alg = dict(ALGORITHMS[name])
+    if rule == "rec" and name == "cmaes":
+        alg["evaluate_mean"] = False  # its ask/tell is then pycma's alone
+    cfg = RunConfig(algorithm=alg, scenario=ScenarioConfig("landscape", {"landscape": L.name}),
+                    strategies={"L": ["landscape_point"]}, plugins=["_landscape_world"], seed=seed,
+                    repeats=EXPERIMENTS, final=FinalConfig(repeats=0, start=False), progress=False, sinks=["journal"],
+                    common_random_numbers=rule.endswith("crn"),
+                    selection=SelectionConfig(rule="recommendation" if rule == "rec" else "race"))
+    d = Path(tempfile.mkdtemp(dir=root)) / "run"
+    res = run(cfg, d)
+    if res.get("status") != "ok":
+        raise SystemExit(f"{arm} {L.name} seed {seed}: pgrc run {res.get('status')}: {res.get('error')}")
+    names = [f"x{j:02d}" for j in range(K)]
+    x = np.array([res["strategies"]["L"]["params"][f"x.{n}"] for n in names])
+    evals = read_jsonl(d / "evaluations.jsonl")
+    true = [float(L.true(np.array([e["params"][f"x.{n}"] for n in names]))[0]) for e in evals if e["role"] != "race"]
+    return {"value": float(L.true(x)[0]), "evaluations": len(evals), "to_target": first_hit(true),
+            "race": sum(e["role"] == "race" for e in evals)}
+
+
+def source_commit() -> str:
+    """The commit of the code that runs: ``PGRC_COMMIT`` (a run from an exported snapshot), else the checkout's HEAD."""
+    return os.environ.get("PGRC_COMMIT") or subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent).stdout.strip()
+
+
+def run_arm(arm: str, L, seed: int, data: Path, root: Path) -> dict:
+    path = data / "records" / f"{arm}__{L.name}__{seed}.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    t0 = time.perf_counter()
+    rec = direct(arm, L, seed) if arm in DIRECT else through_pgrc(arm, L, seed, root)
+    rec.update(arm=arm, landscape=L.name, seed=seed, start=float(L.true(L.x0)[0]), wall_s=time.perf_counter() - t0,
+               commit=source_commit())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(rec))
+    os.replace(tmp, path)
+    print(f"[{time.strftime('%H:%M:%S')}] {arm:22s} {L.name:13s} seed {seed}: {rec['value']:.3f} "
+          f"({rec['wall_s']:.1f} s)", flush=True)
+    return rec
+
+
+# -- the report ------------------------------------------------------------------------------------
+
+
+def fmt(x, nd=3) -> str:
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{nd}f}"
+
+
+def cell(recs: list[dict]) -> dict:
+    v = [r["value"] for r in recs]
+    m, h = mean_ci95(v) if len(v) > 1 else (v[0], float("nan"))
+    hits = [r["to_target"] for r in recs if r["to_target"] is not None]
+    return {"n": len(v), "mean": m, "ci": h, "to_target": statistics.median(hits) if hits else None,
+            "reached": len(hits), "worse": sum(r["value"] < r["start"] for r in recs),
+            "race": statistics.mean(r["race"] for r in recs), "wall": statistics.mean(r["wall_s"] for r in recs)}
+
+
+def report(by: dict, lands: list[str], seeds: list[int]) -> list[str]:
+    out = []
+
+    def have(arm, land):
+        return [by[(arm, land, s)] for s in seeds if (arm, land, s) in by]
+
+    out += ["## Parity: each library through pgrc against the library run directly", "",
+            f"Noise-free final value (optimum 1), mean over the seeds; Δ = pgrc − direct, paired by seed; p: "
+            f"Wilcoxon signed-rank; agree: p > 0.05 or |Δ| < 0.01. `rec`: pgrc returns the library's own "
+            f"recommendation (`selection.rule=recommendation`); `race`: pgrc's defaults (the race, its "
+            f"evaluations in the last column).", "",
+            "| library | landscape | seeds | direct | pgrc rec | Δ rec | p | agree | pgrc race | Δ race | p | race evals |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    agree_all, total = 0, 0
+    for lib, (d_arm, r_arm, c_arm) in PARITY.items():
+        for land in lands:
+            d, r, c = have(d_arm, land), have(r_arm, land), have(c_arm, land)
+            if not d or not r:
+                continue
+            ds = {x["seed"]: x["value"] for x in d}
+            pr = [(ds[x["seed"]], x["value"]) for x in r if x["seed"] in ds]
+            diff = np.array([b - a for a, b in pr])
+            p = wilcoxon(diff) if len(diff) > 1 else float("nan")
+            ok = (math.isfinite(p) and p > 0.05) or abs(float(diff.mean())) < 0.01
+            agree_all += ok
+            total += 1
+            pc = [(ds[x["seed"]], x["value"]) for x in c if x["seed"] in ds]
+            dc = np.array([b - a for a, b in pc]) if pc else np.array([])
+            pcv = wilcoxon(dc) if len(dc) > 1 else float("nan")
+            out.append(f"| {lib} | {land} | {len(pr)} | {fmt(np.mean([a for a, _ in pr]))} | "
+                       f"{fmt(np.mean([b for _, b in pr]))} | {diff.mean():+.3f} | {fmt(p)} | {'yes' if ok else '**no**'} | "
+                       + (f"{fmt(np.mean([b for _, b in pc]))} | {dc.mean():+.3f} | {fmt(pcv)} | "
+                          f"{statistics.mean(x['race'] for x in c):.0f} |" if pc else "– | – | – | – |"))
+    out += ["", f"parity: {agree_all} of {total} library × landscape pairs agree", ""]
+
+    for crn in (False, True):
+        title = "with common random numbers" if crn else "without common random numbers"
+        out += [f"## The comparison, {title} (pgrc's defaults: the race)", "",
+                "Final value: mean [95 % interval] over the seeds, noise-free, optimum 1; to 90 %: the median "
+                "evaluations until the first evaluated point within 90 % of the optimum, over the seeds that got "
+                "there (how many); worse: results below the start (noise-free); wall: s per run (shared machine: "
+                "an upper bound).", ""]
+        if crn:
+            out += [f"Not run with common random numbers: {', '.join(LABEL[a] for a in COMPARISON if a in BATCH_ONE)} "
+                    "(one point per iteration, `batch=1`: nothing shares a seed, so the rows would repeat the ones "
+                    "without).", ""]
+        out += ["| optimizer | landscape | seeds | final value | to 90 % | worse than start | race evals | wall s |",
+                "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+        for a in COMPARISON:
+            arm = f"{a}-race-crn" if crn else f"{a}-race"
+            for land in lands:
+                recs = have(arm, land)
+                if not recs:
+                    continue
+                c = cell(recs)
+                out.append(f"| {LABEL[a]} | {land} | {c['n']} | {fmt(c['mean'])} [{fmt(c['mean'] - c['ci'])}, "
+                           f"{fmt(c['mean'] + c['ci'])}] | {fmt(c['to_target'], 0)} ({c['reached']}/{c['n']}) | "
+                           f"{c['worse']}/{c['n']} | {c['race']:.0f} | {c['wall']:.1f} |")
+        out.append("")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--landscapes", nargs="*", default=LANDSCAPES)
+    ap.add_argument("--arms", nargs="*", default=None, help=f"default: all of {' '.join(arms())}")
+    ap.add_argument("--data", type=Path, default=None, help="where each run's record is kept (and found again)")
+    ap.add_argument("--out", type=Path, default=None, help="write DIR/optimizers.md")
+    ap.add_argument("--no-run", action="store_true", help="report what --data holds, run nothing")
+    ap.add_argument("--smoke", action="store_true", help="seconds: 1 seed, sep0-near, pycma directly and through pgrc")
+    a = ap.parse_args()
+    if a.smoke:
+        a.seeds, a.landscapes, a.arms = 1, ["sep0-near"], ["pycma-direct", "cmaes-rec"]
+    chosen = arms() if a.arms is None else a.arms
+    unknown = [x for x in chosen if x not in arms()]
+    if unknown:
+        raise SystemExit(f"unknown arm(s) {unknown}; valid: {', '.join(arms())}")
+    lands = landscapes(a.landscapes)
+    seeds = list(range(a.seeds))
+    data = a.data or default_out("optimizers")
+    data.mkdir(parents=True, exist_ok=True)
+    load0, t0 = os.getloadavg(), time.perf_counter()
+    with tempfile.TemporaryDirectory() as root:
+        if not a.no_run:
+            for arm in chosen:
+                for name, L in lands.items():
+                    for s in seeds:
+                        run_arm(arm, L, s, data, Path(root))
+    by = {}
+    for p in sorted((data / "records").glob("*.json")):
+        r = json.loads(p.read_text())
+        if r["arm"] in chosen and r["landscape"] in lands and r["seed"] in seeds:
+            by[(r["arm"], r["landscape"], r["seed"])] = r
+    body = report(by, list(lands), seeds)
+    print("\n".join(body))
+    if a.out is not None:
+        commit = ", ".join(sorted({r.get("commit") or "?" for r in by.values()})) or source_commit()
+        walls = sum(r["wall_s"] for r in by.values())
+        head = ["# Optimizers: each library directly and through pgrc, and the comparison", "",
+                f"Generated by `{command_line('optimizers.py')}` (commit {commit}, {platform.machine()}, "
+                f"{os.cpu_count()} cores, load {load0[0]:.1f} at the start and {os.getloadavg()[0]:.1f} at the end: "
+                f"a shared machine, wall times are upper bounds); {len(by)} runs, {walls / 60:.0f} min of run time "
+                f"in all ({(time.perf_counter() - t0) / 60:.0f} min in this invocation). The protocol is in the "
+                "study's docstring (experiments/optimizers.py).", ""]
+        a.out.mkdir(parents=True, exist_ok=True)
+        (a.out / "optimizers.md").write_text("\n".join(head + body) + "\n", encoding="utf-8")
+        print(f"wrote {a.out / 'optimizers.md'}")
+
+
+if __name__ == "__main__":
+    main()
