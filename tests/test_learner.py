@@ -71,7 +71,7 @@ def test_journal_records_follow_the_contract(tmp_path):
     assert (tmp_path / "learning_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert set(saved["strategies"]["S1"]["layers"]) == {"1", "2", "3"}
     assert "kick.unused" in saved["ground_truth"]["no_effect"]
-    assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity", "race"}
+    assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity", "race", "handover"}
 
 
 def test_learning_improves_on_the_start_point(tmp_path):
@@ -333,12 +333,12 @@ def test_handover_keeps_the_previous_layers_result_when_it_does_better(tmp_path)
         assert all(math.isclose(first["params"][n], v) for n, v in previous.items())  # it went on from layer 2's
 
 
-def test_handover_is_off_by_default_and_recorded_when_on(tmp_path):
+def test_handover_is_on_by_default_recorded_and_can_be_turned_off(tmp_path):
     from pgrc.config import SelectionConfig
 
-    off = run(config(budget=BudgetConfig(factor=2)), tmp_path / "off")
+    off = run(config(budget=BudgetConfig(factor=2), selection=SelectionConfig(handover=False)), tmp_path / "off")
     assert all("handover" not in layer for s in off["strategies"].values() for layer in s["layers"].values())
-    on = run(config(budget=BudgetConfig(factor=2), selection=SelectionConfig(handover=True)), tmp_path / "on")
+    on = run(config(budget=BudgetConfig(factor=2)), tmp_path / "on")
     for s in on["strategies"].values():
         last = s["layers"][str(len(s["behaviors"]))]
         assert last["handover"]["kept"] in ("start", "chain start") and last["evaluations"] <= last["budget"]

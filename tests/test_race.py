@@ -41,21 +41,70 @@ def test_too_few_experiments_to_test_keep_the_incumbent_unless_the_test_is_off()
     assert decide([np.array([1.0]), np.array([2.0])], 0.0).chosen == 1
 
 
-def test_the_last_session_of_a_chain_races_the_chain_start_as_its_incumbent(tmp_path):
+def _s1_run(tmp_path, **selection):
     cfg = RunConfig(algorithm=AlgorithmConfig("pg"), scenario=ScenarioConfig("synthetic", {}),
                     strategies={"S1": strategies("paper")["S1"]}, seed=4, progress=False,
                     budget=BudgetConfig(factor=3), final=FinalConfig(repeats=2), sinks=["journal"],
-                    selection=SelectionConfig(confidence=0.95))
-    res = run(cfg, tmp_path)
-    layers = res["strategies"]["S1"]["layers"]
+                    selection=SelectionConfig(confidence=0.95, **selection))
+    return run(cfg, tmp_path)["strategies"]["S1"]["layers"]
+
+
+def _one_chosen_with_evidence(race):
+    chosen = [c for c in race if c["chosen"]]
+    assert len(chosen) == 1
+    c = chosen[0]
+    assert c is race[0] or (c["lower_bound"] is not None and c["lower_bound"] > 0)
+    return c
+
+
+def test_the_last_session_of_a_chain_races_the_chain_start_as_its_incumbent_when_asked(tmp_path):
+    layers = _s1_run(tmp_path, incumbent="chain_start", race="all", handover=False)
     assert layers["1"]["race"][0]["candidate"] == "start"
     last = layers["3"]["race"]
     assert last[0]["candidate"] == "chain start" and [c["candidate"] for c in last][1] == "start"
-    for race in (layers[k]["race"] for k in ("1", "2", "3")):
-        chosen = [c for c in race if c["chosen"]]
-        assert len(chosen) == 1
-        c = chosen[0]
-        assert c is race[0] or (c["lower_bound"] is not None and c["lower_bound"] > 0)
+    for k in ("1", "2", "3"):
+        _one_chosen_with_evidence(layers[k]["race"])
+
+
+def test_a_chain_keeps_what_its_lower_layers_learned_unless_the_chain_start_is_shown_better(tmp_path):
+    """The default: a chain's last session races against its own start (what layers 1-2 handed it);
+    the hand-over compared that start with ⁰X on the whole chain first."""
+    layers = _s1_run(tmp_path)
+    last = layers["3"]
+    assert last["race"][0]["candidate"] == "start"
+    assert last["handover"] is not None and last["handover"]["kept"] in ("start", "chain start")
+    assert "chain start" not in [c["candidate"] for c in last["race"]]  # the hand-over compared them already
+    for k in ("1", "2", "3"):
+        _one_chosen_with_evidence(layers[k]["race"])
+
+
+def test_the_confirming_race_screens_every_candidate_and_confirms_one_on_seeds_of_its_own(tmp_path):
+    race = _s1_run(tmp_path)["3"]["race"]
+    assert len(race) >= 3 and all("screen_fitness" in c for c in race)
+    confirmed = [c for c in race if c["confirmed"]]
+    assert len(confirmed) == 2 and confirmed[0] is race[0]  # the incumbent and the leader of the screening
+    leader = confirmed[1]
+    assert leader["screen_fitness"] == max(c["screen_fitness"] for c in race[1:])
+    assert leader["evaluations"] > 3 and leader["lower_bound"] is not None
+    chosen = _one_chosen_with_evidence(race)
+    assert chosen["confirmed"]
+
+
+def test_confirming_the_leader_alone_finds_a_real_gain_more_often_than_racing_all_at_the_same_cost():
+    """The two races on the same draws: 5 candidates, one +0.5 sd better, a reserve of 45
+    evaluations — all: 9 each, Bonferroni over 4; confirm: 3 each, then the leader and the incumbent
+    15 more each on their own seeds. (experiments/bench_race_power.py measures it across gains.)"""
+    rng = np.random.default_rng(3)
+    found = {"all": 0, "confirm": 0}
+    wrong = {"all": 0, "confirm": 0}
+    for _ in range(300):
+        for means, tally in (([1.0, 1.0, 1.0, 1.0, 1.5], found), ([1.0] * 5, wrong)):
+            draws = _paired(rng, means, 24, sd=1.0)
+            tally["all"] += decide([d[:9] for d in draws], 0.95).chosen != 0
+            leader = 1 + int(np.argmax([d[:3].mean() for d in draws[1:]]))
+            tally["confirm"] += decide([draws[0][9:24], draws[leader][9:24]], 0.95).chosen != 0
+    assert found["confirm"] > 1.3 * found["all"]
+    assert wrong["confirm"] <= 0.05 * 300 * 1.6 and wrong["all"] <= 0.05 * 300 * 1.6
 
 
 def test_fresh_seeds_lay_out_every_comparison_seed_by_seed_and_split_it_back():

@@ -37,14 +37,15 @@ def test_the_race_budget_caps_what_each_session_races_and_the_run_says_what_it_c
 
 
 def test_reuse_counts_the_starts_evaluation_instead_of_repeating_it(tmp_path):
-    plain, d_plain = small(tmp_path, "plain", budget=9)
-    reused, d_reused = small(tmp_path, "reused", budget=9, reuse=True)
+    # selection.race=all, as experiment=robot races (its 12 evaluations are too few to screen and confirm)
+    plain, d_plain = small(tmp_path, "plain", budget=9, race="all")
+    reused, d_reused = small(tmp_path, "reused", budget=9, reuse=True, race="all")
     race = {c["candidate"]: c for c in reused["strategies"]["S4"]["layers"]["3"]["race"]}
-    incumbent = race["chain start"]
-    assert incumbent["reused"] == 1 and all(c["reused"] == 0 for n, c in race.items() if n != "chain start")
+    incumbent = race["start"]  # layers=[3]: the session's start is the chain's start ⁰X
+    assert incumbent["reused"] == 1 and all(c["reused"] == 0 for n, c in race.items() if n != "start")
     # every candidate has as many evaluations in the race, the incumbent one fewer made for it
     total = {n: c["evaluations"] + c["reused"] for n, c in race.items()}
-    assert len(set(total.values())) == 1 and incumbent["evaluations"] == total["chain start"] - 1
+    assert len(set(total.values())) == 1 and incumbent["evaluations"] == total["start"] - 1
     assert reused["race"]["reused"] == 1 and "reused 1 earlier" in _costs(reused)
     assert plain["race"]["reused"] == 0
 

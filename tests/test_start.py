@@ -112,7 +112,8 @@ def test_windows_give_a_few_degrees_of_perturbation_and_stay_inside_the_servo_ra
         else:
             assert 0.1 * p.delta <= 0.03 + 1e-9  # holds: ε ≤ 30 ms
     eps = {p.name: 0.1 * p.delta for p in (*GAIT_GROUP.parameters, *CONTROL_GROUP.parameters)}
-    assert eps["period"] <= 0.03 + 1e-12 and eps["max_stride"] <= 0.006 + 1e-12  # s, m
+    # s, m: the period's window reaches down to 0.25 s, past the fastest trot (0.35 s), so ε is 40 ms
+    assert eps["period"] <= 0.04 + 1e-12 and eps["max_stride"] <= 0.006 + 1e-12
     assert math.degrees(eps["chin_tilt"]) <= 2.0 + 1e-9
 
 

@@ -103,8 +103,7 @@ class Selection:
         if not fresh.items:
             return
         by_id = {s.plan.id: s for s in sessions}
-        recs = fresh.split(self._evaluate([Request(by_id[sid], x, "race", 0, seed_iteration=e)
-                                           for sid, _, e, x in fresh.items]))
+        recs = fresh.split(self._evaluate([self._race_request(by_id[sid], x, e) for sid, _, e, x in fresh.items]))
         by_session: dict[str, list[dict[str, Any]]] = {}
         for s, ci, label, x, evals, old in slots:
             rs = recs.get(s.plan.id, [])
@@ -173,14 +172,25 @@ class Selection:
         if not fresh.items:
             return {}
         by_id = {cands[0]["session"].plan.id: cands[0]["session"] for cands in by_session.values()}
-        recs = fresh.split(self._evaluate([Request(by_id[sid], x, "race", 0, seed_iteration=e)
-                                           for sid, _, e, x in fresh.items]))
+        recs = fresh.split(self._evaluate([self._race_request(by_id[sid], x, e) for sid, _, e, x in fresh.items]))
         out = {}
         for sid, pair in pairs.items():
             for c, rs in zip(pair, recs.get(sid, [[], []])):
                 c["confirm"] = [float(e["fitness"]) for r in rs for e in r["experiments"]]
             out[sid] = (pair, race.decide([np.array(c["confirm"]) for c in pair], sel.confidence))
         return out
+
+    def _race_request(self, s: Session, x: np.ndarray, e: int) -> Request:
+        """A race's evaluation ``e`` of ``x``. With ``selection.lookahead`` (the default) a session
+        that does not end its chain judges its candidates on whole chains, every term scored: its
+        strategies' chains in turn (evaluation ``e`` runs strategy ``e`` mod their number, the same for
+        every candidate, so the pairs stay paired), the later behaviors at their start values. It
+        learned on its own terms (a walk on f_WG); what it returns must not spoil what follows."""
+        if not self.cfg.selection.lookahead or self._ends_chain(s):
+            return Request(s, x, "race", 0, seed_iteration=e)
+        names = sorted(s.plan.strategies)
+        chain = tuple(self.strategies[names[e % len(names)]])
+        return Request(s, x, "race", 0, seed_iteration=e, chain=chain, weights=self.layer_terms[len(chain)])
 
     def _candidates(self, s: Session) -> list[tuple[str, np.ndarray]]:
         """A session's race: its incumbent first. In a chain's last session ⁰X is the incumbent with

@@ -29,6 +29,8 @@ class Request:
     role: str
     index: int  # the evaluation's index within its role (seeds)
     seed_iteration: int | None = None  # default: the session's iteration
+    chain: tuple[str, ...] | None = None  # default: the session's prefix (a look-ahead race runs a whole chain)
+    weights: dict[str, float] | None = None  # default: the session's terms (a whole chain: every term)
 
 
 @dataclass
