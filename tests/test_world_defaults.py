@@ -99,3 +99,30 @@ def test_a_plugin_whose_world_has_a_bad_defaults_is_refused_in_one_line(tmp_path
     assert line.startswith("pgrc: error: scenario 'cart_typo': defaults.strategy is not a key a world may set; "
                            "valid: algorithm, strategies, fitness, ") and "extra_parameters" in line
     assert not (tmp_path / "outputs").exists()
+
+
+def test_a_budget_too_small_to_race_a_sessions_result_is_said_in_one_line_at_the_start(monkeypatch):
+    """The demo's 3·k gives a 2+2-parameter world 6 evaluations per session: one iteration, and a
+    race that cannot test a challenger, so the session returns its start whatever it learned."""
+    monkeypatch.syspath_prepend(str(PLUGINS))
+    from cart_world import Cart
+
+    from pgrc.config import BudgetConfig, FitnessConfig, RunConfig
+    from pgrc.evaluation.experiment import import_plugins
+    from pgrc.learning.planning import make_plan
+    from pgrc.options import world_defaults
+    from pgrc.plugins import load_registry
+
+    registry = load_registry(import_plugins(["cart_world"]))
+
+    def warnings(factor: float) -> list[str]:
+        world = world_defaults(Cart)
+        cfg = RunConfig(scenario={"name": "cart", "options": {}}, plugins=["cart_world"], repeats=1,
+                        budget=BudgetConfig(factor=factor), strategies=world["strategies"],
+                        fitness=FitnessConfig(**world["fitness"]))
+        return [m for m in make_plan(cfg, registry).messages if "warning: budget.factor" in m]
+
+    (line,) = warnings(3)
+    assert "\n" not in line and "L1.0 (2 parameters): 6 evaluations" in line and "(L1.0, L2.0)" in line
+    assert "budget.factor ≥ 8 lets each race" in line
+    assert warnings(8) == []

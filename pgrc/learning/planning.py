@@ -10,6 +10,7 @@ written and no experiment runs.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -248,31 +249,62 @@ def race_cost(cfg: RunConfig) -> int:
     return race_size(cfg) * sel.evaluations
 
 
+#: experiments of each of two candidates the race needs before it can test one against the other
+#: (pgrc.learning.race.decide: at least 2 degrees of freedom)
+RACE_TESTS_FROM = 3
+
+
+def _reserve(cfg: RunConfig, budget: int, k: int) -> int:
+    """The evaluations of a session's budget kept for its race (before it yields to one iteration)."""
+    if not k or cfg.selection.rule != "race":
+        return 0
+    share = int(cfg.selection.max_share * budget)
+    reserve = share if not cfg.selection.evaluations else min(race_cost(cfg), share)
+    if cfg.selection.budget is not None:  # the user's cap on the race (an expensive evaluator)
+        reserve = min(reserve, int(cfg.selection.budget))
+    return reserve
+
+
 def _budgets(plan: Plan) -> None:
     """budget.factor · k_layer evaluations per session (paper 10·k); the race's share is reserved
-    in it; a learned session must afford its start evaluation and one iteration."""
+    in it; a learned session must afford its start evaluation and one iteration. A session whose
+    race cannot test a challenger (it returns its start whatever it learned) is said in one line."""
     cfg = plan.cfg
+    race_min = 2 * -(-RACE_TESTS_FROM // cfg.repeats)  # evaluations: two candidates, 3 experiments each
+    short: list[tuple[str, int, int, int]] = []  # (session, k, budget, reserve) that cannot race
+    lowest = 0.0  # the budget.factor from which every learned session can
     for sp in plan.sessions():
         mask = plan.mask(sp)
         k = int(mask.sum())
         budget = max(1, int(round(cfg.budget.factor * k)))
-        reserve = 0
-        if k and cfg.selection.rule == "race":
-            share = int(cfg.selection.max_share * budget)
-            reserve = share if not cfg.selection.evaluations else min(race_cost(cfg), share)
-            if cfg.selection.budget is not None:  # the user's cap on the race (an expensive evaluator)
-                reserve = min(reserve, int(cfg.selection.budget))
-        plan.budgets[sp.id], plan.reserves[sp.id] = budget, reserve
+        plan.budgets[sp.id], plan.reserves[sp.id] = budget, _reserve(cfg, budget, k)
         if not k:
             continue
         probe = plan.make_optimizer(plan.space.init_unit(), mask, np.random.default_rng(0))
         need = 1 + probe.batch_size() + int(bool(probe.evaluates_center))
-        reserve = plan.reserves[sp.id] = max(0, min(reserve, budget - need))  # the race yields to one iteration
+        reserve = plan.reserves[sp.id] = max(0, min(plan.reserves[sp.id], budget - need))  # the race yields to one iteration
         if budget - reserve < need:
             raise ConfigError(
                 f"budget.factor={cfg.budget.factor!r} is too small: session {sp.id} ({k} parameters) gets "
                 f"{budget} evaluations ({reserve} kept for selection), one iteration of '{plan.optimizer_name}' "
                 f"needs {need}; use budget.factor ≥ {((need + reserve) / k):.2g} or a smaller algorithm batch")
+        def room(b: int) -> int:  # what the race has: the budget left after the iterations that fit
+            per = need - 1
+            return b - 1 - (b - max(0, min(_reserve(cfg, b, k), b - need)) - 1) // per * per
+        if cfg.selection.rule == "race" and cfg.selection.confidence > 0 and room(budget) < race_min:
+            short.append((sp.id, k, budget, room(budget)))
+            b = budget
+            while b < 100_000 and room(b) < race_min:
+                b += 1
+            lowest = max(lowest, b / k)
+    if short:
+        plan.messages.append(
+            f"pgrc: warning: budget.factor={cfg.budget.factor:g} leaves {len(short)} session(s) too few evaluations "
+            f"to race their result, e.g. {short[0][0]} ({short[0][1]} parameters): {short[0][2]} evaluations, about "
+            f"{short[0][3]} left for its race, which needs {race_min} to test a challenger ({RACE_TESTS_FROM} "
+            f"experiments each of two, fewer if earlier ones are reused): they may return their start whatever "
+            f"they learn ({', '.join(s[0] for s in short[:6])}{', ...' if len(short) > 6 else ''}); "
+            f"budget.factor ≥ {math.ceil(lowest * 10) / 10:g} lets each race")
     _check_race_evaluations(plan)
 
 
