@@ -28,7 +28,6 @@ install (``pip install -e .``); a wheel install has none, and ``pgrc-bench`` say
 
 from __future__ import annotations
 
-import argparse
 import ast
 import importlib.util
 import json
@@ -221,7 +220,9 @@ def main(argv: list[str] | None = None) -> int:
     if "--" in argv:
         i = argv.index("--")
         argv, extra = argv[:i], argv[i + 1:]
-    ap = argparse.ArgumentParser(prog="pgrc-bench", description="Run one study of experiments/ (docs/studies.md).")
+    from pgrc.commands import OneLineParser
+
+    ap = OneLineParser(prog="pgrc-bench", description="Run one study of experiments/ (docs/studies.md).")
     ap.add_argument("name", nargs="?", help="the study (pgrc-bench --list), or 'report'")
     ap.add_argument("target", nargs="?", help="with 'report': the study whose last run becomes docs/reports/NAME.md")
     ap.add_argument("--list", action="store_true", help="every study with its one-line description")

@@ -4,13 +4,13 @@ once per experiment."""
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 from typing import Any, Sequence
 
 from pgrc.errors import PgrcError
+from pgrc.commands import OneLineParser
 from pgrc.evaluation.answers import (
     AnswerConflict,
     AnswerError,
@@ -33,7 +33,7 @@ def _run_dir(text: str, prog: str) -> Path:
 
 def ask_main(argv: Sequence[str] | None = None) -> None:
     """``pgrc-ask RUN_DIR``: the experiments waiting for a score, as JSON."""
-    ap = argparse.ArgumentParser(prog="pgrc-ask", description="Print the experiments of a manual run that wait "
+    ap = OneLineParser(prog="pgrc-ask", description="Print the experiments of a manual run that wait "
                                  "for a score, as a JSON list (id, seed, strategies, chain, params in raw units, "
                                  "terms and their weights, the measurements each term needs).")
     ap.add_argument("run_dir")
@@ -53,7 +53,7 @@ def ask_main(argv: Sequence[str] | None = None) -> None:
 
 def tell_main(argv: Sequence[str] | None = None) -> None:
     """``pgrc-tell RUN_DIR ID key=value ...``: score one pending experiment."""
-    ap = argparse.ArgumentParser(
+    ap = OneLineParser(
         prog="pgrc-tell", description="Score one pending experiment of a manual run: the fitness terms (kick=0.6) "
         "or the measurements they need (kick_travel=0.8 ...); the answer is journaled in answers.jsonl before "
         "pgrc uses it.")

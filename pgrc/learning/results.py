@@ -109,19 +109,38 @@ def _rule(learner: Any) -> str:
     return "paper" if getattr(learner.plan.optimizer_options, "relevance_rule", "") == "paper" else "evidence"
 
 
+def failures(learner: Any, name: str, final: dict | None) -> str:
+    """Why strategy ``name`` failed as a whole, or '': every experiment of one of its sessions failed,
+    or every experiment of its final re-evaluation (``final``) — a behavior that raises each time."""
+    for s in learner.sessions.values():
+        n, failed, last = (getattr(learner, "session_failures", {}) or {}).get(s.plan.id, (0, 0, ""))
+        if name in s.plan.strategies and n and failed == n:
+            return (f"strategy {name}: all {n} experiments of session {s.plan.id} (layer {s.plan.layer}) failed, "
+                    f"last: {last or 'see evaluations.jsonl'}; it learned nothing there")
+    outs = (final or {}).get("experiments") or []
+    if outs and all(e.get("status") != "ok" for e in outs):
+        return (f"strategy {name}: all {len(outs)} experiments of its final re-evaluation failed, last: "
+                f"{outs[-1].get('error') or 'see results.json'}")
+    return ""
+
+
 def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -> dict[str, Any]:
     strategies = {}
+    counts = getattr(learner, "session_failures", {}) or {}
     for name, chain in learner.strategies.items():
         layers, total = {}, 0
         for s in learner.sessions.values():
             if name in s.plan.strategies:
                 total += s.used
+                n, failed, _ = counts.get(s.plan.id, (0, 0, ""))
                 layers[str(s.plan.layer)] = {
                     "session": s.plan.id,
                     "fitness": _num(s.result_fitness),
                     "best_noisy_center": _num(s.best_noisy),
                     "start_fitness": _num(s.start_fitness),
                     "evaluations": s.used,
+                    "experiments": n,
+                    "failed_experiments": failed,
                     "budget": s.budget,
                     "unspent": s.budget - s.used,
                     "stop": s.stop_reason,
@@ -158,7 +177,12 @@ def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -
                 entry["worse_than_start"] = bool(f["fitness"] < f["start"]["fitness"])
         else:
             entry["fitness"] = entry["learning_fitness"]
+        why = failures(learner, name, finals.get(name))
+        entry["status"], entry["error"] = ("failed", why) if why else ("ok", "")
         strategies[name] = entry
+    broken = [e["error"] for e in strategies.values() if e["status"] == "failed"]
+    if status == "ok" and broken:  # a run with a strategy none of whose experiments ran did not succeed
+        status, error = "failed", broken[0] + (f" (and {len(broken) - 1} more strategies)" if len(broken) > 1 else "")
     scored = {n: e for n, e in strategies.items() if e["fitness"] is not None}
     best_name = max(scored, key=lambda n: scored[n]["fitness"]) if scored else None
     res: dict[str, Any] = {
@@ -170,6 +194,7 @@ def assemble(learner: Any, finals: dict, status: str, error: str, wall: float) -
         "evaluations": learner.index,
         "experiments": learner.experiments,
         "failed_experiments": learner.failed_experiments,
+        "failed_share": learner.failed_experiments / learner.experiments if learner.experiments else 0.0,
         # what the end-of-session races and the inert probes took of those (pgrc.learning.selection, pgrc.learning.exact)
         "race": {k: sum(s.race_cost.get(k, 0) for s in learner.sessions.values())
                  for k in ("evaluations", "experiments", "reused")},

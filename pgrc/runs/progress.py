@@ -22,11 +22,33 @@ import sys
 import textwrap
 import threading
 import time
-from typing import Any, Iterator
+from dataclasses import dataclass
+from typing import Any, Iterator, Optional
 
+from pgrc.errors import ConfigError
+from pgrc.options import check_fields, option
 from pgrc.runs.sinks import RunInfo, Sink
 
 DEFAULT_EVERY = 30.0
+#: seconds between plain lines: one a second at most (0 or less would print without pause), one a day at least
+EVERY_BOUNDS = (1.0, 86400.0)
+
+
+def every_from_env(environ: Any = None) -> float:
+    """``PGRC_PROGRESS_EVERY`` in seconds (``DEFAULT_EVERY`` when unset or empty); a value that is
+    not a number in ``EVERY_BOUNDS`` is a ``ConfigError`` in one line naming the variable."""
+    text = (os.environ if environ is None else environ).get("PGRC_PROGRESS_EVERY")
+    if text is None or not text.strip():
+        return DEFAULT_EVERY
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    low, high = EVERY_BOUNDS
+    if not low <= value <= high:  # nan and ±inf too
+        raise ConfigError(f"PGRC_PROGRESS_EVERY={text!r} is invalid; valid: seconds between progress lines, a number "
+                          f"in [{low:g}, {high:g}] (unset: {DEFAULT_EVERY:g})")
+    return value
 _LIVE: list[Any] = []  # the live terminal displays of this process (paused while a prompt waits)
 
 
@@ -60,6 +82,18 @@ class ProgressSink(Sink):
     :param terminal: force the terminal (True) or the plain-line (False) display.
     :param replayed: evaluations a resumed run replays from its journal (left out of the pace)."""
 
+    @dataclass
+    class Options:
+        enabled: bool = option(True, "show the display (the run's progress=false: warnings only)")
+        every: Optional[float] = option(None, "seconds between plain lines when stderr is not a terminal",
+                                        low=EVERY_BOUNDS[0], high=EVERY_BOUNDS[1],
+                                        none=f"PGRC_PROGRESS_EVERY, else {DEFAULT_EVERY:g}")
+
+        def __post_init__(self) -> None:
+            check_fields(self, "sink_options.progress")
+            if self.every is None:
+                every_from_env()  # checked before the run directory exists
+
     @classmethod
     def from_run(cls, state: Any) -> dict[str, Any]:
         """A resumed run's replayed evaluations, left out of the pace."""
@@ -73,7 +107,7 @@ class ProgressSink(Sink):
         self.console = Console(stderr=True)
         self.terminal = self.console.is_terminal if terminal is None else terminal
         self.out = Console(file=sys.stdout, width=None if sys.stdout.isatty() else 110)
-        self.every = float(every if every is not None else os.environ.get("PGRC_PROGRESS_EVERY", DEFAULT_EVERY))
+        self.every = float(every) if every is not None else every_from_env()
         self.progress = None
         self.tasks: dict[str, Any] = {}
         self.overall = None
