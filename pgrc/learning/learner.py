@@ -64,6 +64,8 @@ class Learner(Selection):
         self._iterations_sent = 0
         self.experiments = 0
         self.failed_experiments = 0
+        #: per session id: [experiments, failed ones, the last failure's error] (results.json's status)
+        self.session_failures: dict[str, list] = {}
         self.sessions: dict[str, Session] = {}
         self.adopted: dict[str, str] = {}  # this iteration's contiguity adoptions: session -> source session
         # inert probes need experiments that replay their seed: common random numbers, a simulator
@@ -141,7 +143,7 @@ class Learner(Selection):
                 if req.role == "center":  # what an inert probe compares with (pgrc.learning.exact)
                     req.session.center_ref = (np.array(req.x, float), req.session.iteration, rec["experiments"])
                 self.emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
-                self._count_failures(outs)
+                self._count_failures(outs, req.session)
         return records
 
     def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome]) -> dict[str, Any]:
@@ -151,9 +153,15 @@ class Learner(Selection):
         self.index += 1
         return rec.to_dict()
 
-    def _count_failures(self, outs: list[Outcome]) -> None:
+    def _count_failures(self, outs: list[Outcome], session: Session | None = None) -> None:
         self.experiments += len(outs)
         self.failed_experiments += sum(o.status != "ok" for o in outs)
+        if session is not None:
+            counts = self.session_failures.setdefault(session.plan.id, [0, 0, ""])
+            bad = [o for o in outs if o.status != "ok"]
+            counts[0] += len(outs)
+            counts[1] += len(bad)
+            counts[2] = bad[-1].error if bad else counts[2]
         f = self.cfg.faults
         if self.experiments >= f.min_experiments and self.failed_experiments > f.max_failure_rate * self.experiments:
             raise TooManyFailures(
@@ -228,8 +236,8 @@ class Learner(Selection):
             raise KeyboardInterrupt
         if fault is not None:
             raise fault
-        if status != "ok":
-            raise TooManyFailures(error)
+        if res["status"] != "ok":  # results.assemble also fails a run with a strategy none of whose experiments ran
+            raise TooManyFailures(res["error"])
         return res
 
     def _run_layer(self, sessions: list[Session]) -> None:

@@ -135,6 +135,11 @@ def make_plan(cfg: RunConfig, registry: Registry) -> Plan:
                 alg_name, opt_cls, alg_options, ev_name, ev_factory, ev_values, messages=messages)
     _check_weights(cfg, registry, world)
     plan.layer_terms = {lp.layer: _terms_for(cfg, registry, world, plan, lp.layer) for lp in layers}
+    for layer, terms in plan.layer_terms.items():  # a learned layer's fitness must depend on something
+        if (cfg.layers is None or layer in cfg.layers) and not any(w > 0 for w in terms.values()):
+            raise ConfigError(f"fitness.weights: every term layer {layer} scores weighs 0 "
+                              f"({', '.join(f'{t}={w:g}' for t, w in terms.items()) or 'no terms'}): its fitness is "
+                              "the constant 0, with nothing to learn; give one of them a positive weight")
     _budgets(plan)
     plan.start, plan.start_info = resolve_start(cfg.start, space, getattr(scenario, "starts", None), list(strategies))
     return plan
@@ -144,7 +149,10 @@ def _check_sinks(cfg: RunConfig, registry: Registry) -> None:
     """Every sink named is installed, and every ``sink_options.NAME`` is for a sink the run
     builds and holds only keys of that sink's ``Options``."""
     for name in cfg.sinks:
-        registry.sinks.get(name, hint=" in sinks (is its plugin installed?)")
+        factory = registry.sinks.get(name, hint=" in sinks (is its plugin installed?)")
+        if opts.options_of(factory) is not None:  # its options, given or not: their own checks (e.g. the environment)
+            key, values = opts.sink_values(cfg, name, factory)
+            opts.build(key, opts.options_of(factory), values)
     for name in cfg.sink_options:
         if name not in cfg.sinks:
             raise ConfigError(f"sink_options.{name}: no sink '{name}' in sinks=[{', '.join(cfg.sinks)}]; "
