@@ -8,6 +8,6 @@ defaults:
   - override /evaluator: process
 repeats: 1        # experiments per evaluation (paper: 2)
 budget:
-  factor: 3       # evaluations per session per layer = factor · k (paper 10)
+  factor: 5       # evaluations per session per layer = factor · k (paper 10)
 final:
   repeats: 5      # re-evaluate each strategy's best on 5 fresh seeds
