@@ -51,6 +51,7 @@ from pgrc.commands.compare_runs import (
     read_runs,
     unfinished_run_dirs,
 )
+from pgrc.commands.tables import print_whole
 from pgrc.errors import PgrcError
 
 PROG = "pgrc-compare"
@@ -107,7 +108,7 @@ def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None
     from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=f"pgrc-compare (target fitness {target:.4g})")  # cells escaped: overrides hold [...]
+    table = Table(title=f"pgrc-compare (target fitness {target:.4g}: see 'to target' below)")  # cells escaped: overrides hold [...]
     # in a narrow terminal the cells wrap; the configuration column keeps room for its name
     table.add_column("configuration", overflow="fold", min_width=16, ratio=3)
     for header in ("seeds", "final fitness", "evaluations", "to target\n(reached)"):
@@ -135,10 +136,11 @@ def print_table(rows: list[dict[str, Any]], target: float, console: Any) -> None
             *([_optimism_cell(r.get("optimism"))] if optimism else []),
             *([escape(_worse_cell(r.get("worse_than_start")))] if worse else []),
         )
-    console.print(table)
+    print_whole(console, table)  # also piped
     console.print("final fitness: results.json best.fitness (re-evaluated on fresh seeds); evaluations: the "
                   "learning budget used; to target: median evaluations until the best-so-far center fitness "
-                  "reached the target, over the seeds that reached it; best: the most frequent best strategy"
+                  "reached the target fitness, over the seeds that reached it (the target: --target, else 90 % of "
+                  "the best configuration's mean final fitness); best: the most frequent best strategy"
                   + (f"; {success}s: per seed, the best strategy's re-evaluation experiments with "
                      f"summary.{success} true" if success else "")
                   + ("; optimism: the best strategy's learning fitness minus its fresh-seed fitness"
@@ -186,7 +188,14 @@ def plot(groups: list[Group], target: float, out: Path, title: str) -> Path:
         std = np.nanstd(curves[:, ok], axis=0)
         (line,) = ax.plot(x[ok], mean, label=f"{g.label} (n={len(g.runs)})")
         ax.fill_between(x[ok], mean - std, mean + std, color=line.get_color(), alpha=0.2, linewidth=0)
+    ax.fill_between([], [], [], color="gray", alpha=0.2, linewidth=0, label="shaded: mean ± 1 std over the seeds")
     ax.axhline(target, color="gray", linestyle="--", linewidth=1, label=f"target {target:.3g}")
+    # where each later layer starts (the median over the runs): its fitness counts more terms
+    for layer in sorted({layer for g in groups for r in g.runs for layer in r.layer_starts})[1:]:
+        at = [r.layer_starts[layer] for g in groups for r in g.runs if layer in r.layer_starts]
+        ax.axvline(float(np.median(at)), color="black", linestyle=":", linewidth=1)
+        ax.annotate(f"layer {layer}", (float(np.median(at)), 0.02), xycoords=("data", "axes fraction"),
+                    xytext=(3, 0), textcoords="offset points", fontsize="small", rotation=90, va="bottom")
     ax.set_xlabel("evaluation")
     ax.set_ylabel("best-so-far center fitness")
     ax.set_title(title)

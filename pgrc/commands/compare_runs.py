@@ -34,6 +34,7 @@ class Run:
     centers: list[tuple[int, float]]  # (evaluation index, center fitness), in index order
     last_index: int  # the run's last evaluation index (-1: none)
     bad_journal_lines: int = 0  # evaluations.jsonl lines that are not an evaluation record
+    layer_starts: dict[int, int] = field(default_factory=dict)  # layer -> its first evaluation index
 
     @property
     def status(self) -> str:
@@ -223,7 +224,7 @@ def load_run(path: Path) -> Run:
         if not isinstance(loaded, list):
             raise BrokenRun(f"{overrides_file}: holds a {_kind(loaded)}, not a list of overrides")
         overrides = [str(o) for o in loaded]
-    centers, last, bad = [], -1, 0
+    centers, last, bad, starts = [], -1, 0, {}
     journal = path / "evaluations.jsonl"
     if os.path.lexists(journal):
         try:
@@ -236,11 +237,14 @@ def load_run(path: Path) -> Run:
                 bad += 1
                 continue
             last = max(last, index)
+            layer = e.get("layer")
+            if isinstance(layer, int) and not isinstance(layer, bool):
+                starts[layer] = min(starts.get(layer, index), index)
             fit = e.get("fitness")
             if e.get("role") == "center" and _is_number(fit):
                 centers.append((index, float(fit)))
     centers.sort()
-    return Run(path, overrides, results, centers, last, bad)
+    return Run(path, overrides, results, centers, last, bad, starts)
 
 
 def is_seed_override(override: str) -> bool:

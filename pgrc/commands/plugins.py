@@ -22,6 +22,7 @@ import sys
 from importlib import resources
 from typing import Any, Sequence
 
+from pgrc.commands.tables import print_whole
 from pgrc.errors import PgrcError
 
 PROG = "pgrc-plugins"
@@ -194,7 +195,7 @@ def print_tables(data: dict[str, Any], console: Any, omit: Sequence[str] = ()) -
             table.add_column(Text(header), overflow="fold", no_wrap=header not in wrapping)
         for r in rows:  # Text: brackets in values are not rich markup
             table.add_row(*(Text(str(get(r) if callable(get) else r[get])) for _, get in columns))
-        console.print(table)
+        print_whole(console, table)  # also piped
 
 
 #: the option tables: (kind in the data, the config key its options live under)
@@ -226,7 +227,7 @@ def print_options(data: dict[str, Any], console: Any, only: str | None = None) -
             table.add_column(Text("meaning"), overflow="fold")
             for o in rows:
                 table.add_row(Text(prefix + o["key"]), Text(fmt(o["default"])), Text(o["valid"]), Text(o["meaning"]))
-            console.print(table)
+            print_whole(console, table)
             shown += 1
     return shown
 

@@ -1,0 +1,66 @@
+"""Tables a person reads whole when the output is a file or a pipe: ``pgrc-plugins > f`` and
+``pgrc-compare DIR > f`` print every column, each cell on its lines, none squeezed to a few
+characters or dropped (pgrc.commands.tables). pytest's captured output is not a terminal, as a
+redirected one is not; COLUMNS is unset, as in a plain shell's pipe."""
+
+from __future__ import annotations
+
+import io
+import re
+
+from conftest import hydra_run
+
+
+def test_a_table_printed_to_a_file_keeps_its_natural_width(monkeypatch):
+    from rich.console import Console
+    from rich.table import Table
+
+    from pgrc.commands.tables import WIDE, print_whole
+
+    monkeypatch.delenv("COLUMNS", raising=False)
+    doc = "a documentation cell long enough to be squeezed into a narrow column by an 80-column console"
+    table = Table()
+    for header in ("world", "name", "role", "plugin", "doc"):
+        table.add_column(header, overflow="fold")
+    table.add_row("synthetic", "aligning_approach", "approach", "synthetic", doc)
+    out = io.StringIO()
+    console = Console(file=out)
+    assert not console.is_terminal and console.width == 80
+    print_whole(console, table)
+    lines = out.getvalue().splitlines()
+    assert any(doc in line for line in lines) and max(map(len, lines)) <= WIDE
+    assert console.width == 80  # the console is given back as it was
+
+
+def test_pgrc_plugins_piped_prints_every_doc_whole(capsys, monkeypatch):
+    from pgrc.commands.plugins import main
+    from pgrc.plugins import load_registry
+
+    monkeypatch.delenv("COLUMNS", raising=False)
+    main([])
+    out = capsys.readouterr().out
+    registry = load_registry()
+    docs = [cls.doc for _, _, cls, _ in registry.behaviors.items() if cls.doc]
+    assert docs
+    for doc in docs:  # each on one line of the table: its column is not squeezed
+        assert any(doc in line for line in out.splitlines()), doc
+
+
+def test_pgrc_compare_piped_prints_every_column(tmp_path, capsys, monkeypatch):
+    from pgrc.commands.compare import main
+
+    small = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2",
+             "progress=false", "layers=[]", "seed=0"]
+    for algorithm in ("pg", "pgrc"):
+        hydra_run(tmp_path / "mr" / f"algorithm={algorithm},seed=0", [f"algorithm={algorithm}"] + small)
+    monkeypatch.delenv("COLUMNS", raising=False)
+    main([str(tmp_path / "mr")])
+    lines = capsys.readouterr().out.splitlines()
+    header = " ".join(lines[:6])
+    for column in ("configuration", "seeds", "final fitness", "evaluations", "to target", "best", "optimism"):
+        assert column in header, column
+    for config in ("algorithm=pg", "algorithm=pgrc"):
+        (row,) = [line for line in lines if line.startswith(f"│ {config} ")]
+        cells = [c.strip() for c in row.strip("│").split("│")]
+        assert re.fullmatch(r"\d\.\d{3} ± \d\.\d{3}", cells[2]) and re.fullmatch(r"[+-]\d\.\d{3} ± \d\.\d{3}", cells[6])
+    assert "(the target: --target, else 90 % of the best configuration's mean final fitness)" in " ".join(" ".join(lines).split())
