@@ -38,6 +38,7 @@ def _count_a_run(monkeypatch, argv):
                 if getattr(mod, attr, None) is target:
                     monkeypatch.setattr(mod, attr, wrapper)
     monkeypatch.setattr(sys, "argv", ["pgrc", *argv])
+    monkeypatch.setenv("PYTHONSAFEPATH", "")  # a multirun sets it for its launcher's children: undone after the test
     command.main()
     return counts
 

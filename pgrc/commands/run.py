@@ -6,6 +6,7 @@ a traceback; ``HYDRA_FULL_ERROR=1`` shows the traceback, as everywhere in Hydra.
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import Any
 
@@ -139,6 +140,9 @@ def run_once(argv: list[str], known: tuple[list[str], Any]) -> None:
             with read_write(cfg.hydra):
                 cfg.hydra.run.dir = str(cfg.hydra.run.dir)  # resolved once (${now:...}): the one checked is made
             check_run_dir(cfg.hydra.run.dir)
+            from pgrc.runs import runfiles
+
+            runfiles.claim_fresh(cfg.hydra.run.dir)  # made and locked here: of two runs into it, one goes on
         callbacks = Callbacks(cfg)
         callbacks.on_run_start(config=cfg, config_name="config")
         ret = run_job(hydra_context=HydraContext(config_loader=GlobalHydra.instance().config_loader(),
@@ -146,6 +150,9 @@ def run_once(argv: list[str], known: tuple[list[str], Any]) -> None:
                       task_function=lambda task_cfg: _job(task_cfg, checked), config=cfg,
                       job_dir_key="hydra.run.dir", job_subdir_key=None)
         callbacks.on_run_end(config=cfg, config_name="config", job_return=ret)
+        from pgrc.runs import runfiles
+
+        runfiles.release(cfg.hydra.run.dir)  # the run is over: another process may continue it
         _ = ret.return_value  # a job that raised raises here
 
 
@@ -192,6 +199,10 @@ def main() -> None:
         run_once(argv, known)
         return
     precheck(argv, known)  # a multirun: every value a sweep lists, before the sweep's directory exists
+    # a launcher's workers (joblib's loky processes, its resource tracker) are Python processes
+    # started with -m/-c, which put the working directory first on sys.path: started safe, none
+    # imports a module from it (pgrc's own workers start with -P)
+    os.environ["PYTHONSAFEPATH"] = "1"
     global _KNOWN
     _KNOWN = known
     if "hydra/sweeper=optuna" in argv and not any(a.startswith("hydra.sweeper.direction=") for a in argv):

@@ -71,6 +71,7 @@ def refusal(run_dir: str | Path) -> str:
 
 
 def refuse_used_dir(run_dir: str | Path) -> None:
+    runfiles.refuse_busy(run_dir, "give another directory (hydra.run.dir=...)")  # a live run: say whose
     if holds_run(run_dir):
         raise ConfigError(refusal(run_dir))
 

@@ -237,14 +237,21 @@ def _holder(path: Path, wait_s: float = 2.0) -> str:
     return what
 
 
-def _take(fd: int, path: Path, run_dir: Path, hint: str) -> None:
-    """flock ``fd`` (not waiting) and write who holds it; ``RunDirBusy`` when another process does."""
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        os.close(fd)
-        raise RunDirBusy(f"run directory {run_dir} is in use by {_holder(path)}: one process at a time owns a run "
-                         f"directory; {hint}") from None
+def _take(fd: int, path: Path, run_dir: Path, hint: str, wait_s: float = 1.0) -> None:
+    """flock ``fd`` and write who holds it; ``RunDirBusy`` when another process holds it still
+    after ``wait_s`` (a process that only looks who holds it, ``_claimed``, holds it for an instant)."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            break
+        except BlockingIOError:
+            if time.monotonic() < deadline:
+                time.sleep(0.02)
+                continue
+            os.close(fd)
+            raise RunDirBusy(f"run directory {run_dir} is in use by {_holder(path)}: one process at a time owns a "
+                             f"run directory; {hint}") from None
     info = {"pid": os.getpid(), "host": socket.gethostname(), "command": " ".join(
         [os.path.basename(sys.argv[0] or "python"), *sys.argv[1:]])[:500], "since": time.time()}
     os.ftruncate(fd, 0)
@@ -286,7 +293,7 @@ def claim_fresh(run_dir: str | Path) -> bool:
         fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
     except FileExistsError:
         raise _claimed(run_dir) from None
-    _take(fd, lock, run_dir, "give another directory (hydra.run.dir=...)")
+    _take(fd, lock, run_dir, "give another directory (hydra.run.dir=...)", wait_s=5.0)
     return True
 
 
@@ -300,20 +307,45 @@ def _claimed(run_dir: Path) -> RunDirError:
     from pgrc.runs.resume import holds_run, refusal
 
     lock = run_dir / LOCK
-    try:
-        fd = _open_regular(lock)
-    except (OSError, RunDirError):
-        return RunDirError(refusal(run_dir))
-    try:
-        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-    except BlockingIOError:
-        return RunDirBusy(f"run directory {run_dir} is in use by {_holder(lock)}: one process at a time owns a run "
-                          f"directory; give another directory (hydra.run.dir=...)")
-    finally:
-        os.close(fd)
+    deadline = time.monotonic() + 2.0  # a claim just made: its holder locks it and says who it is at once
+    while True:
+        try:
+            fd = _open_regular(lock)
+        except (OSError, RunDirError):
+            return RunDirError(refusal(run_dir))
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            said = os.fstat(fd).st_size > 0
+        except BlockingIOError:
+            return RunDirBusy(f"run directory {run_dir} is in use by {_holder(lock)}: one process at a time owns a "
+                              f"run directory; give another directory (hydra.run.dir=...)")
+        finally:
+            os.close(fd)
+        if said or time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
     if holds_run(run_dir):
         return RunDirError(refusal(run_dir))
     return _refuse_dir(run_dir, f"was claimed by a run that ended before it wrote anything ({_holder(lock, 0)})")
+
+
+def refuse_busy(run_dir: str | Path, hint: str) -> None:
+    """``RunDirBusy`` when another process owns ``run_dir`` now (its lock is held); writes nothing."""
+    run_dir = Path(run_dir)
+    lock = run_dir / LOCK
+    if owns(run_dir) or not os.path.lexists(lock):
+        return
+    try:
+        fd = _open_regular(lock)
+    except (OSError, RunDirError):
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise RunDirBusy(f"run directory {run_dir} is in use by {_holder(lock)}: one process at a time owns a run "
+                         f"directory; {hint}") from None
+    finally:
+        os.close(fd)
 
 
 def claim_existing(run_dir: str | Path) -> bool:

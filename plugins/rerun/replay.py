@@ -253,6 +253,8 @@ def replay(
     caller names in ``plugins`` (never the modules the run file names)."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise PgrcError(f"replay: seed={seed!r} is invalid; give an integer >= 0")
+    if out is not None and mode == "save":
+        check_out(Path(out))  # before anything runs
     results = read_results(run_dir_or_results_json)
     from pgrc.runs.journal import verify_run
 
@@ -283,8 +285,6 @@ def replay(
         raise PgrcError(f"replay: scenario '{results.scenario}' recorded no frames; nothing to show in Rerun")
     if out is not None:
         path = Path(out)
-        if mode == "save":
-            check_out(path)
     else:
         path = results.run_dir / f"replay-{safe_name(name)}-seed{seed}.rrd"
         if path.resolve().parent != results.run_dir.resolve():  # safe_name makes this unreachable
