@@ -14,11 +14,12 @@ def pgrc_register_optimizers(register):
     from pgrc.optimizers.nevergrad import Nevergrad  # imports nevergrad only when used: an optional extra
     from pgrc.optimizers.optuna import Optuna  # imports optuna only when used: an optional extra
     from pgrc.optimizers.pg import PG
-    from pgrc.optimizers.pg_rc import PGRC
+    from pgrc.optimizers.pg_rc import PGRC, PGRCPaper
     from pgrc.optimizers.random_search import RandomSearch
 
     register("pg", PG)
     register("pgrc", PGRC)
+    register("pgrc_paper", PGRCPaper)  # PG-RC with the paper's relevance rule and step
     register("cmaes", CMAES)
     register("random", RandomSearch)
     register("nevergrad", Nevergrad)

@@ -65,7 +65,7 @@ def compose(overrides):
 @pytest.mark.parametrize("overrides, name, step", [
     ([], "pgrc", "adaptive"),  # pgrc's PG-RC
     (["algorithm=pg"], "pg", "fixed"),
-    (["algorithm=pgrc_paper"], "pgrc", "fixed"),  # the paper's PG-RC
+    (["algorithm=pgrc_paper"], "pgrc_paper", "fixed"),  # the paper's PG-RC
     (["experiment=paper"], "pgrc", "fixed"),  # the paper's protocol keeps η·ε, η = 3
     (["experiment=paper", "algorithm=pg"], "pg", "fixed"),
     (["experiment=paper", "algorithm.step_rule=adaptive"], "pgrc", "adaptive"),  # the command line wins

@@ -67,8 +67,9 @@ def test_an_undeclared_option_is_refused_in_one_line(capsys):
 def test_a_run_is_recorded_and_reported(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert main(["landscapes"]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     d = tmp_path / "outputs" / "bench" / "landscapes"
+    assert f"its output and the run's record: {d.resolve()} (stdout.txt, run.json)" in err  # where it wrote
     assert (d / "stdout.txt").read_text() == out and "heavy50-far" in out
     rec = json.loads((d / "run.json").read_text())
     assert rec["status"] == 0 and rec["commit"] and rec["machine"]["cpus"] == os.cpu_count()

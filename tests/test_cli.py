@@ -70,8 +70,8 @@ def test_scenarios_compose_from_their_options_dataclass_alone(scenario, key, def
 @pytest.mark.parametrize("group,option", config_options())
 def test_every_config_option_composes_and_validates(group, option):
     cfg = compose([f"{group}={option}"])
-    if group == "algorithm":  # an option names its optimizer (pgrc_paper: PG-RC with the paper's rule)
-        assert cfg.algorithm.name == option.split("_")[0]
+    if group == "algorithm":  # an option names its optimizer (pgrc_paper: PG-RC with the paper's rule, its own name)
+        assert cfg.algorithm.name == option
 
 
 def test_pgrc_paper_is_pgrc_with_the_papers_relevance_rule():
@@ -80,7 +80,7 @@ def test_pgrc_paper_is_pgrc_with_the_papers_relevance_rule():
     assert (ours.step_rule, paper.step_rule) == ("adaptive", "fixed")  # the paper's fixed step η·ε
     assert paper.relevance_threshold == 0.03 and paper.forgetting == 0.8
     ours, paper = dataclasses.asdict(ours), dataclasses.asdict(paper)
-    same = {k: v for k, v in ours.items() if k not in ("relevance_rule", "relevance_warmup", "step_rule")}
+    same = {k: v for k, v in ours.items() if k not in ("name", "relevance_rule", "relevance_warmup", "step_rule")}
     assert same == {k: v for k, v in paper.items() if k in same}
 
 

@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import io
 import re
+import subprocess
 
-from conftest import hydra_run
+import pytest
+
+from conftest import command, hydra_run
 
 
 def test_a_table_printed_to_a_file_keeps_its_natural_width(monkeypatch):
@@ -64,3 +67,32 @@ def test_pgrc_compare_piped_prints_every_column(tmp_path, capsys, monkeypatch):
         cells = [c.strip() for c in row.strip("│").split("│")]
         assert re.fullmatch(r"\d\.\d{3} ± \d\.\d{3}", cells[2]) and re.fullmatch(r"[+-]\d\.\d{3} ± \d\.\d{3}", cells[6])
     assert "(the target: --target, else 90 % of the best configuration's mean final fitness)" in " ".join(" ".join(lines).split())
+
+
+@pytest.mark.slow  # the pgrc console script as a subprocess
+def test_pgrc_help_and_cfg_show_start_from_as_it_is_typed(tmp_path):
+    for flags in (["--help"], ["--cfg", "job", "start.from=reference"]):
+        out = subprocess.run(command("pgrc") + flags, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stderr
+        assert "from_" not in out.stdout and re.search(r"(?m)^start:\n  from: (default|reference)$", out.stdout)
+
+
+def test_algorithm_pgrc_paper_is_named_so_and_is_the_papers_pgrc():
+    """A sweep's directories named by ${algorithm.name} keep pgrc_paper's runs apart from pgrc's."""
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    import pgrc.commands.run
+    from pgrc.api import to_run_config
+    from pgrc.learning.planning import make_plan
+    from pgrc.optimizers.pg_rc import PGRC, PGRCPaper
+
+    _, registry = pgrc.commands.run.register_configs([])
+    with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
+        cfg = compose("config", overrides=["algorithm=pgrc_paper", "scenario=synthetic"])
+    alg = OmegaConf.to_container(cfg.algorithm)
+    assert alg["name"] == "pgrc_paper"
+    assert (alg["relevance_rule"], alg["relevance_warmup"], alg["step_rule"]) == ("paper", 0, "fixed")
+    plan = make_plan(to_run_config(cfg), registry)
+    assert plan.optimizer_cls is PGRCPaper and issubclass(PGRCPaper, PGRC)
+    assert PGRCPaper.Options().relevance_rule == "paper" and PGRC.Options().relevance_rule == "evidence"

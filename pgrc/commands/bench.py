@@ -266,7 +266,13 @@ def main(argv: list[str] | None = None) -> int:
                                      extra=extra, name=args.name)
     except ValueError as e:
         ap.error(str(e))
-    return run_study(args.name, path, study_args, args.out or Path("outputs") / "bench" / args.name)
+    out_dir = args.out or Path("outputs") / "bench" / args.name
+    status = run_study(args.name, path, study_args, out_dir)
+    own = (f"; the study's own output in {args.out}" if args.out and study.out else
+           "; the study's own output where its lines above say" if not args.out else "")
+    print(f"pgrc-bench: {args.name} exited {status}; its output and the run's record: {out_dir.resolve()} "
+          f"(stdout.txt, run.json){own}", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":

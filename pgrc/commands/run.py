@@ -208,7 +208,30 @@ def main() -> None:
     if "hydra/sweeper=optuna" in argv and not any(a.startswith("hydra.sweeper.direction=") for a in argv):
         argv.append("hydra.sweeper.direction=maximize")  # a job returns its best fitness: higher is better
     sys.argv[1:] = argv
-    _app()
+    if not any(a in CONFIG_FLAGS or a.startswith(("--cfg=", "-c=")) for a in argv):
+        _app()
+        return
+    import contextlib
+    import io
+
+    shown = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(shown):
+            _app()
+    finally:
+        print(as_typed(shown.getvalue()), end="")
+
+
+#: Hydra's flags that print the config (pgrc --help, pgrc --cfg job)
+CONFIG_FLAGS = ("--help", "-h", "--cfg", "-c")
+
+
+def as_typed(text: str) -> str:
+    """The config as Hydra prints it, with ``start.from_`` (the schema's field: ``from`` is a Python
+    keyword) spelled ``start.from``, as it is typed on the command line (``start_overrides``)."""
+    import re
+
+    return re.sub(r"(?m)^(start:\n(?:[ ]+.*\n)*?[ ]+)from_:", r"\1from:", text)
 
 
 if __name__ == "__main__":

@@ -223,3 +223,20 @@ class PGRC(PG):
             self.active, self._kept, frozen, self.readmitted = relevance.decide(
                 ev.E, self.active, self._learnable, self._kept, self._thresholds)
         return ev.level, frozen
+
+
+class PGRCPaper(PGRC):
+    """PG-RC exactly as the paper gives it (Cherubini et al. 2010, Fig. 1 and §5), ``algorithm=pgrc_paper``:
+    a parameter leaves the active set for good when its relevance R_j = |λ-weighted mean of g_j| on the
+    unit gradient falls to T_r = 0.03, from the first iteration on, and the step is the paper's fixed
+    η·ε. ``algorithm=pgrc`` (``PGRC``'s defaults) differs in the relevance test and in its adaptive
+    step. Its own name keeps its runs apart from pgrc's (a sweep's directories named by
+    ``${algorithm.name}``)."""
+
+    name = "pgrc_paper"
+
+    @dataclass
+    class Options(PGRC.Options):
+        relevance_rule: str = "paper"
+        relevance_warmup: Optional[int] = 0
+        step_rule: str = "fixed"
