@@ -71,7 +71,7 @@ def test_journal_records_follow_the_contract(tmp_path):
     assert (tmp_path / "learning_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert set(saved["strategies"]["S1"]["layers"]) == {"1", "2", "3"}
     assert "kick.unused" in saved["ground_truth"]["no_effect"]
-    assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity", "race", "handover"}
+    assert {e["role"] for e in read_jsonl(tmp_path / "evaluations.jsonl")} == {"policy", "center", "contiguity", "race"}
 
 
 def test_learning_improves_on_the_start_point(tmp_path):
