@@ -236,7 +236,9 @@ def validate(cfg: RunConfig) -> None:
         _need(isinstance(chain, (list, tuple)) and len(chain) > 0 and all(isinstance(b, str) for b in chain),
               f"strategies.{name}", chain, "a strategy is a non-empty list of behavior names")
     for term, w in cfg.fitness.weights.items():
-        _need(_num(w) and 0 <= w <= 1e6, f"fitness.weights.{term}", w, "weights must be finite and in [0, 1e6]")
+        # a positive weight below 1e-6 scales the fitness toward underflow (a race's variance of 1e-600 is 0)
+        _need(_num(w) and (w == 0 or 1e-6 <= w <= 1e6), f"fitness.weights.{term}", w,
+              "a weight is 0 (the term does not count) or in [1e-6, 1e6]")
     if cfg.layers is not None:
         _need(all(_int(x) for x in cfg.layers), "layers", cfg.layers, "a list of layer numbers (1-based)")
     _need(isinstance(cfg.sinks, (list, tuple)) and all(isinstance(s, str) for s in cfg.sinks), "sinks", cfg.sinks,

@@ -65,6 +65,16 @@ class ParameterGroup:
         return [f"{self.name}.{p.name}" for p in self.parameters]
 
 
+#: the smallest share of a parameter's range Δ an optimizer's option may perturb, step or sample by
+#: (ε, σ₀, a sampling radius): 0.1 %. Below it a finite difference measures the experiments' noise
+#: and rounding rather than the fitness's slope (the paper's ε is 10 %); 1e-300 is lost in the unit
+#: coordinates altogether (u + 1e-300 == u).
+FRACTION_MIN = 1e-3
+#: the smallest multiplier of ε a step may take (η, an adaptive step's floor): a step under 1 % of
+#: the perturbation it was measured with does not move the point measurably
+STEP_MIN = 0.01
+
+
 @dataclass
 class ParameterSpace:
     """An ordered set of qualified parameters with the map to normalized coordinates.
@@ -81,8 +91,8 @@ class ParameterSpace:
 
     @classmethod
     def from_groups(cls, groups: list[ParameterGroup], eps_fraction: float = 0.1) -> "ParameterSpace":
-        if not 0 < eps_fraction <= 1:
-            raise ConfigError(f"algorithm.eps={eps_fraction} must be in (0, 1] (a fraction of each range Δ)")
+        if not FRACTION_MIN <= eps_fraction <= 1:
+            raise ConfigError(f"algorithm.eps={eps_fraction} must be in [{FRACTION_MIN:g}, 1] (a fraction of each range Δ)")
         names, low, high, init, eps = [], [], [], [], []
         for g in groups:
             for p in g.parameters:

@@ -104,7 +104,7 @@ PGRC = {
                                             ["selection.evaluations=100", "too many", "selection.max_share"]),
     # the options of exact relevance, the adaptive step and the race's budget
     "an unknown step rule": (["algorithm.step_rule=bogus"], ["algorithm.step_rule='bogus'", "fixed, adaptive"]),
-    "a step multiplier of 0": (["algorithm.step_min=0"], ["algorithm.step_min=0.0", "(0, 1]"]),
+    "a step multiplier of 0": (["algorithm.step_min=0"], ["algorithm.step_min=0.0", "[0.01, 1]"]),
     "a largest step below the smallest": (["algorithm.step_max=0.1"], ["algorithm.step_max=0.1", "step_min=0.5"]),
     "a nan step": (["algorithm.step_max=nan"], ["algorithm.step_max=nan"]),
     "probes beyond half the budget": (["algorithm.inert_share=2"], ["algorithm.inert_share=2.0", "(0, 0.5]"]),
@@ -116,6 +116,24 @@ PGRC = {
     "a number for selection.reuse": (["selection.reuse=2"], ["selection.reuse=2", "true or false"]),
     "a step rule for CMA-ES": (["algorithm=cmaes", "algorithm.step_rule=adaptive"],
                                ["algorithm.step_rule", "valid keys of algorithm"]),
+    # degenerate values that ran (a constant fitness, a step lost in rounding, waits that overflow mid-run)
+    "every fitness weight 0": (["fitness.weights.approach=0", "fitness.weights.control=0", "fitness.weights.kick=0"],
+                               ["fitness.weights", "layer 1", "approach=0", "constant"]),
+    "the weights of a learned layer 0": (["fitness.weights.approach=0"], ["fitness.weights", "layer 1", "constant"]),
+    "a weight that underflows": (["fitness.weights.kick=1e-300"], ["fitness.weights.kick=1e-300", "[1e-6, 1e6]"]),
+    "a perturbation lost in rounding": (["algorithm.eps=1e-300"], ["algorithm.eps=1e-300", "[0.001, 1]"]),
+    "a step of nothing": (["algorithm.eta=1e-300"], ["algorithm.eta=1e-300", "[0.01, 100]"]),
+    "a CMA-ES step of nothing": (["algorithm=cmaes", "algorithm.sigma0=1e-300"], ["algorithm.sigma0", "[0.001, 1]"]),
+    "a CMA-ES tolerance that stops at once": (["algorithm=cmaes", "algorithm.tolfun=1e300"],
+                                              ["algorithm.tolfun=1e+300", "[0, 1]"]),
+    "a random search radius of nothing": (["algorithm=random", "algorithm.radius=1e-300"], ["algorithm.radius"]),
+    "a time limit the waits overflow": (["evaluator.timeout_s=2.2e6"], ["evaluator.timeout_s=2200000.0", "[1, 1000000]"]),
+    "a time limit that kills every experiment": (["evaluator=process", "evaluator.timeout_s=1e-6"],
+                                                 ["evaluator.timeout_s=1e-06", "[1, 1000000]"]),
+    "a bridge poll the sleep overflows": (["evaluator=manual", "evaluator.poll_s=1e300"],
+                                          ["evaluator.poll_s=1e+300", "(0, 3600]"]),
+    "a progress line every half second": (["sink_options.progress.every=0.5"],
+                                          ["sink_options.progress.every=0.5", "[1, 86400]"]),
     # Ray
     "ray client address nothing answers": (["evaluator=ray", "evaluator.address=ray://127.0.0.1:1"],
                                            ["evaluator.address=ray://127.0.0.1:1", "cannot reach", "local"]),
@@ -169,7 +187,7 @@ def test_a_bad_input_is_refused_in_one_line_before_the_run_directory_exists(case
 
 MULTIRUN = {  # id: (sweep overrides, words the one line must contain)
     "a bad group option in the second value": (["seed=0,1", "algorithm=pg,pgrcc"], ["pgrcc", "known:"]),
-    "a bad value among a sweep's values": (["seed=0,1", "algorithm.eta=2,-1"], ["algorithm.eta=-1", "(0, 100]"]),
+    "a bad value among a sweep's values": (["seed=0,1", "algorithm.eta=2,-1"], ["algorithm.eta=-1", "[0.01, 100]"]),
     "a bad value in a range": (["seed=range(-1,2)"], ["seed"]),
     "a bad fixed value of a sweep": (["seed=0,1", "common_random_numbers=2"], ["common_random_numbers=2"]),
 }

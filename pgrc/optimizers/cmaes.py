@@ -16,6 +16,7 @@ import numpy as np
 
 from pgrc.optimizers.protocol import BATCH, CENTER, FOREIGN, Optimizer, Step, told
 from pgrc.options import check_fields, option
+from pgrc.params import FRACTION_MIN
 
 
 class _Randn:
@@ -36,15 +37,16 @@ class CMAES(Optimizer):
 
     @dataclass
     class Options:
-        sigma0: float = option(0.1, "initial step size σ0, as a fraction of each parameter's range Δ", low=0, high=1,
-                               low_open=True)
+        sigma0: float = option(0.1, "initial step size σ0, as a fraction of each parameter's range Δ",
+                               low=FRACTION_MIN, high=1)
         popsize: Optional[int] = option(None, "λ, points per generation", low=2, high=10000, integer=True,
                                         none="pycma's 4 + ⌊3 ln k⌋")
         evaluate_mean: bool = option(True, "evaluate (and count) the mean after each generation: the learning curve")
         eps: float = option(0.1, "ε as a fraction of Δ (unused by CMA-ES; kept for the parameter space's ε column)",
-                            low=0, high=1, low_open=True)
-        tolfun: float = option(1e-11, "pycma's stop when the fitness range of recent generations falls below this",
-                               low=0)
+                            low=FRACTION_MIN, high=1)
+        tolfun: float = option(1e-11, "pycma's stop when the fitness range of recent generations falls below this "
+                               "(at most 1: the terms score in [0, 1], a larger one stops at the first generation)",
+                               low=0, high=1)
 
         def __post_init__(self) -> None:
             check_fields(self, "algorithm")  # each field against its bounds (option metadata)

@@ -23,6 +23,7 @@ from pgrc.optimizers.protocol import (
     told,
 )
 from pgrc.options import check_fields, option
+from pgrc.params import FRACTION_MIN, STEP_MIN
 
 
 class PG(Optimizer):
@@ -34,9 +35,8 @@ class PG(Optimizer):
 
     @dataclass
     class Options:
-        eta: float = option(3.0, "η, the step size in units of ε (paper 3)", low=0, high=100, low_open=True)
-        eps: float = option(0.1, "ε as a fraction of each parameter's range Δ (paper 0.1)", low=0, high=1,
-                            low_open=True)
+        eta: float = option(3.0, "η, the step size in units of ε (paper 3)", low=STEP_MIN, high=100)
+        eps: float = option(0.1, "ε as a fraction of each parameter's range Δ (paper 0.1)", low=FRACTION_MIN, high=1)
         policies_factor: float = option(0.7, "Λ: p = max(2, round(Λ·k)) policies per iteration (paper 0.7)",
                                         low=0, high=100, low_open=True)
         average: int = option(3, "the recommendation: the mean of the last `average` centers since the session's "
@@ -47,7 +47,7 @@ class PG(Optimizer):
                                 "agrees, within [step_min, step_max]; docs/algorithm.md, \"The step\")",
                                 choices=("fixed", "adaptive"))
         step_min: float = option(0.5, "adaptive: the smallest multiplier m of η (the step m·η·ε; 0.5·3·0.1 = 0.15 "
-                                 "of Δ)", low=0, high=1, low_open=True)
+                                 "of Δ)", low=STEP_MIN, high=1)
         step_max: float = option(2.0, "adaptive: the largest multiplier m of η (2·3·0.1 = 0.6 of Δ while "
                                  "successive steps agree); ≥ step_min", low=0, high=10, low_open=True)
 

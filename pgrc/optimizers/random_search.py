@@ -11,6 +11,7 @@ import numpy as np
 
 from pgrc.optimizers.protocol import BATCH, Optimizer, Step, told
 from pgrc.options import check_fields, option
+from pgrc.params import FRACTION_MIN
 
 
 class RandomSearch(Optimizer):
@@ -23,9 +24,9 @@ class RandomSearch(Optimizer):
     class Options:
         batch: int = option(10, "points per iteration", low=1, high=10000, integer=True)
         radius: float = option(1.0, "half-width of the sampling box around the start, as a fraction of each "
-                               "parameter's range Δ (1: the whole box)", low=0, high=1, low_open=True)
-        eps: float = option(0.1, "ε as a fraction of Δ (unused; kept for the parameter space)", low=0, high=1,
-                            low_open=True)
+                               "parameter's range Δ (1: the whole box)", low=FRACTION_MIN, high=1)
+        eps: float = option(0.1, "ε as a fraction of Δ (unused; kept for the parameter space)", low=FRACTION_MIN,
+                            high=1)
 
         def __post_init__(self) -> None:
             check_fields(self, "algorithm")  # each field against its bounds (option metadata)
