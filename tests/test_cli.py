@@ -158,7 +158,7 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
     "budget too small to learn": (["budget.factor=1e-6"], None, ["budget.factor", "too small", "needs"]),
     "empty strategies merge": (["strategies={}"], None, ["strategies={}", "~strategies"]),
     "+ on an existing strategy": (["+strategies.S1=[fast_approach]"], None, ["strategies.S1", "already exists"]),
-    "cmaes bad sigma": (["algorithm=cmaes", "algorithm.sigma0=-1"], None, ["algorithm.sigma0", "(0, 1]"]),
+    "cmaes bad sigma": (["algorithm=cmaes", "algorithm.sigma0=-1"], None, ["algorithm.sigma0", "[0.001, 1]"]),
     "unknown sink": (["sinks=[journal,nosuch]"], None, ["sink", "nosuch", "journal"]),
     "run dir under a file": (["hydra.run.dir=FILE/run"], None, ["hydra.run.dir", "is a file"]),
     "hand-over not a bool": (["selection.handover=maybe"], None, ["selection.handover", "maybe", "bool"]),
