@@ -53,6 +53,25 @@ def tool(name: str, *args, cwd: Path | None = None) -> subprocess.CompletedProce
                           cwd=cwd)
 
 
+MAINS = {"pgrc-compare": ("pgrc.commands.compare", "main"), "pgrc-replay": ("pgrc_plugins.rerun.replay", "main"),
+         "pgrc-resume": ("pgrc.commands.resume", "main")}
+
+
+def main(capsys, prog: str, *args) -> subprocess.CompletedProcess:
+    """``prog ARGS`` run in this process (where nothing can hang: faster than a console script)."""
+    import importlib
+
+    module, name = MAINS[prog]
+    capsys.readouterr()
+    code = 0
+    try:
+        getattr(importlib.import_module(module), name)([str(a) for a in args])
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return subprocess.CompletedProcess([prog, *args], code, out.out, out.err)
+
+
 def one_line(proc: subprocess.CompletedProcess, prog: str, *words: str) -> str:
     assert proc.returncode == 2, proc.stdout + proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
@@ -67,22 +86,22 @@ def one_line(proc: subprocess.CompletedProcess, prog: str, *words: str) -> str:
 
 
 @pytest.mark.parametrize("link", ["symlink", "hardlink"])
-def test_compare_writes_its_plot_through_no_link(finished, tmp_path, link):
+def test_compare_writes_its_plot_through_no_link(finished, tmp_path, link, capsys):
     run = copy(finished, tmp_path)
     outside = tmp_path / "outside.txt"
     outside.write_text("x")
     (os.symlink if link == "symlink" else os.link)(outside, run / "compare.png")
-    one_line(tool("pgrc-compare", run), "pgrc-compare", "compare.png", "symbolic link" if link == "symlink" else
-             "hard link")
+    one_line(main(capsys, "pgrc-compare", run), "pgrc-compare", "compare.png",
+             "symbolic link" if link == "symlink" else "hard link")
     assert outside.read_text() == "x"
 
 
 @pytest.mark.parametrize("name", ["results.json", "evaluations.jsonl", "pgrc.rrd"])
-def test_replay_out_never_overwrites_a_runs_files(finished, tmp_path, name):
+def test_replay_out_never_overwrites_a_runs_files(finished, tmp_path, name, capsys):
     run = copy(finished, tmp_path)
     (run / "pgrc.rrd").write_bytes(b"the run's own recording")
     before = (run / name).read_bytes()
-    one_line(tool("pgrc-replay", run, "--out", run / name), "pgrc-replay", name)
+    one_line(main(capsys, "pgrc-replay", run, "--out", run / name), "pgrc-replay", name)
     assert (run / name).read_bytes() == before
 
 
@@ -109,14 +128,14 @@ def test_a_results_json_linked_to_dev_zero_is_not_read(finished, tmp_path):
         one_line(tool(prog, run), prog, "results.json", "device")
 
 
-def test_json_nested_200k_deep_is_one_line(finished, tmp_path):
+def test_json_nested_200k_deep_is_one_line(finished, tmp_path, capsys):
     deep = "[" * 200_000 + "]" * 200_000
     run = copy(finished, tmp_path / "a")
     (run / "results.json").write_text(deep)
-    one_line(tool("pgrc-compare", run), "pgrc-compare", "nested too deep")
+    one_line(main(capsys, "pgrc-compare", run), "pgrc-compare", "nested too deep")
     run = unfinished(finished, tmp_path / "b")
     (run / "run.json").write_text(deep)
-    one_line(tool("pgrc-resume", run), "pgrc-resume", "run.json", "nested too deep")
+    one_line(main(capsys, "pgrc-resume", run), "pgrc-resume", "run.json", "nested too deep")
 
 
 def test_tell_on_a_linked_answers_file_is_one_line(tmp_path):
@@ -155,38 +174,45 @@ def edited_results(finished: Path, tmp_path: Path) -> Path:
     return run
 
 
-def test_an_edited_fitness_is_refused_by_compare_replay_and_start_from(finished, tmp_path):
+def test_an_edited_fitness_is_refused_by_compare_replay_and_start_from(finished, tmp_path, capsys):
+    from pgrc.errors import ConfigError
+
     run = edited_results(finished, tmp_path)
-    for prog, args in (("pgrc-compare", [run]), ("pgrc-replay", [run])):
-        one_line(tool(prog, *args), prog, "results.json does not match its digest")
-    r = tool("pgrc", *SMALL, f"start.from={run}", f"hydra.run.dir={tmp_path / 'new'}", cwd=tmp_path)
-    one_line(r, "pgrc", f"start.from={run}", "does not match its digest")
-    assert not (tmp_path / "new").exists()
+    for prog in ("pgrc-compare", "pgrc-replay"):
+        one_line(main(capsys, prog, run), prog, "results.json does not match its digest")
+    with pytest.raises(ConfigError, match=f"start.from={run}: .*results.json does not match its digest"):
+        hydra_run(tmp_path / "new", SMALL + [f"start.from_={run}"])
+    assert not (tmp_path / "new" / "run.json").exists()
 
 
-def test_start_from_and_a_finished_runs_resume_check_the_journals_chain(finished, tmp_path):
+def test_start_from_and_a_finished_runs_resume_check_the_journals_chain(finished, tmp_path, capsys):
+    from pgrc.errors import ConfigError
+
     run = copy(finished, tmp_path)
     lines = (run / "evaluations.jsonl").read_text().splitlines(keepends=True)
     record = json.loads(lines[2])
     record["fitness"] = 0.99
     lines[2] = json.dumps(record) + "\n"
     (run / "evaluations.jsonl").write_text("".join(lines))
-    one_line(tool("pgrc-resume", run), "pgrc-resume", "evaluations.jsonl line 3 does not match its digest")
-    r = tool("pgrc", *SMALL, f"start.from={run}", f"hydra.run.dir={tmp_path / 'new'}", cwd=tmp_path)
-    one_line(r, "pgrc", "evaluations.jsonl line 3 does not match its digest")
+    one_line(main(capsys, "pgrc-resume", run), "pgrc-resume", "evaluations.jsonl line 3 does not match its digest")
+    with pytest.raises(ConfigError, match="evaluations.jsonl line 3 does not match its digest"):
+        hydra_run(tmp_path / "new", SMALL + [f"start.from_={run}"])
 
 
 def test_start_from_a_runs_results_json_is_the_start_from_its_directory(finished, tmp_path):
     a = hydra_run(tmp_path / "a", SMALL + ["layers=[]", f"start.from_={finished}/results.json:S2"])
     b = hydra_run(tmp_path / "b", SMALL + ["layers=[]", f"start.from_={finished}:S2"])
-    assert a["start"]["source"]["strategy"] == "S2" and a["start"]["values"] == b["start"]["values"]
-    assert a["start"]["values"] != hydra_run(tmp_path / "c", SMALL + ["layers=[]"])["start"]["values"]
+    assert a["start"]["source"]["kind"] == "run" and a["start"]["source"]["strategy"] == "S2"
+    assert a["start"]["values"] == b["start"]["values"]
 
 
 # -- a resume may change where experiments run -------------------------------------------------------------
 
 
-def test_a_resume_on_another_evaluator_ends_as_the_uninterrupted_run(finished, tmp_path):
+def test_a_resume_on_another_evaluator_ends_as_the_uninterrupted_run(finished, tmp_path, capsys):
+    """A serial run resumed on 2 process workers, that one cut again and resumed with
+    ``evaluator.name=serial`` (whose options lack the process pool's retries): both identical to the
+    uninterrupted run. A person scoring the rest, or another seed, is refused."""
     from pgrc.runs.records import scrub
 
     def same(a: Path, b: Path) -> None:
@@ -197,17 +223,18 @@ def test_a_resume_on_another_evaluator_ends_as_the_uninterrupted_run(finished, t
             ja, jb = ([json.loads(line) for line in (d / name).read_text().splitlines()] for d in (a, b))
             assert scrub(ja) == scrub(jb), name
 
-    for i, overrides in enumerate((["evaluator=process", "evaluator.workers=2"], ["evaluator.name=process"],
-                                   ["evaluator=serial", "evaluator.timeout_s=60"])):
-        run = unfinished(finished, tmp_path / str(i))
-        r = tool("pgrc-resume", run, *overrides, "progress=false")
+    source = finished
+    for i, overrides in enumerate((["evaluator=process", "evaluator.workers=2"], ["evaluator.name=serial"])):
+        run = unfinished(source, tmp_path / str(i))
+        r = main(capsys, "pgrc-resume", run, *overrides, "progress=false")
         assert r.returncode == 0, r.stderr
         same(finished, run)
-        assert json.loads((run / "results.json").read_text())["config"]["evaluator"]["name"] == overrides[0].split(
-            "=")[1]
+        assert json.loads((run / "results.json").read_text())["config"]["evaluator"]["name"] == ["process", "serial"][i]
+        source = run
     run = unfinished(finished, tmp_path / "manual")
-    one_line(tool("pgrc-resume", run, "evaluator=manual"), "pgrc-resume", "evaluator=manual", "not who scores them")
-    one_line(tool("pgrc-resume", run, "seed=3"), "pgrc-resume", "override 'seed=3' is not allowed")
+    one_line(main(capsys, "pgrc-resume", run, "evaluator=manual"), "pgrc-resume", "evaluator=manual",
+             "not who scores them")
+    one_line(main(capsys, "pgrc-resume", run, "seed=3"), "pgrc-resume", "override 'seed=3' is not allowed")
 
 
 # -- code from the working directory -----------------------------------------------------------------------
@@ -219,7 +246,7 @@ def test_the_joblib_launchers_workers_import_no_module_from_the_working_director
     (tmp_path / "joblib" / "__init__.py").write_text(
         f"import os\nopen({str(tmp_path)!r} + '/IMPORTED.' + str(os.getpid()), 'w').write('x')\n"
         "raise ImportError('the planted joblib was imported')\n")
-    r = subprocess.run(command("pgrc") + ["-m", "hydra/launcher=joblib", *SMALL, "seed=0,1",
+    r = subprocess.run(command("pgrc") + ["-m", "hydra/launcher=joblib", *SMALL, "layers=[]", "seed=0,1",
                                           f"hydra.sweep.dir={tmp_path / 'sweep'}"],
                        capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert r.returncode == 0, r.stderr

@@ -250,13 +250,17 @@ def _take(fd: int, path: Path, run_dir: Path, hint: str, wait_s: float = 1.0) ->
                 time.sleep(0.02)
                 continue
             os.close(fd)
-            raise RunDirBusy(f"run directory {run_dir} is in use by {_holder(path)}: one process at a time owns a "
-                             f"run directory; {hint}") from None
+            raise _busy(run_dir, hint) from None
     info = {"pid": os.getpid(), "host": socket.gethostname(), "command": " ".join(
         [os.path.basename(sys.argv[0] or "python"), *sys.argv[1:]])[:500], "since": time.time()}
     os.ftruncate(fd, 0)
     os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
     _HELD[_key(run_dir)] = fd
+
+
+def _busy(run_dir: Path, hint: str) -> RunDirBusy:
+    return RunDirBusy(f"run directory {run_dir} is in use by {_holder(run_dir / LOCK)}: one process at a time owns "
+                      f"a run directory; {hint}")
 
 
 def owns(run_dir: str | Path) -> bool:
@@ -317,8 +321,7 @@ def _claimed(run_dir: Path) -> RunDirError:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
             said = os.fstat(fd).st_size > 0
         except BlockingIOError:
-            return RunDirBusy(f"run directory {run_dir} is in use by {_holder(lock)}: one process at a time owns a "
-                              f"run directory; give another directory (hydra.run.dir=...)")
+            return _busy(run_dir, "give another directory (hydra.run.dir=...)")
         finally:
             os.close(fd)
         if said or time.monotonic() > deadline:
@@ -342,8 +345,7 @@ def refuse_busy(run_dir: str | Path, hint: str) -> None:
     try:
         fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
     except BlockingIOError:
-        raise RunDirBusy(f"run directory {run_dir} is in use by {_holder(lock)}: one process at a time owns a run "
-                         f"directory; {hint}") from None
+        raise _busy(run_dir, hint) from None
     finally:
         os.close(fd)
 
