@@ -308,9 +308,9 @@ def main() -> None:
     load0, t0 = os.getloadavg(), time.perf_counter()
     with tempfile.TemporaryDirectory() as root:
         if not a.no_run:
-            for arm in chosen:
+            for s in seeds:  # seed by seed: a study stopped early has the same seeds in every cell
                 for name, L in lands.items():
-                    for s in seeds:
+                    for arm in chosen:
                         run_arm(arm, L, s, data, Path(root))
     by = {}
     for p in sorted((data / "records").glob("*.json")):
