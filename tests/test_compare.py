@@ -20,24 +20,6 @@ from conftest import hydra_run
 SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2",
          "progress=false"]
 
-#: A plugin whose kick always raises: the run stops on faults.max_failure_rate, status "stopped".
-STOPPER = '''
-from pgrc.hookspecs import hookimpl
-from pgrc_plugins.synthetic.scenario import SyntheticBehavior
-
-
-class BrokenKick(SyntheticBehavior):
-    name, role, groups = "broken_kick", "kick", ("kick",)
-
-    def quality(self, params):
-        raise RuntimeError("kick servo overload")
-
-
-@hookimpl
-def pgrc_register_behaviors(register):
-    register(BrokenKick)
-'''
-
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory) -> Path:
@@ -105,13 +87,12 @@ def test_a_line_added_to_the_journal_by_hand_is_refused_naming_it(sweep, tmp_pat
 
 
 def test_a_stopped_run_is_left_out_with_a_line_or_counted_flagged(sweep, tmp_path, capsys, monkeypatch):
-    (tmp_path / "stopper.py").write_text(STOPPER)
-    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.syspath_prepend(str(Path(__file__).parent / "plugins"))  # raising_kick: a kick that always raises
     runs = tmp_path / "multirun"
     shutil.copytree(sweep, runs)
     stopped = runs / "algorithm=pg,seed=2"
-    results = hydra_run(stopped, ["algorithm=pg", "seed=2", "plugins=[stopper]", "~strategies",
-                                  "+strategies.X=[fast_approach,gradual_reach,broken_kick]",
+    results = hydra_run(stopped, ["algorithm=pg", "seed=2", "plugins=[raising_kick]", "~strategies",
+                                  "+strategies.X=[fast_approach,gradual_reach,raising_kick]",
                                   "faults.max_failure_rate=0.05"] + SMALL)
     assert results["status"] == "stopped"  # a real run, stopped by its faults
 
@@ -121,7 +102,7 @@ def test_a_stopped_run_is_left_out_with_a_line_or_counted_flagged(sweep, tmp_pat
     assert line.startswith("not counted") and "status 'stopped'" in line and "max_failure_rate" in line
 
     out, err = compare_lines(capsys, monkeypatch, runs, "--include-stopped")
-    (row,) = [line for line in out if "plugins=[stopper]" in line]  # its own configuration
+    (row,) = [line for line in out if "plugins=[raising_kick]" in line]  # its own configuration
     assert row.split("│")[2].strip() == "1 (1 stopped)"
     assert any(line.startswith("counted, flagged") and str(stopped) in line for line in out)
 
