@@ -96,3 +96,41 @@ def test_algorithm_pgrc_paper_is_named_so_and_is_the_papers_pgrc():
     plan = make_plan(to_run_config(cfg), registry)
     assert plan.optimizer_cls is PGRCPaper and issubclass(PGRCPaper, PGRC)
     assert PGRCPaper.Options().relevance_rule == "paper" and PGRC.Options().relevance_rule == "evidence"
+
+
+def test_the_final_summary_shows_start_result_and_gain_per_strategy_and_a_verdict(tmp_path, capsys):
+    """The table a person sees at the end (pgrc.runs.progress, in a terminal and as plain lines):
+    per strategy its start, its result and the gain, then one line: the best strategy, by how much
+    it beats the next, the median gain over the start, and a synthetic world's known optimum."""
+    from rich.console import Console
+
+    from pgrc.runs.progress import ProgressSink, verdict
+
+    results = hydra_run(tmp_path / "run", ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2",
+                                           "final.repeats=2", "progress=false", "layers=[1]"])
+    line = verdict(results)
+    fitness = {n: s["fitness"] for n, s in results["strategies"].items()}
+    best = results["best"]["strategy"]
+    runner = max((f, n) for n, f in fitness.items() if n != best)
+    assert line.startswith(f"{best} is best: {fitness[best]:.3f} ({fitness[best] - runner[0]:+.3f} over {runner[1]}); "
+                           "learning gained ")
+    assert re.search(r"learning gained [+-]\d+ % over the start \(median of 5\); the known optimum is 3\.000: "
+                     rf"{best} reaches \d+ % of it$", line)
+    sink = ProgressSink(tmp_path, terminal=True)
+    sink.run_dir = tmp_path / "run"
+    sink.out = Console(file=io.StringIO(), width=80, force_terminal=True, color_system=None)  # the narrowest terminal
+    sink._table(results)
+    table = sink.out.file.getvalue()
+    rows = table.split("result: re-evaluated on fresh seeds")[0].splitlines()
+    assert not any("…" in r for r in rows) and max(map(len, rows)) <= 80  # whole, at 80 columns
+    header = next(row for row in table.splitlines() if row.lstrip().startswith("strategy"))
+    assert header.split() == ["strategy", "behaviors", "start", "result", "gain", "learning"]
+    s = results["strategies"][best]
+    rel = 100 * s["gain"] / abs(s["start_fitness"])
+    (row,) = [r for r in rows if r.lstrip().startswith(f"★ {best} ")]
+    assert re.search(rf"{s['start_fitness']:.3f}\s+{s['fitness']:.3f} ± {s['reevaluation']['std']:.3f}\s+"
+                     rf"{re.escape(format(s['gain'], '+.3f'))} \({re.escape(format(rel, '+.0f'))} %\)", row)
+    assert line in " ".join(table.split())
+    sink._plain_summary(results)
+    plain = capsys.readouterr().out
+    assert f"start {s['start_fitness']:.4f}, gain {s['gain']:+.4f}" in plain and f"{best} is best:" in plain

@@ -251,17 +251,31 @@ class ProgressSink(Sink):
     def _table(self, results: dict[str, Any]) -> None:
         from rich.table import Table
 
-        table = Table(title=f"pgrc · {results['algorithm']} · seed {results['seed']} · {results['scenario']}")
-        for col in ("strategy", "behaviors", "fitness (fresh seeds)", "best while learning", "evaluations"):
-            table.add_column(col, overflow="fold")
+        from pgrc.commands.tables import print_whole
+
+        from rich import box
+
+        table = Table(title=f"pgrc · {results['algorithm']} · seed {results['seed']} · {results['scenario']}",
+                      box=box.SIMPLE_HEAD, caption_justify="left", pad_edge=False, collapse_padding=True)
+        optima = _optima(results)
+        optimum = len(set(optima.values())) > 1  # one known optimum for all: the verdict line says it
+        chains = [[b if i == 0 else f"› {b}" for i, b in enumerate(s["behaviors"])] for s in results["strategies"].values()]
+        table.add_column("strategy", no_wrap=True)
+        table.add_column("behaviors", no_wrap=True)  # one a line
+        for col in ("start", "result", "gain", "while\nlearning", *(["known\noptimum"] if optimum else [])):
+            table.add_column(col, no_wrap=True, justify="right")
+        table.caption = ("result: re-evaluated on fresh seeds (mean ± std); start: the start on the same seeds; "
+                         "gain: result − start; while learning: the best fitness seen while learning")
         best = results["best"]["strategy"]
-        for name, s in results["strategies"].items():
+        for (name, s), chain in zip(results["strategies"].items(), chains):
             re = s.get("reevaluation")
-            fit = f"{re['fitness']:.4f} ± {re['std']:.4f}" if re else "–"
+            fit = f"{re['fitness']:.3f} ± {re['std']:.3f}" if re else "–"
             lf = s.get("learning_fitness")
-            table.add_row(("★ " if name == best else "") + name, " › ".join(s["behaviors"]), fit,
-                          f"{lf:.4f}" if lf is not None else "–", str(s["evaluations"]))
-        self.out.print(table)
+            table.add_row(("★ " if name == best else "") + name, "\n".join(chain), _num(s.get("start_fitness"), 3),
+                          fit, _gain(s, 3), _num(lf, 3), *([_num(optima.get(name), 3)] if optimum else []))
+        print_whole(self.out, table)
+        if verdict(results):
+            self.out.print(verdict(results), soft_wrap=True, markup=False)
         if results.get("status") != "ok":
             self.out.print(f"[red]{results.get('status')}:[/] {results.get('error')}", soft_wrap=True)
         self.out.print(f"{results['evaluations']} evaluations, {results['experiments']} experiments, "
@@ -282,8 +296,11 @@ class ProgressSink(Sink):
             fit = f"{re['fitness']:.4f} ± {re['std']:.4f} on fresh seeds" if re else "not re-evaluated"
             lf = s.get("learning_fitness")
             lf_s = f"{lf:.4f}" if lf is not None else "–"
-            print(wrap(f"{'*' if name == best else ' '} {name}: {' > '.join(s['behaviors'])}: fitness {fit}, best "
-                       f"while learning {lf_s}, {s['evaluations']} evaluations"), file=out)
+            start = f"start {_num(s.get('start_fitness'))}, gain {_gain(s)}, " if s.get("start_fitness") is not None else ""
+            print(wrap(f"{'*' if name == best else ' '} {name}: {' > '.join(s['behaviors'])}: fitness {fit}, "
+                       f"{start}best while learning {lf_s}, {s['evaluations']} evaluations"), file=out)
+        if verdict(results):
+            print(wrap(verdict(results)), file=out)
         if results.get("status") != "ok":
             print(wrap(f"{results.get('status')}: {results.get('error')}"), file=out)
         print(f"{results['evaluations']} evaluations, {results['experiments']} experiments, "
@@ -291,6 +308,56 @@ class ProgressSink(Sink):
         if _costs(results):
             print(wrap(_costs(results)), file=out)
         print(f"run directory: {self.run_dir}", file=out, flush=True)
+
+
+def _num(value: float | None, digits: int = 4) -> str:
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+def _relative(s: dict[str, Any]) -> float | None:
+    """A strategy's gain over its start as a share of the start's fitness (None: not measured)."""
+    gain, start = s.get("gain"), s.get("start_fitness")
+    if gain is None or start is None or not abs(start) > 1e-12:
+        return None
+    return gain / abs(start)
+
+
+def _gain(s: dict[str, Any], digits: int = 4) -> str:
+    """``+0.2341 (+12 %)``: the result's fresh-seed fitness minus the start's, on the same seeds."""
+    gain, rel = s.get("gain"), _relative(s)
+    if gain is None:
+        return "–"
+    return f"{gain:+.{digits}f}" + (f" ({100 * rel:+.0f} %)" if rel is not None else "")
+
+
+def _optima(results: dict[str, Any]) -> dict[str, float]:
+    """Each strategy's known optimum fitness (a world with a known optimum: ``ground_truth``)."""
+    truth = (results.get("ground_truth") or {}).get("strategies") or {}
+    return {name: float(t["fitness"]) for name, t in truth.items() if isinstance(t, dict) and t.get("fitness") is not None}
+
+
+def verdict(results: dict[str, Any]) -> str:
+    """One line below the final table: which strategy is best and by how much it beats the next,
+    how much learning gained over the start (the median over the strategies of their relative
+    gains), and, for a world with a known optimum, how close the best came to it. "" when no
+    strategy was re-evaluated."""
+    fitness = {n: s["reevaluation"]["fitness"] for n, s in results.get("strategies", {}).items()
+               if s.get("reevaluation") and s["reevaluation"].get("fitness") is not None}
+    best = results.get("best", {}).get("strategy")
+    if best not in fitness:
+        return ""
+    others = sorted(((f, n) for n, f in fitness.items() if n != best), reverse=True)
+    line = f"{best} is best: {fitness[best]:.3f}" + (f" ({fitness[best] - others[0][0]:+.3f} over {others[0][1]})"
+                                                     if others else " (the only strategy)")
+    rel = sorted(r for s in results["strategies"].values() if (r := _relative(s)) is not None)
+    if rel:
+        median = rel[len(rel) // 2] if len(rel) % 2 else (rel[len(rel) // 2 - 1] + rel[len(rel) // 2]) / 2
+        line += (f"; learning gained {100 * median:+.0f} % over the start (median of {len(rel)})" if len(rel) > 1 else
+                 f"; learning gained {100 * median:+.0f} % over the start")
+    optimum = _optima(results).get(best)
+    if optimum:
+        line += f"; the known optimum is {optimum:.3f}: {best} reaches {100 * fitness[best] / optimum:.0f} % of it"
+    return line
 
 
 def _costs(results: dict[str, Any]) -> str:
