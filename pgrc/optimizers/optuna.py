@@ -63,6 +63,7 @@ class Optuna(Optimizer):
         seed = int(rng.integers(2**31 - 1))  # the sampler's seed, from the session's generator
         self.study = optuna.create_study(direction="maximize", sampler=self._sampler(optuna, seed))
         self._pending: list[Any] | None = None
+        self._told = 0  # trials told
 
     def _sampler(self, optuna: Any, seed: int) -> Any:
         o = self.options
@@ -117,16 +118,17 @@ class Optuna(Optimizer):
             if not np.allclose(x[self._idx], asked, atol=1e-12):
                 raise ValueError(f"tell() got a point that is not trial {t.number}'s (Optuna is told its own trials)")
             self.study.tell(t, float(v))
+        self._told += len(trials)
         self.iteration += 1
         return Step(active=self.learn.copy(), info={"best_in_batch": float(f.max()),
                                                     "best_so_far": float(self.study.best_value)})
 
     def recommendation(self) -> np.ndarray:
         """The study's best trial (the session's start before anything was told)."""
-        if not any(t.value is not None for t in self.study.trials):
+        if not self._told:
             return self.x0.copy()
         x = self.x0.copy()
-        best = self.study.best_params
+        best = self.study.best_trial.params  # the storage keeps its best trial: no copy of every trial
         for n, j in zip(self._names, self._idx):
             x[j] = float(best[n])
         return x
