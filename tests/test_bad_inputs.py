@@ -131,7 +131,7 @@ PGRC = {
     "a time limit that kills every experiment": (["evaluator=process", "evaluator.timeout_s=1e-6"],
                                                  ["evaluator.timeout_s=1e-06", "[1, 1000000]"]),
     "a bridge poll the sleep overflows": (["evaluator=manual", "evaluator.poll_s=1e300"],
-                                          ["evaluator.poll_s=1e+300", "(0, 3600]"]),
+                                          ["evaluator.poll_s=1e+300", "[0.01, 3600]"]),
     "a progress line every half second": (["sink_options.progress.every=0.5"],
                                           ["sink_options.progress.every=0.5", "[1, 86400]"]),
     # Ray

@@ -67,8 +67,8 @@ class ManualEvaluator:
                           choices=("auto", "terminal", "bridge"))
         wait_s: float = option(math.inf, "bridge: seconds to wait for answers, then stop (resume later)", low=0,
                                inf="wait for ever")
-        poll_s: float = option(0.5, "bridge: seconds between reads of answers.jsonl", low=0,
-                               high=3600, low_open=True)
+        poll_s: float = option(0.5, "bridge: seconds between reads of answers.jsonl (below 0.01 a busy loop)",
+                               low=0.01, high=3600)
 
         def __post_init__(self) -> None:
             check_fields(self, "evaluator")  # each field against its bounds (option metadata)
