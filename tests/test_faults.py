@@ -24,7 +24,7 @@ from pgrc.runs import records
 pytestmark = pytest.mark.slow  # console scripts as subprocesses
 
 SMALL = ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2", "final.repeats=2", "progress=false"]
-TIMEFUL = ("wall_time", "provenance", "started", "journal", "chain")  # times, and digests over them
+TIMEFUL = ("wall_time", "provenance", "started", "journal", "chain", "digest")  # times, and digests over them
 
 
 def scrub(obj):
