@@ -1,9 +1,12 @@
-"""The answers of a manual run (``evaluator=manual``, docs/robot-in-the-loop.md): parsing and checking
-a score, turning it into an ``Outcome`` with the world's own fitness terms (``Scorer``), and the run's
-two files — the experiments waiting for a score (``pending.json``) and the journal of every answer
+"""The answers of a manual run (``evaluator=manual``, docs/robot-in-the-loop.md): checking a score
+(``check_answer``: every value against the unit and range its term declares, ``FitnessTerm.measurements``),
+turning it into an ``Outcome`` with the world's own fitness terms (``Scorer``), and the run's two
+files — the experiments waiting for a score (``pending.json``) and the journal of every answer
 (``answers.jsonl``, appended and synced before an answer is used).
 
-pgrc-ask and pgrc-tell (pgrc/commands/manual.py) and the evaluator (pgrc/evaluation/manual.py) share them.
+pgrc-ask and pgrc-tell (pgrc/commands/manual.py), the evaluator's terminal prompt
+(pgrc/evaluation/manual.py) and any other front end share them: an answer is journaled only once
+``check_answer`` has accepted it.
 """
 
 from __future__ import annotations
