@@ -284,9 +284,10 @@ def test_an_interrupted_run_keeps_its_journal_and_writes_its_results(tmp_path):
 # -- the hand-over to a chain's last session (selection.handover) ------------------------------
 
 
-def _handoff(tmp_path, handover):
+def _handoff(tmp_path, handover, lookahead=False):
     """The handoff world (tests/plugins/handoff_world.py): the first layer's long stride serves the
-    approach and spoils the shot, which weighs 4."""
+    approach and spoils the shot, which weighs 4. The first layer's race reads its own term unless
+    ``lookahead``."""
     import sys
     from pathlib import Path
 
@@ -296,8 +297,9 @@ def _handoff(tmp_path, handover):
     cfg = RunConfig(scenario=ScenarioConfig("handoff"), strategies={"H": ["stride_walk", "power_shot"]},
                     plugins=["handoff_world"], algorithm=AlgorithmConfig("pg"), seed=0, progress=False,
                     fitness=FitnessConfig(weights={"handoff_shot": 4.0}), budget=BudgetConfig(factor=30),
-                    selection=SelectionConfig(handover=handover, handover_evaluations=3), final=FinalConfig(repeats=4))
-    return run(cfg, tmp_path / f"handover-{handover}")["strategies"]["H"]
+                    selection=SelectionConfig(handover=handover, handover_evaluations=3, lookahead=lookahead),
+                    final=FinalConfig(repeats=4))
+    return run(cfg, tmp_path / f"handover-{handover}-lookahead-{lookahead}")["strategies"]["H"]
 
 
 def _returned(layer):
@@ -314,11 +316,22 @@ def test_handover_starts_the_last_session_from_the_chain_start_when_it_does_bett
     assert on["fitness"] > off["fitness"] + 0.3  # without the hand-over it learns the shot on the long stride
 
 
+def test_the_lookahead_race_keeps_a_lower_layer_from_returning_what_spoils_the_next(tmp_path):
+    """The default: layer 1's race runs the whole chain, so its long stride, better for its own
+    term, is not returned; the last layer learns the shot on ⁰X's stride, with no hand-over."""
+    ahead, blind = _handoff(tmp_path, False, lookahead=True), _handoff(tmp_path, False)
+    assert _returned(blind["layers"]["1"])["legs.stride"] > 0.6  # without it: the long stride is handed on
+    first = ahead["layers"]["1"]
+    assert _returned(first)["legs.stride"] < 0.6 and "handover" not in ahead["layers"]["2"]
+    assert ahead["fitness"] > blind["fitness"] + 0.3
+
+
 def test_handover_keeps_the_previous_layers_result_when_it_does_better(tmp_path):
     from pgrc.config import SelectionConfig
     from pgrc.learning import race
 
-    res = run(config(seed=1, budget=BudgetConfig(factor=4), selection=SelectionConfig(handover=True)), tmp_path)
+    res = run(config(seed=1, budget=BudgetConfig(factor=4), selection=SelectionConfig(handover=True, lookahead=False)),
+              tmp_path)
     evals = read_jsonl(tmp_path / "evaluations.jsonl")
     for name, s in res["strategies"].items():
         last = s["layers"][str(len(s["behaviors"]))]
@@ -333,12 +346,12 @@ def test_handover_keeps_the_previous_layers_result_when_it_does_better(tmp_path)
         assert all(math.isclose(first["params"][n], v) for n, v in previous.items())  # it went on from layer 2's
 
 
-def test_handover_is_on_by_default_recorded_and_can_be_turned_off(tmp_path):
+def test_handover_is_off_by_default_and_recorded_when_on(tmp_path):
     from pgrc.config import SelectionConfig
 
-    off = run(config(budget=BudgetConfig(factor=2), selection=SelectionConfig(handover=False)), tmp_path / "off")
+    off = run(config(budget=BudgetConfig(factor=2)), tmp_path / "off")
     assert all("handover" not in layer for s in off["strategies"].values() for layer in s["layers"].values())
-    on = run(config(budget=BudgetConfig(factor=2)), tmp_path / "on")
+    on = run(config(budget=BudgetConfig(factor=2), selection=SelectionConfig(handover=True)), tmp_path / "on")
     for s in on["strategies"].values():
         last = s["layers"][str(len(s["behaviors"]))]
         assert last["handover"]["kept"] in ("start", "chain start") and last["evaluations"] <= last["budget"]

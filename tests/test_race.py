@@ -41,9 +41,9 @@ def test_too_few_experiments_to_test_keep_the_incumbent_unless_the_test_is_off()
     assert decide([np.array([1.0]), np.array([2.0])], 0.0).chosen == 1
 
 
-def _s1_run(tmp_path, **selection):
+def _s1_run(tmp_path, layers=None, **selection):
     cfg = RunConfig(algorithm=AlgorithmConfig("pg"), scenario=ScenarioConfig("synthetic", {}),
-                    strategies={"S1": strategies("paper")["S1"]}, seed=4, progress=False,
+                    strategies={"S1": strategies("paper")["S1"]}, seed=4, progress=False, layers=layers,
                     budget=BudgetConfig(factor=3), final=FinalConfig(repeats=2), sinks=["journal"],
                     selection=SelectionConfig(confidence=0.95, **selection))
     return run(cfg, tmp_path)["strategies"]["S1"]["layers"]
@@ -67,13 +67,17 @@ def test_the_last_session_of_a_chain_races_the_chain_start_as_its_incumbent_when
 
 
 def test_a_chain_keeps_what_its_lower_layers_learned_unless_the_chain_start_is_shown_better(tmp_path):
-    """The default: a chain's last session races against its own start (what layers 1-2 handed it);
-    the hand-over compared that start with ⁰X on the whole chain first."""
+    """The default: a chain's last session races against its own start (what layers 1-2 handed it,
+    judged on the whole chain by their races), ⁰X a challenger; with the hand-over on, the hand-over
+    compares the two instead."""
     layers = _s1_run(tmp_path)
     last = layers["3"]
-    assert last["race"][0]["candidate"] == "start"
-    assert last["handover"] is not None and last["handover"]["kept"] in ("start", "chain start")
-    assert "chain start" not in [c["candidate"] for c in last["race"]]  # the hand-over compared them already
+    names = [c["candidate"] for c in last["race"]]
+    assert names[0] == "start" and "handover" not in last
+    assert "chain start" in names or last["race"][0]["params"] == _s1_run(tmp_path / "x0", layers=[3])["3"]["race"][0]["params"]
+    handed = _s1_run(tmp_path / "handover", handover=True)["3"]
+    assert handed["handover"]["kept"] in ("start", "chain start")
+    assert "chain start" not in [c["candidate"] for c in handed["race"]]  # the hand-over compared them already
     for k in ("1", "2", "3"):
         _one_chosen_with_evidence(layers[k]["race"])
 
