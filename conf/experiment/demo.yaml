@@ -1,12 +1,13 @@
 # @package _global_
 # The default run: the paper's five strategies through all three layers on the soccer world,
-# with a small budget (3·k evaluations per session per layer, one experiment each), in about
-# two minutes on a 2-core laptop.
+# from the first try ⁰X (docs/soccer-world.md, "Starts"), with half the paper's budget (5·k
+# evaluations per session per layer, 2 experiments each, common random numbers), in about a
+# minute on 2 cores. It ends with a table per strategy: start, result, gain, and a verdict.
 #   pgrc                         (same as: pgrc experiment=demo)
 #   pgrc scenario=synthetic      (no physics: a second)
 defaults:
   - override /evaluator: process
-repeats: 1        # experiments per evaluation (paper: 2)
+repeats: 2        # experiments per evaluation (paper: 2)
 budget:
   factor: 5       # evaluations per session per layer = factor · k (paper 10)
 final:
