@@ -68,6 +68,8 @@ CHEAP: dict[str, tuple[str, str]] = {
         "six soccer demos: four synthetic runs"),
     "pgrc experiment=robot evaluator=manual": (
         "pgrc experiment=robot evaluator=manual --cfg job", "asks a person for every score (tests/test_manual.py drives it)"),
+    "pgrc-field outputs/DATE/TIME": (
+        "pgrc-field --help", "serves a page until stopped, for a manual run (tests/test_field_page.py serves and drives it)"),
     'python -m pytest -m "not slow"': (
         'python -m pytest -q --collect-only -m "not slow" -p no:cacheprovider {ROOT}',
         "the test is part of that suite: collect the fast tier only"),

@@ -29,6 +29,7 @@ import pytest
 
 from conftest import command
 from supervisor import call, finished
+from test_manual import simulated, waiting  # noqa: F401 (fixtures: a simulated start; a run waiting for answers)
 
 from pgrc.runs import records
 
@@ -112,26 +113,15 @@ def answers(d: Path) -> bytes:
         return b""
 
 
-@pytest.fixture(scope="module")
-def simulated(tmp_path_factory):
-    """A simulator-learned start for the robot protocol: a tiny synthetic run."""
-    d = tmp_path_factory.mktemp("sim") / "run"
-    r = subprocess.run(command("pgrc") + ["scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=2",
-                                          "final.repeats=1", "progress=false", f"hydra.run.dir={d}"],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    return d
-
-
 def scored_through_pgrc_tell(d: Path, args: list[str]) -> None:
     """The reference: the same run, every experiment told through pgrc-tell with the same answers."""
     p = start_pgrc(command("pgrc") + args + ["evaluator.ask=bridge", f"hydra.run.dir={d}"])
     robot, deadline = None, time.monotonic() + 4 * TIMEOUT
     while not finished(d):
         assert p.poll() in (None, 0) and time.monotonic() < deadline
-        waiting = json.loads(call("pgrc-ask", [str(d), "--unanswered"], False)[1] or "[]") \
+        unanswered = json.loads(call("pgrc-ask", [str(d), "--unanswered"], False)[1] or "[]") \
             if (d / "pending.json").exists() else []
-        for e in waiting:
+        for e in unanswered:
             robot = robot or Robot(d)
             words = ["--failed", FAILED_WHY] if e["id"] == FAILED_ID else [f"{k}={v!r}" for k, v in robot.terms(e).items()]
             code, out = call("pgrc-tell", [str(d), str(e["id"]), *words], False)
@@ -154,8 +144,12 @@ class Page:
                                  "return c ? Number(c.id.slice(4)) : null; })()")
 
     def fill(self, i: int, values: dict[str, object]) -> None:
-        for k, v in values.items():
-            self.tab.fill(f"[id='f-{i}-{k}']", v if isinstance(v, str) else repr(v))
+        """Type ``values`` into experiment ``i``'s form (one round trip to the browser: the inputs'
+        values set and their input events fired, as typing does)."""
+        texts = {f"f-{i}-{k}": v if isinstance(v, str) else repr(v) for k, v in values.items()}
+        self.tab.evaluate("texts => { for (const [id, text] of Object.entries(texts)) { const i = "
+                          "document.getElementById(id); i.value = text; "
+                          "i.dispatchEvent(new Event('input', {bubbles: true})); } }", texts)
 
     def done(self, i: int) -> None:
         """Wait until experiment ``i`` shows a saved answer, or its batch is gone (used by pgrc)."""
@@ -168,8 +162,13 @@ class Page:
             pytest.fail(f"experiment {i} not saved: {self.tab.text_content('#notice')!r}")
 
     def save(self, i: int, values: dict[str, object]) -> None:
+        """Fill the form and save: the page's reply has come, and says saved."""
         self.fill(i, values)
-        self.tab.click(f"#exp-{i} .save")
+        n = self.tab.evaluate("window.pgrcField.timings.length")
+        self.tab.click(f"#exp-{i} .save", force=True)
+        self.tab.wait_for_function(f"window.pgrcField.timings.length > {n}")
+        last = self.tab.evaluate("window.pgrcField.timings.at(-1)")
+        assert last["ok"], f"experiment {i} not saved: {self.tab.text_content('#notice')!r}"
         self.done(i)
 
     def refused(self, i: int, key: str) -> str:
@@ -205,7 +204,8 @@ def test_a_robot_run_scored_through_the_page_equals_it_scored_through_pgrc_tell(
     shots = os.environ.get("PGRC_FIELD_SHOTS")
     try:
         with sync_playwright() as pw:
-            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=["--no-sandbox"])
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM),
+                                         args=["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"])
             page = Page(browser, url)
             measured["first_load_ms"] = page.tab.evaluate("window.pgrcField.firstState")
             measured["load_bytes"] = page.tab.evaluate(
@@ -299,6 +299,8 @@ def test_a_robot_run_scored_through_the_page_equals_it_scored_through_pgrc_tell(
                     other.tab.close()
                     seen.add("two tabs")
                     continue
+                if i == FAILED_ID + 5:  # the state a load (or a live update) carries, a batch of 32 in the middle
+                    measured["state_bytes"] = page.tab.evaluate("fetch('api/state').then(r => r.text()).then(t => t.length)")
                 if i == FAILED_ID + 5 and shots:  # a batch in the middle, some of it answered
                     Path(shots).mkdir(parents=True, exist_ok=True)
                     page.tab.screenshot(path=str(Path(shots) / "field-phone.png"))
@@ -354,16 +356,6 @@ def _standing(d: Path) -> dict[int, dict]:
     from pgrc.evaluation.answers import read_answers
 
     return read_answers(d)
-
-
-@pytest.fixture
-def waiting(tmp_path):
-    """A bridge run stopped while experiments 1 and 2 (approach only) wait for answers."""
-    d = tmp_path / "run"
-    r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", "evaluator.ask=bridge", "evaluator.wait_s=1",
-                                                  f"hydra.run.dir={d}"], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 75, r.stderr
-    return d
 
 
 def fetch(url: str, body: dict | None = None, cookie: str | None = None) -> tuple[int, dict, bytes]:

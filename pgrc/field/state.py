@@ -18,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from pgrc.errors import PgrcError
+from pgrc.runs import runfiles
+from pgrc.runs.journal import read_jsonl
 from pgrc.evaluation.answers import (
     ANSWERS,
     PENDING,
@@ -49,18 +51,20 @@ class Refused(PgrcError):
 
 
 def _lines(path: Path) -> list[dict[str, Any]]:
-    """The JSON lines of a journal file (a torn last line, from a kill, is left out)."""
+    """A journal file's records (its chain checked; a torn last line, from a kill, left out); none
+    from a journal pgrc would refuse (pgrc-resume says why)."""
     try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
+        return read_jsonl(path)
+    except (OSError, PgrcError):
         return []
-    out = []
-    for line in raw.split(b"\n")[:-1]:
-        try:
-            out.append(json.loads(line))
-        except ValueError:
-            break
-    return out
+
+
+def _pid(path: Path) -> Any:
+    try:
+        got = runfiles.read_json(path, 64 * 1024)
+    except (OSError, ValueError, PgrcError):
+        return None
+    return got.get("pid") if isinstance(got, dict) else None
 
 
 def _alive(pid: Any) -> bool:
@@ -114,7 +118,7 @@ class FieldState:
     def signature(self) -> tuple[Any, ...]:
         """Changes when anything the page shows may have changed (the live updates poll it)."""
         sig: list[Any] = []
-        for name in (PENDING, ANSWERS, JOURNAL, RESULTS):
+        for name in (PENDING, ANSWERS, JOURNAL, RESULTS, runfiles.LOCK):
             try:
                 st = (self.run_dir / name).stat()
                 sig.append((st.st_mtime_ns, st.st_size))
@@ -135,10 +139,19 @@ class FieldState:
     def _results(self) -> dict[str, Any] | None:
         def read(p: Path) -> dict[str, Any] | None:
             try:
-                return json.loads(p.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
+                got = runfiles.read_json(p)
+            except (OSError, ValueError, PgrcError):
                 return None
+            return got if isinstance(got, dict) else None
         return self._read(RESULTS, read)
+
+    def _running(self) -> bool:
+        """A pgrc process owns the run: the one holding its lock (``run.lock`` names it), or the one
+        that wrote the batch waiting for answers."""
+        for pid in (self._read(runfiles.LOCK, _pid), self._pending().get("pid")):
+            if _alive(pid):
+                return True
+        return False
 
     def _status(self) -> tuple[str, str]:
         """(state, what the page says): waiting | working | finished | stopped."""
@@ -146,7 +159,7 @@ class FieldState:
         if results and results.get("status") in ("ok", "stopped"):
             return "finished", f"the run has finished (status {results['status']})"
         pending = self._pending()
-        if not _alive(pending.get("pid")):
+        if not self._running():
             return "stopped", (f"pgrc is not running: answers given here are kept and used when the run goes on "
                                f"(pgrc-resume {self.run_dir})")
         if any(self._standing(e) is None for e in pending.get("experiments", [])):
