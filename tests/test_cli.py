@@ -54,7 +54,7 @@ def compose(overrides: list[str]):
 
 def test_config_groups_have_options():
     groups = {g for g, _ in config_options()}
-    assert {"algorithm", "experiment", "strategies", "rerun", "fitness"} <= groups  # evaluator, scenario: schemas only
+    assert {"experiment", "strategies", "rerun", "fitness"} <= groups  # algorithm, evaluator, scenario: schemas only
 
 
 @pytest.mark.slow  # console scripts as subprocesses
