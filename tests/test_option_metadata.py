@@ -139,7 +139,7 @@ def test_the_converted_options_keep_their_messages():
     from pgrc.optimizers import PG
     from pgrc.optimizers.pg_rc import PGRC
 
-    with pytest.raises(ConfigError, match=r"^algorithm.step_min=0.0 is invalid; must be in \(0, 1\]"):
+    with pytest.raises(ConfigError, match=r"^algorithm.step_min=0.0 is invalid; must be in \[0.01, 1\]"):
         PG.Options(step_min=0.0)
     with pytest.raises(ConfigError, match=r"^algorithm.step_max=0.1 is invalid; must be in \[step_min=0.5, 10\]"):
         PG.Options(step_max=0.1)
@@ -160,7 +160,7 @@ def test_pgrc_plugins_prints_the_meaning_and_range_of_algorithm_eta(capsys, monk
     main(["--options", "pgrc"])
     out = capsys.readouterr().out
     eta = next(line for line in out.splitlines() if "algorithm.eta " in line)
-    assert "(0, 100]" in eta and "step size in units of ε" in eta and " 3 " in eta
+    assert "[0.01, 100]" in eta and "step size in units of ε" in eta and " 3 " in eta
     assert "algorithm.relevance_rule" in out and "one of: paper, evidence" in out
     assert "algorithm.sigma0" not in out  # only the plugin named pgrc
 
@@ -168,7 +168,7 @@ def test_pgrc_plugins_prints_the_meaning_and_range_of_algorithm_eta(capsys, monk
     data = json.loads(capsys.readouterr().out)
     pgrc = next(o for o in data["optimizers"] if o["name"] == "pgrc")
     eta = next(d for d in pgrc["option_details"] if d["key"] == "eta")
-    assert eta["default"] == 3.0 and eta["valid"] == "(0, 100]" and "units of ε" in eta["meaning"]
+    assert eta["default"] == 3.0 and eta["valid"] == "[0.01, 100]" and "units of ε" in eta["meaning"]
     assert pgrc["options"]["eta"] == 3.0  # the defaults as before
     assert {s["name"] for s in data["engine"]} == {"budget", "final", "selection", "faults"}
 
