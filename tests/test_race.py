@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from pgrc.api import run
 from pgrc.config import AlgorithmConfig, BudgetConfig, FinalConfig, RunConfig, ScenarioConfig, SelectionConfig
@@ -122,3 +123,28 @@ def test_fresh_seeds_lay_out_every_comparison_seed_by_seed_and_split_it_back():
         ("b", 0, 0), ("b", 1, 0), ("b", 1, 1), ("b", 1, 2)]
     results = [f"{x}@{e}" for _, _, e, x in fs.items]
     assert fs.split(results) == {"a": [["x0@0", "x0@1"], ["x1@0", "x1@1"]], "b": [["y0@0"], ["y1@0", "y1@1", "y1@2"]]}
+
+
+@pytest.mark.parametrize("key, value, valid", [("race", "fast", "confirm"), ("screen", 0, "[1, 100]"),
+                                               ("screen", 2.5, "integer"), ("lookahead", "maybe", "true or false"),
+                                               ("incumbent", "origin", "chain_start")])
+def test_the_races_new_options_refuse_bad_values_in_one_line(key, value, valid):
+    from pgrc.config import validate
+    from pgrc.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=f"selection.{key}=") as err:
+        validate(RunConfig(selection=SelectionConfig(**{key: value})))
+    assert "\n" not in str(err.value) and valid in str(err.value)
+
+
+def test_a_bad_race_option_on_the_command_line_is_one_line_before_anything_is_written(tmp_path):
+    import subprocess
+
+    from conftest import command
+
+    run_dir = tmp_path / "r"
+    proc = subprocess.run(command("pgrc") + ["scenario=synthetic", "rerun=off", "selection.race=fast",
+                                             f"hydra.run.dir={run_dir}"], capture_output=True, text=True, cwd=tmp_path)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and len(lines) == 1 and "selection.race=" in lines[0] and "fast" in lines[0], proc.stderr
+    assert not run_dir.exists()
