@@ -32,7 +32,7 @@ RESULTS = "results.json"
 #: files whose presence means a directory holds a run
 RUN_FILES = (SNAPSHOT, JOURNAL, ITERATIONS, RESULTS)
 #: keys a resume may change: they change how, not what, is computed
-RESUME_KEYS = ("evaluator.", "progress")  # and each sink's own group (load_config)
+RESUME_KEYS = ("evaluator.", "progress")  # and evaluator=NAME, each sink's own group (load_config)
 
 
 class ResumeError(PgrcError):
@@ -296,8 +296,9 @@ def read_snapshot(run_dir: str | Path) -> dict[str, Any]:
 
 
 def load_config(run_dir: str | Path, overrides: Sequence[str] = ()) -> Any:
-    """The ``RunConfig`` a run was started with, with the allowed ``overrides`` (evaluator.*, the
-    sinks' own groups — rerun.* —, progress: they change how the rest is computed, not what). The
+    """The ``RunConfig`` a run was started with, with the allowed ``overrides`` (evaluator=NAME and
+    evaluator.*, the sinks' own groups — rerun.* —, progress: they change how the rest is computed,
+    not what; ``_evaluator_change``). The
     top-level keys that are not the engine's are the sinks' groups the run had (``pgrc.config.schema``;
     ``check_resumable`` refuses one that no installed sink owns)."""
     import dataclasses
