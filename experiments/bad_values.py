@@ -3,6 +3,7 @@
     python experiments/bad_values.py                      # every key, every class of bad value
     python experiments/bad_values.py --keys 'algorithm.*' --show accepted
     python experiments/bad_values.py --smoke              # a few keys: seconds
+    python experiments/bad_values.py --recheck OLD.txt    # only the cases an earlier run printed
 
 For each key the study lists (each option of each installed optimizer, evaluator, scenario and
 sink, as ``pgrc-plugins --options`` lists them, and the engine's keys of the README's table), it
@@ -165,6 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--show", choices=("problems", "accepted", "all"), default="problems",
                     help="problems: unclean and review cases; accepted: also the valid ones; all: every case")
     ap.add_argument("--smoke", action="store_true", help="a few keys only (seconds)")
+    ap.add_argument("--recheck", type=Path, help="only the cases an earlier run of this study printed (its output "
+                                                 "file): what became of what got through")
     args = ap.parse_args(argv)
 
     from pgrc.commands.run import register_configs
@@ -174,12 +177,22 @@ def main(argv: list[str] | None = None) -> int:
     if args.smoke:
         todo = [k for k in todo if k[0] == "evaluator.timeout_s"][:1]
     kinds = {"number": NUMBER, "integer": INTEGER, "bool": BOOL, "choice": CHOICE, "text": TEXT, "any": TEXT}
+    if args.recheck is not None:  # "<outcome> [select ...] KEY=VALUE  <what was said>" lines
+        wanted = {}
+        for line in args.recheck.read_text(encoding="utf-8").splitlines():
+            outcome, _, rest = line.partition(" ")
+            words = rest.strip().split("  ")[0].split()
+            if words and outcome in ("unclean", "review", "extreme", "valid", "refused"):
+                key, _, value = words[-1].partition("=")
+                wanted.setdefault((key, tuple(words[:-1])), []).append(value)
+        todo = [k for k in todo if (k[0], tuple(k[1])) in wanted]
+        kinds = {}
     counts: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = Path(tmp) / "run"
         seen = set()
         for key, select, kind, spec in todo:
-            for value in kinds[kind]:
+            for value in (kinds[kind] if args.recheck is None else wanted[(key, tuple(select))]):
                 case = (key, tuple(select), value)
                 if case in seen:
                     continue
