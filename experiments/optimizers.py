@@ -65,6 +65,7 @@ BUDGET, EXPERIMENTS, K = 240, 2, 24
 LANDSCAPES = ["sep0-near", "sep50-far", "rot0-near", "chain25-far", "heavy50-near"]
 SIGMA0 = 0.1  # pycma's σ0, directly and through pgrc (pgrc's cmaes default)
 TARGET = 0.9  # of the optimum (1)
+BEGIN, END = "<!-- reading: begin -->", "<!-- reading: end -->"  # the report's hand-written part
 
 # the libraries' direct runs: arm -> (library, what)
 DIRECT = {"pycma-direct": ("pycma", None), "ngopt-direct": ("nevergrad", "NGOpt"),
@@ -329,7 +330,12 @@ def main() -> None:
                 f"in all ({(time.perf_counter() - t0) / 60:.0f} min in this invocation). The protocol is in the "
                 "study's docstring (experiments/optimizers.py).", ""]
         a.out.mkdir(parents=True, exist_ok=True)
-        (a.out / "optimizers.md").write_text("\n".join(head + body) + "\n", encoding="utf-8")
+        target = a.out / "optimizers.md"
+        old = target.read_text(encoding="utf-8") if target.is_file() else ""
+        reading = [BEGIN, "(the reading of these tables, written by hand, goes here)", END]
+        if BEGIN in old and END in old:  # the hand-written reading survives a re-generation
+            reading = [old[old.index(BEGIN):old.index(END) + len(END)]]
+        target.write_text("\n".join(head + reading + [""] + body) + "\n", encoding="utf-8")
         print(f"wrote {a.out / 'optimizers.md'}")
 
 

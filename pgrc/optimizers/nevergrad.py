@@ -25,7 +25,8 @@ from typing import Any, Optional
 import numpy as np
 
 from pgrc.errors import ConfigError
-from pgrc.optimizers.protocol import BATCH, Optimizer, Step, require, told
+from pgrc.optimizers.library import LibraryOptimizer
+from pgrc.optimizers.protocol import Step, require
 from pgrc.options import check_fields, option
 
 #: the names the error for an unknown optimizer suggests first (the rest of the registry is valid too)
@@ -39,7 +40,7 @@ def registry() -> dict[str, Any]:
     return ng.optimizers.registry
 
 
-class Nevergrad(Optimizer):
+class Nevergrad(LibraryOptimizer):
     """An optimizer of Nevergrad's registry (``algorithm.optimizer``: NGOpt, TBPSA, CMA, DE, ...)
     over the session's learned parameters, through Nevergrad's own ask/tell."""
 
@@ -75,10 +76,8 @@ class Nevergrad(Optimizer):
     def __init__(self, x0: np.ndarray, eps: np.ndarray, learn: np.ndarray, rng: np.random.Generator,
                  options: Any = None, **kwargs: Any) -> None:
         super().__init__(x0, eps, learn, rng, options, **kwargs)
-        self._idx = np.flatnonzero(self.learn)
         self._seed = int(rng.integers(2**32 - 1))  # Nevergrad's random_state, from the session's generator
         self._ng: Any = None  # built at the first ask(), when the learner has set the budget
-        self._pending: list[Any] | None = None
 
     def _optimizer(self) -> Any:
         if self._ng is None:
@@ -96,50 +95,22 @@ class Nevergrad(Optimizer):
                 self._ng = registry()[o.optimizer](parametrization=p, budget=budget, num_workers=int(o.batch))
         return self._ng
 
-    def _embed(self, z: np.ndarray) -> np.ndarray:
-        x = self.x0.copy()
-        x[self._idx] = np.clip(np.asarray(z, float), 0.0, 1.0)
-        return x
+    def _ask_one(self) -> Any:
+        return self._optimizer().ask()
 
-    def batch_size(self) -> int:
-        return int(self.options.batch) if self._idx.size else 0
+    def _value(self, candidate: Any) -> np.ndarray:
+        return np.asarray(candidate.value, float)
 
-    @property
-    def stop_reason(self) -> str:
-        return "" if self._idx.size else "nothing to learn"
-
-    def ask(self) -> list[np.ndarray]:
-        if self._pending is not None:
-            raise RuntimeError("ask() called twice without tell()")
-        opt = self._optimizer()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self._pending = [opt.ask() for _ in range(self.batch_size())]
-        return [self._embed(c.value) for c in self._pending]
-
-    def tell(self, points: list[np.ndarray], fitness: list[float] | np.ndarray, kind: str = BATCH) -> Step:
-        """The batch ``ask()`` returned and its scores, told to Nevergrad as losses (−fitness); a
-        point that comes back changed (the learner's clipping) is told as a new candidate. It
-        evaluates no center and takes no foreign points."""
-        pts, f = told(points, fitness, kind)
-        if kind != BATCH:
-            raise ValueError(f"optimizer '{self.name}' is told its batch only (evaluates_center and "
-                             f"takes_foreign_points are False), not kind={kind!r}")
-        if self._pending is None:
-            raise RuntimeError("tell() without ask()")
-        if len(pts) != len(self._pending):
-            raise ValueError(f"tell() of a batch needs the {len(self._pending)} points ask() returned; got {len(pts)}")
-        asked, self._pending = self._pending, None
+    def _tell(self, candidates: list[Any], points: list[np.ndarray], fitness: np.ndarray) -> Step:
+        """Each score told to Nevergrad as a loss (−fitness); a point that comes back changed (the
+        learner's clipping) is told as a new candidate."""
         opt = self._ng
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            for x, c, v in zip(pts, asked, f):
-                z = x[self._idx]
-                if not np.array_equal(z, np.clip(c.value, 0.0, 1.0)):
-                    c = opt.parametrization.spawn_child(new_value=z)
-                opt.tell(c, -float(v))
-        self.iteration += 1
-        return Step(active=self.learn.copy(), info={"best_in_batch": float(f.max())})
+        for x, c, v in zip(points, candidates, fitness):
+            z = x[self._idx]
+            if not np.array_equal(z, np.clip(c.value, 0.0, 1.0)):
+                c = opt.parametrization.spawn_child(new_value=z)
+            opt.tell(c, -float(v))
+        return Step(active=self.learn.copy(), info={"best_in_batch": float(fitness.max())})
 
     def recommendation(self) -> np.ndarray:
         """Nevergrad's ``recommend()`` (the session's start before anything was told)."""
@@ -148,7 +119,3 @@ class Nevergrad(Optimizer):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return self._embed(self._ng.recommend().value)
-
-    @property
-    def center(self) -> np.ndarray:
-        return self.recommendation()

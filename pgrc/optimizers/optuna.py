@@ -21,13 +21,14 @@ from typing import Any, Optional
 
 import numpy as np
 
-from pgrc.optimizers.protocol import BATCH, Optimizer, Step, require, told
+from pgrc.optimizers.library import LibraryOptimizer
+from pgrc.optimizers.protocol import Step, require
 from pgrc.options import check_fields, option
 
 SAMPLERS = ("tpe", "cmaes", "random")
 
 
-class Optuna(Optimizer):
+class Optuna(LibraryOptimizer):
     """An Optuna sampler (``algorithm.sampler``: tpe, cmaes, random) over the session's learned
     parameters, through Optuna's own ask/tell."""
 
@@ -58,11 +59,9 @@ class Optuna(Optimizer):
         import optuna
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)  # no line per trial
-        self._idx = np.flatnonzero(self.learn)
         self._names = [f"u{j}" for j in self._idx]  # each learned parameter by its index in the space
         seed = int(rng.integers(2**31 - 1))  # the sampler's seed, from the session's generator
         self.study = optuna.create_study(direction="maximize", sampler=self._sampler(optuna, seed))
-        self._pending: list[Any] | None = None
         self._told = 0  # trials told
 
     def _sampler(self, optuna: Any, seed: int) -> Any:
@@ -79,48 +78,22 @@ class Optuna(Optimizer):
                                                   warn_independent_sampling=False, **startup)
             return optuna.samplers.RandomSampler(seed=seed)
 
-    def _embed(self, trial: Any) -> np.ndarray:
-        x = self.x0.copy()
-        for n, j in zip(self._names, self._idx):
-            x[j] = trial.suggest_float(n, 0.0, 1.0)
-        return x
+    def _ask_one(self) -> Any:
+        return self.study.ask()
 
-    def batch_size(self) -> int:
-        return int(self.options.batch) if self._idx.size else 0
+    def _value(self, trial: Any) -> np.ndarray:
+        return np.array([trial.suggest_float(n, 0.0, 1.0) for n in self._names])
 
-    @property
-    def stop_reason(self) -> str:
-        return "" if self._idx.size else "nothing to learn"
-
-    def ask(self) -> list[np.ndarray]:
-        if self._pending is not None:
-            raise RuntimeError("ask() called twice without tell()")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self._pending = [self.study.ask() for _ in range(self.batch_size())]
-            return [self._embed(t) for t in self._pending]
-
-    def tell(self, points: list[np.ndarray], fitness: list[float] | np.ndarray, kind: str = BATCH) -> Step:
-        """The trials ``ask()`` returned and their scores, through ``study.tell``. A trial's point
-        is Optuna's own, inside the box, so it comes back as asked. It evaluates no center and takes
-        no foreign points."""
-        pts, f = told(points, fitness, kind)
-        if kind != BATCH:
-            raise ValueError(f"optimizer '{self.name}' is told its batch only (evaluates_center and "
-                             f"takes_foreign_points are False), not kind={kind!r}")
-        if self._pending is None:
-            raise RuntimeError("tell() without ask()")
-        if len(pts) != len(self._pending):
-            raise ValueError(f"tell() of a batch needs the {len(self._pending)} points ask() returned; got {len(pts)}")
-        trials, self._pending = self._pending, None
-        for x, t, v in zip(pts, trials, f):
+    def _tell(self, trials: list[Any], points: list[np.ndarray], fitness: np.ndarray) -> Step:
+        """Each trial's score through ``study.tell``. A trial's point is Optuna's own, inside the
+        box, so it comes back as asked."""
+        for x, t, v in zip(points, trials, fitness):
             asked = np.array([t.params[n] for n in self._names])
             if not np.allclose(x[self._idx], asked, atol=1e-12):
                 raise ValueError(f"tell() got a point that is not trial {t.number}'s (Optuna is told its own trials)")
             self.study.tell(t, float(v))
         self._told += len(trials)
-        self.iteration += 1
-        return Step(active=self.learn.copy(), info={"best_in_batch": float(f.max()),
+        return Step(active=self.learn.copy(), info={"best_in_batch": float(fitness.max()),
                                                     "best_so_far": float(self.study.best_value)})
 
     def recommendation(self) -> np.ndarray:
@@ -132,7 +105,3 @@ class Optuna(Optimizer):
         for n, j in zip(self._names, self._idx):
             x[j] = float(best[n])
         return x
-
-    @property
-    def center(self) -> np.ndarray:
-        return self.recommendation()
