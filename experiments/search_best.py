@@ -107,6 +107,7 @@ class Chain:
         groups = [registry.group(g, "soccer") for g in GROUPS]
         full = ParameterSpace.from_groups(groups)
         self.strategy, self.behaviors, self.x0 = strategy, tuple(behaviors), dict(x0)
+        self.group_names = list(full.names)  # every parameter of the world's groups (no added θ_BK,24)
         self.names = [n for n in full.names if n in read]
         idx = [full.index(n) for n in self.names]
         self.low, self.high = full.low[idx], full.high[idx]
@@ -360,7 +361,7 @@ def main(argv: list[str] | None = None) -> None:
         for s, r in results.items():
             row = r["rows"][r["best"]]
             data["strategies"][s] = {
-                "params": {n: v for n, v in r["points"][r["best"]].items() if n.split(".")[0] in GROUPS},
+                "params": {n: r["points"][r["best"]][n] for n in chains[s].group_names},
                 "F": row["F"], "ci95": row["ci95"], "f_WG": row["f_WG"], "f_BC": row["f_BC"], "f_BK": row["f_BK"],
                 "from": r["from"], "first_try_F": r["rows"]["default"]["F"], "gain": r["gain"], "gain_ci95": r["gain_ci95"]}
         args.publish.parent.mkdir(parents=True, exist_ok=True)

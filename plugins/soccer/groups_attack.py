@@ -25,7 +25,9 @@ gives the tuned start (``start.from=tuned``, the dive as written) and the refere
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 from pgrc.params import Parameter, ParameterGroup
 
@@ -195,10 +197,29 @@ def named_starts() -> dict[str, dict[str, float]]:
     """The soccer world's named start points, {name: {qualified parameter: raw value}}, on top of
     the groups' initial values (``start.from=NAME``; ``default`` is the first try ⁰X). ``tuned``:
     the tuned dive (the start of earlier versions, within a few percent of the best points found);
-    ``reference``: the kick searched in an earlier world. The gait and control keep their initial
-    values in both."""
+    ``reference``: the kick searched in an earlier world (the gait and control keep their initial
+    values in both); ``best_S1`` .. ``best_S5`` and ``best``: ``best_known_starts()``."""
     return {"tuned": {f"kick.{n}": v for n, v in tuned_kick().items()},
-            "reference": {f"kick.{n}": v for n, v in reference_kick().items()}}
+            "reference": {f"kick.{n}": v for n, v in reference_kick().items()},
+            **best_known_starts()}
+
+
+#: The best point known per strategy over its whole chain, searched by experiments/search_best.py
+#: (docs/soccer-world.md, "The best points known"): a data file the world ships.
+BEST_KNOWN = Path(__file__).with_name("best_known.json")
+
+
+def best_known_starts(path: Path = BEST_KNOWN) -> dict[str, dict[str, float]]:
+    """``best_S1`` .. ``best_S5``: each strategy's best point known (every gait, control and kick
+    value its chain reads; the rest keep the first try's), and ``best``: the best strategy's.
+    None without the data file."""
+    if not path.is_file():
+        return {}
+    data = json.loads(path.read_text(encoding="utf-8"))
+    out = {f"best_{s}": {n: float(v) for n, v in row["params"].items()} for s, row in data["strategies"].items()}
+    if data.get("best") in data["strategies"]:
+        out["best"] = dict(out[f"best_{data['best']}"])
+    return out
 
 
 def default_values(group: ParameterGroup) -> dict[str, float]:
