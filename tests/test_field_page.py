@@ -14,6 +14,7 @@ page's measured timings and weight in DIR.
 from __future__ import annotations
 
 import json
+import math
 import os
 import select
 import signal
@@ -117,17 +118,22 @@ def scored_through_pgrc_tell(d: Path, args: list[str]) -> None:
     """The reference: the same run, every experiment told through pgrc-tell with the same answers."""
     p = start_pgrc(command("pgrc") + args + ["evaluator.ask=bridge", f"hydra.run.dir={d}"])
     robot, deadline = None, time.monotonic() + 4 * TIMEOUT
-    while not finished(d):
-        assert p.poll() in (None, 0) and time.monotonic() < deadline
-        unanswered = json.loads(call("pgrc-ask", [str(d), "--unanswered"], False)[1] or "[]") \
-            if (d / "pending.json").exists() else []
-        for e in unanswered:
-            robot = robot or Robot(d)
-            words = ["--failed", FAILED_WHY] if e["id"] == FAILED_ID else [f"{k}={v!r}" for k, v in robot.terms(e).items()]
-            code, out = call("pgrc-tell", [str(d), str(e["id"]), *words], False)
-            assert code == 0, out
-        time.sleep(0.05)
-    assert p.wait(timeout=TIMEOUT) == 0
+    try:
+        while not finished(d):
+            assert p.poll() in (None, 0) and time.monotonic() < deadline
+            unanswered = json.loads(call("pgrc-ask", [str(d), "--unanswered"], False)[1] or "[]") \
+                if (d / "pending.json").exists() else []
+            for e in unanswered:
+                robot = robot or Robot(d)
+                words = ["--failed", FAILED_WHY] if e["id"] == FAILED_ID else [f"{k}={v!r}" for k, v in
+                                                                               robot.terms(e).items()]
+                code, out = call("pgrc-tell", [str(d), str(e["id"]), *words], False)
+                assert code == 0, out
+            time.sleep(0.05)
+        assert p.wait(timeout=TIMEOUT) == 0
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
 
 
 class Page:
@@ -192,26 +198,29 @@ def test_a_robot_run_scored_through_the_page_equals_it_scored_through_pgrc_tell(
 
     d = tmp_path / "page"
     runs = [start_pgrc(command("pgrc") + args + ["evaluator.ask=bridge", f"hydra.run.dir={d}"])]
-    deadline = time.monotonic() + TIMEOUT
-    while not (d / "run.json").exists():
-        assert runs[0].poll() is None and time.monotonic() < deadline
-        time.sleep(0.05)
-    port = free_port()
-    server, url = serve(d, port)
+    servers: list[subprocess.Popen] = []
     robot = None
     seen: set[str] = set()
     measured: dict[str, object] = {}
     shots = os.environ.get("PGRC_FIELD_SHOTS")
     try:
+        deadline = time.monotonic() + TIMEOUT
+        while not (d / "run.json").exists():
+            assert runs[0].poll() is None and time.monotonic() < deadline
+            time.sleep(0.05)
+        port = free_port()
+        server, url = serve(d, port)
+        servers.append(server)
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM),
                                          args=["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"])
             page = Page(browser, url)
+            started = time.monotonic()
             measured["first_load_ms"] = page.tab.evaluate("window.pgrcField.firstState")
             measured["load_bytes"] = page.tab.evaluate(
                 "performance.getEntriesByType('navigation').concat(performance.getEntriesByType('resource'))"
                 ".reduce((n, e) => n + e.transferSize, 0)")
-            later = None
+            later, big = None, math.inf
             deadline = time.monotonic() + 6 * TIMEOUT
             while not finished(d):
                 assert time.monotonic() < deadline, f"the run did not finish; seen {sorted(seen)}"
@@ -300,13 +309,17 @@ def test_a_robot_run_scored_through_the_page_equals_it_scored_through_pgrc_tell(
                     seen.add("two tabs")
                     continue
                 if i == FAILED_ID + 5:  # the state a load (or a live update) carries, a batch of 32 in the middle
+                    big = max(pending(d))  # the last experiment of this batch
                     measured["state_bytes"] = page.tab.evaluate("fetch('api/state').then(r => r.text()).then(t => t.length)")
-                if i == FAILED_ID + 5 and shots:  # a batch in the middle, some of it answered
+                if i == FAILED_ID + 5 and shots:  # the phone in a batch in the middle, some of it answered
                     Path(shots).mkdir(parents=True, exist_ok=True)
+                    page.tab.evaluate("window.scrollTo(0, 0)")
                     page.tab.screenshot(path=str(Path(shots) / "field-phone.png"))
-                    desk = Page(browser, url, 1280, 800)
+                if shots and "desktop" not in seen and i > big:
+                    desk = Page(browser, url, 1280, 800)  # the desktop at the next batch: the curve has moved
                     desk.tab.screenshot(path=str(Path(shots) / "field-desktop.png"))
                     desk.tab.close()
+                    seen.add("desktop")
                 page.save(i, right)
                 if i == FAILED_ID + 10:  # pgrc killed in the middle of a batch; answers go on meanwhile
                     os.killpg(runs[-1].pid, signal.SIGKILL)
@@ -323,13 +336,15 @@ def test_a_robot_run_scored_through_the_page_equals_it_scored_through_pgrc_tell(
                     server.wait()
                     page.tab.wait_for_function("document.querySelector('#status').className.includes('offline')")
                     server, _ = serve(d, port)
+                    servers.append(server)
                     page.tab.wait_for_function("!document.querySelector('#status').className.includes('offline')")
                     seen.add("server restarted")
             timings = page.tab.evaluate("window.pgrcField.timings")
             browser.close()
         assert runs[-1].wait(timeout=TIMEOUT) == 0
     finally:
-        server.kill()
+        for server in servers:
+            server.kill()
         for p in runs:
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
@@ -343,6 +358,7 @@ def test_a_robot_run_scored_through_the_page_equals_it_scored_through_pgrc_tell(
     assert scrub(ja) == scrub(jb)
     assert {x.get("by") for x in map(json.loads, answers(d).splitlines())} == {"pgrc-field"}
 
+    measured["scoring_s"] = time.monotonic() - started  # the page's supervisor, from the first page load
     saves = [t["ms"] for t in timings if t["ok"] and t["action"] in ("score", "replace", "failed")]
     measured.update(experiments=b["experiments"], saves=len(saves), save_ms_median=sorted(saves)[len(saves) // 2],
                     save_ms_max=max(saves))
@@ -412,3 +428,12 @@ def test_pgrc_field_refuses_what_is_not_a_manual_run_in_one_line(tmp_path, waiti
     r = subprocess.run(command("pgrc-field") + [str(waiting), "--port", "70000"], capture_output=True, text=True,
                        timeout=TIMEOUT)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--port 70000" in r.stderr
+
+
+def test_without_its_extra_pgrc_field_says_which_install_it_needs(waiting):
+    # the web stack made unimportable, as in an install without the field extra
+    code = ("import sys; sys.modules['starlette'] = sys.modules['uvicorn'] = None; "
+            "from pgrc.commands.field import main; main(sys.argv[1:])")
+    r = subprocess.run([sys.executable, "-c", code, str(waiting)], capture_output=True, text=True, timeout=TIMEOUT)
+    assert r.returncode == 2 and r.stderr.strip() == ('pgrc-field: error: the field page needs its web stack '
+                                                      '(Starlette, uvicorn): pip install -e ".[field]"')

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Sequence
 
 from pgrc.errors import PgrcError
-from pgrc.field.app import LOOPBACK
+from pgrc.field import LOOPBACK
 
 PROG = "pgrc-field"
 

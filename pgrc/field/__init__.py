@@ -10,3 +10,6 @@ lock, ``pgrc.evaluation.answers``): the terminal, the bridges and the page can a
   and the token that guards a page served beyond 127.0.0.1.
 - ``static/``: the page itself (HTML, CSS, plain JavaScript: no build step).
 """
+
+#: the names of this machine's loopback: a page served there needs no token
+LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")

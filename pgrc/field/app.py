@@ -22,19 +22,20 @@ from typing import Any
 from starlette.applications import Starlette
 from starlette.concurrency import run_in_threadpool
 from starlette.middleware import Middleware
+from starlette.middleware.gzip import GZipMiddleware
 from starlette.middleware.trustedhost import TrustedHostMiddleware
 from starlette.requests import Request
 from starlette.responses import FileResponse, JSONResponse, PlainTextResponse, Response, StreamingResponse
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
+from pgrc.field import LOOPBACK
 from pgrc.field.state import FieldState, Refused
 
 STATIC = Path(__file__).resolve().parent / "static"
 COOKIE = "pgrc_field_token"
 #: seconds between looks at the run's files for the live updates, and between keep-alive comments
 POLL_S, KEEPALIVE_S = 0.25, 15.0
-LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
 
 
 class TokenGuard:
@@ -112,6 +113,8 @@ def create_app(run_dir: Path, token: str | None = None, state: FieldState | None
 
     routes = [Route("/", index), Route("/api/state", api_state), Route("/events", events),
               Route("/api/answer", api_answer, methods=["POST"]), Mount("/static", StaticFiles(directory=STATIC))]
-    middleware = [] if token else [Middleware(TrustedHostMiddleware, allowed_hosts=list(LOOPBACK))]
+    middleware = [Middleware(GZipMiddleware, minimum_size=1000)]  # the page, its state; not the event stream
+    if not token:
+        middleware.insert(0, Middleware(TrustedHostMiddleware, allowed_hosts=list(LOOPBACK)))
     app = Starlette(routes=routes, middleware=middleware)
     return TokenGuard(app, token) if token else app

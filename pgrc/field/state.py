@@ -266,9 +266,10 @@ class FieldState:
             if r.get("role") in ("center", "contiguity") and r.get("index") is not None \
                     and isinstance(r.get("fitness"), (int, float)) and math.isfinite(r["fitness"]):
                 series.setdefault(str(r.get("session")), []).append((int(r["index"]), float(r["fitness"])))
-        w, h, pad = 600, 240, 36
+        w, h, pad = 600, 240 + 16 * len(series), 36
+        h0 = 240  # the plot's own height; the legend below it
         if not series:
-            return (f'<svg viewBox="0 0 {w} {h}" role="img" aria-label="learning curve"><text x="{w / 2}" y="{h / 2}" '
+            return ('<svg viewBox="0 0 600 120" role="img" aria-label="learning curve" class="curve"><text x="300" y="60" '
                     'text-anchor="middle">no center evaluated yet</text></svg>')
         xs = [x for pts in series.values() for x, _ in pts]
         ys = [y for pts in series.values() for _, y in pts]
@@ -281,14 +282,15 @@ class FieldState:
             return pad + (x - x0) / (x1 - x0) * (w - 1.5 * pad)
 
         def py(y: float) -> float:
-            return h - pad + (y - y0) / (y1 - y0) * (1.5 * pad - h)
+            return h0 - pad + (y - y0) / (y1 - y0) * (1.5 * pad - h0)
 
         colors = ["#0b57d0", "#b3261e", "#146c2e", "#7d5260", "#8a4a00", "#4a4458"]
         parts = [f'<svg viewBox="0 0 {w} {h}" role="img" aria-label="learning curve" class="curve">',
-                 f'<line x1="{pad}" y1="{h - pad}" x2="{w - pad / 2}" y2="{h - pad}" class="axis"/>',
-                 f'<line x1="{pad}" y1="{pad / 2}" x2="{pad}" y2="{h - pad}" class="axis"/>',
-                 f'<text x="{pad}" y="{h - 8}">{x0}</text>',
-                 f'<text x="{w - pad / 2}" y="{h - 8}" text-anchor="end">evaluation {x1}</text>',
+                 f'<line x1="{pad}" y1="{h0 - pad}" x2="{w - pad / 2}" y2="{h0 - pad}" class="axis"/>',
+                 f'<line x1="{pad}" y1="{pad / 2}" x2="{pad}" y2="{h0 - pad}" class="axis"/>',
+                 f'<text x="{pad}" y="{h0 - 14}">{x0}</text>',
+                 f'<text x="{w - pad / 2}" y="{h0 - 14}" text-anchor="end">evaluation {x1}</text>',
+                 f'<text x="{pad + 6}" y="{pad / 2 + 4}">center fitness (line: best so far)</text>',
                  f'<text x="4" y="{py(y1) + 4:.1f}">{y1:.3g}</text>',
                  f'<text x="4" y="{py(y0) + 4:.1f}">{y0:.3g}</text>']
         for k, (sid, pts) in enumerate(sorted(series.items())):
@@ -299,8 +301,8 @@ class FieldState:
                 line.append(f"{px(x):.1f},{py(best):.1f}")
                 parts.append(f'<circle cx="{px(x):.1f}" cy="{py(y):.1f}" r="3" fill="{color}" opacity="0.45"/>')
             parts.append(f'<polyline points="{" ".join(line)}" fill="none" stroke="{color}" stroke-width="2.5"/>')
-            parts.append(f'<text x="{w - pad / 2}" y="{pad / 2 + 14 * k + 4}" text-anchor="end" fill="{color}">'
-                         f'{html.escape(sid)}: best {best:.3f}</text>')
+            parts.append(f'<text x="{pad}" y="{h0 + 16 * k + 4}" fill="{color}">'
+                         f'● {html.escape(sid)}: best {best:.3f}</text>')
         parts.append("</svg>")
         return "".join(parts)
 
