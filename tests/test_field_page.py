@@ -310,7 +310,8 @@ def test_a_robot_run_scored_through_the_page_equals_it_scored_through_pgrc_tell(
                     continue
                 if i == FAILED_ID + 5:  # the state a load (or a live update) carries, a batch of 32 in the middle
                     big = max(pending(d))  # the last experiment of this batch
-                    measured["state_bytes"] = page.tab.evaluate("fetch('api/state').then(r => r.text()).then(t => t.length)")
+                    measured["state_bytes"] = page.tab.evaluate(
+                        "fetch('api/state').then(r => r.text()).then(t => t.length)")
                 if i == FAILED_ID + 5 and shots:  # the phone in a batch in the middle, some of it answered
                     Path(shots).mkdir(parents=True, exist_ok=True)
                     page.tab.evaluate("window.scrollTo(0, 0)")

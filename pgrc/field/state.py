@@ -18,8 +18,6 @@ from pathlib import Path
 from typing import Any
 
 from pgrc.errors import PgrcError
-from pgrc.runs import runfiles
-from pgrc.runs.journal import read_jsonl
 from pgrc.evaluation.answers import (
     ANSWERS,
     PENDING,
@@ -34,6 +32,8 @@ from pgrc.evaluation.answers import (
     read_answers,
     read_pending,
 )
+from pgrc.runs import runfiles
+from pgrc.runs.journal import read_jsonl
 
 JOURNAL, ITERATIONS, RESULTS = "evaluations.jsonl", "iterations.jsonl", "results.json"
 #: answers further apart than this are a break, not the pace (s)
@@ -53,17 +53,19 @@ class Refused(PgrcError):
 def _lines(path: Path) -> list[dict[str, Any]]:
     """A journal file's records (its chain checked; a torn last line, from a kill, left out); none
     from a journal pgrc would refuse (pgrc-resume says why)."""
+    return _or_none(lambda: read_jsonl(path)) or []
+
+
+def _or_none(read: Any) -> Any:
+    """``read()``, or None when the file it reads is not there or not what pgrc writes."""
     try:
-        return read_jsonl(path)
-    except (OSError, PgrcError):
-        return []
+        return read()
+    except (OSError, ValueError, PgrcError):
+        return None
 
 
 def _pid(path: Path) -> Any:
-    try:
-        got = runfiles.read_json(path, 64 * 1024)
-    except (OSError, ValueError, PgrcError):
-        return None
+    got = _or_none(lambda: runfiles.read_json(path, 64 * 1024))
     return got.get("pid") if isinstance(got, dict) else None
 
 
@@ -128,7 +130,7 @@ class FieldState:
         return tuple(sig)
 
     def _pending(self) -> dict[str, Any]:
-        return self._read(PENDING, lambda p: read_pending(self.run_dir))
+        return self._read(PENDING, lambda p: _or_none(lambda: read_pending(self.run_dir)) or {"experiments": []})
 
     def _answers(self) -> dict[int, dict[str, Any]]:
         return self._read(ANSWERS, lambda p: read_answers(self.run_dir))
@@ -138,10 +140,7 @@ class FieldState:
 
     def _results(self) -> dict[str, Any] | None:
         def read(p: Path) -> dict[str, Any] | None:
-            try:
-                got = runfiles.read_json(p)
-            except (OSError, ValueError, PgrcError):
-                return None
+            got = _or_none(lambda: runfiles.read_json(p))
             return got if isinstance(got, dict) else None
         return self._read(RESULTS, read)
 
@@ -269,8 +268,8 @@ class FieldState:
         w, h, pad = 600, 240 + 16 * len(series), 36
         h0 = 240  # the plot's own height; the legend below it
         if not series:
-            return ('<svg viewBox="0 0 600 120" role="img" aria-label="learning curve" class="curve"><text x="300" y="60" '
-                    'text-anchor="middle">no center evaluated yet</text></svg>')
+            return ('<svg viewBox="0 0 600 120" role="img" aria-label="learning curve" class="curve">'
+                    '<text x="300" y="60" text-anchor="middle">no center evaluated yet</text></svg>')
         xs = [x for pts in series.values() for x, _ in pts]
         ys = [y for pts in series.values() for _, y in pts]
         x0, x1 = min(xs), max(max(xs), min(xs) + 1)
@@ -339,7 +338,10 @@ class FieldState:
             want, seed = int(body.get("id")), int(body.get("seed"))
         except (TypeError, ValueError):
             raise Refused("the answer names no experiment (id and seed)") from None
-        entries = read_pending(self.run_dir).get("experiments", [])
+        try:
+            entries = read_pending(self.run_dir).get("experiments", [])
+        except (OSError, ValueError, PgrcError) as exc:
+            raise Refused(f"the run's pending experiments cannot be read ({exc})", status=409) from None
         entry = next((e for e in entries if int(e["id"]) == want and int(e["seed"]) == seed), None)
         if entry is None:
             ids = ", ".join(str(e["id"]) for e in entries) or "none"
