@@ -10,10 +10,11 @@ evaluator=process evaluator.workers=2`` run; each result, its start and the best
 run's own fresh final seeds, so every comparison is paired and every arm of one run seed has the same
 fresh seeds). The arms, on run seeds 0.. (``--seeds`` for the first, ``--side-seeds`` for the others):
 
-* **new**: PG from the first try with today's defaults (the look-ahead race of the lower layers,
-  the two-stage race, the session's start as the incumbent);
-* **old**: the same with the race and layering before 2026-12-25 (``selection.lookahead=false
-  selection.race=all selection.incumbent=chain_start``);
+* **new**: PG from the first try with today's defaults (the two-stage race, a chain's last session
+  racing against its own start with ⁰X a challenger);
+* **old**: the same with the race and layering before 2026-12-25 (``selection.race=all
+  selection.incumbent=chain_start``);
+* **lookahead**: today's with the lower layers' races on whole chains (``selection.lookahead=true``);
 * **pgrc**: PG-RC from the first try (today's defaults);
 * **tuned**: PG from the tuned start (``start.from=tuned``).
 
@@ -48,8 +49,9 @@ STUDY = Study(
     expect="all pairs", seeds="--seeds", out="--runs",
 )
 
-OLD = ["selection.lookahead=false", "selection.race=all", "selection.incumbent=chain_start"]
-ARMS = {"new": ("pg", []), "old": ("pg", OLD), "pgrc": ("pgrc", []), "tuned": ("pg", ["start.from=tuned"])}
+OLD = ["selection.lookahead=false", "selection.race=all", "selection.incumbent=chain_start"]  # lookahead: as run
+ARMS = {"new": ("pg", []), "old": ("pg", OLD), "lookahead": ("pg", ["selection.lookahead=true"]),
+        "pgrc": ("pgrc", []), "tuned": ("pg", ["start.from=tuned"])}
 
 
 def run_arm(arm: str, seeds: int, args) -> dict:
@@ -136,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=10, help="run seeds of the new arm")
     ap.add_argument("--side-seeds", type=int, default=5, help="run seeds of the other arms and of the demo")
-    ap.add_argument("--arms", default="new,old,pgrc,tuned")
+    ap.add_argument("--arms", default="new,old,lookahead,pgrc,tuned")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--budget-factor", type=float, default=None, help="default: the preset's (10)")
     ap.add_argument("--final-repeats", type=int, default=None, help="default: the preset's (10)")

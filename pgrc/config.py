@@ -79,7 +79,7 @@ class SelectionConfig:
                        "candidate on the same seeds, tested together (Bonferroni)", choices=("confirm", "all"))
     screen: int = option(3, "race=confirm: paired evaluations per candidate that pick the challenger to confirm",
                          low=1, high=100, integer=True)
-    lookahead: bool = option(True, "race: a session that does not end its chain judges its candidates on whole "
+    lookahead: bool = option(False, "race: a session that does not end its chain judges its candidates on whole "
                              "chains (every term; the later behaviors at their start values), so that a lower layer "
                              "returns nothing that spoils what follows")
     incumbent: str = option("start", "race: what a chain's last session must beat — start: its own start (the lower "
@@ -102,8 +102,8 @@ class SelectionConfig:
                                "mean, no test)", low=0, high=1, high_open=True)
     # beyond the paper: a chain's last session starts from ⁰X instead of the previous layers' result
     # when ⁰X is better with evidence on the same fresh seeds (`handover_evaluations` each, the
-    # race's test at `confidence`; pgrc.learning.selection). With `lookahead` the lower layers'
-    # races already judged their results on whole chains
+    # race's test at `confidence`; pgrc.learning.selection). The last session's race, which has ⁰X
+    # among its challengers, sees the same
     handover: bool = option(False, "a chain's last session starts from ⁰X instead of the previous layers' result "
                             "when ⁰X is better with evidence on the same fresh seeds")
     handover_evaluations: int = option(6, "evaluations of each of the two starts of the hand-over", low=2, high=100,

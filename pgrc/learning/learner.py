@@ -127,15 +127,17 @@ class Learner(Selection):
         for req in requests:
             params = self.space.as_dict(req.x)
             record = any(sk.record_rollouts(req.role) for sk in self.sinks)
+            chain = req.chain if req.chain is not None else req.session.plan.prefix
+            weights = req.weights if req.weights is not None else req.session.weights
             for r in range(self.cfg.repeats):
-                jobs.append(Job(req.session.plan.prefix, params, req.session.weights, self._seed(req, r), record))
+                jobs.append(Job(chain, params, weights, self._seed(req, r), record))
         outcomes = self.evaluator.run(jobs)
         records = []
         n = self.cfg.repeats
         with interrupt.deferred():  # a signal waits until the batch is counted and journaled
             for i, req in enumerate(requests):
                 outs = outcomes[i * n : (i + 1) * n]
-                rec = self._record(req.session, req.x, req.role, outs)
+                rec = self._record(req.session, req.x, req.role, outs, req.weights)
                 req.session.used += 1
                 records.append(rec)
                 if req.session.exact is not None:
@@ -146,9 +148,10 @@ class Learner(Selection):
                 self._count_failures(outs, req.session)
         return records
 
-    def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome]) -> dict[str, Any]:
+    def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome],
+                weights: dict[str, float] | None = None) -> dict[str, Any]:
         rec = EvaluationRecord.from_outcomes(
-            outs, s.weights, index=self.index, layer=s.plan.layer, session=s.plan.id,
+            outs, s.weights if weights is None else weights, index=self.index, layer=s.plan.layer, session=s.plan.id,
             strategies=list(s.plan.strategies), iteration=s.iteration, role=role, params=self.space.as_dict(x))
         self.index += 1
         return rec.to_dict()

@@ -181,7 +181,7 @@ class Selection:
         return out
 
     def _race_request(self, s: Session, x: np.ndarray, e: int) -> Request:
-        """A race's evaluation ``e`` of ``x``. With ``selection.lookahead`` (the default) a session
+        """A race's evaluation ``e`` of ``x``. With ``selection.lookahead`` (off by default) a session
         that does not end its chain judges its candidates on whole chains, every term scored: its
         strategies' chains in turn (evaluation ``e`` runs strategy ``e`` mod their number, the same for
         every candidate, so the pairs stay paired), the later behaviors at their start values. It
