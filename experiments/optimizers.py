@@ -4,6 +4,8 @@
     python experiments/optimizers.py --seeds 10 --data outputs/optimizers      # every arm (long: TPE)
     python experiments/optimizers.py --seeds 10 --data outputs/optimizers --arms tpe-direct tpe-rec
     python experiments/optimizers.py --seeds 10 --data outputs/optimizers --out docs/reports   # the report
+    python experiments/optimizers.py --no-run --data experiments/results/optimizers.jsonl --landscapes \
+        sep0-near sep50-far --out docs/reports        # docs/reports/optimizers.md again from its records
     python experiments/optimizers.py --smoke                                    # seconds: 1 seed, 2 arms
 
 Protocol, the same for every arm: a landscape of ``landscapes.py`` (start 0.5 in every coordinate,
@@ -191,6 +193,13 @@ def source_commit() -> str:
         ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent).stdout.strip()
 
 
+def records(data: Path) -> list[dict]:
+    """The runs recorded in ``data``: a directory of records (``records/*.json``) or a ``.jsonl`` file of them."""
+    if data.suffix == ".jsonl":
+        return [json.loads(line) for line in data.read_text(encoding="utf-8").splitlines() if line.strip()]
+    return [json.loads(p.read_text()) for p in sorted((data / "records").glob("*.json"))]
+
+
 def run_arm(arm: str, L, seed: int, data: Path, root: Path) -> dict:
     path = data / "records" / f"{arm}__{L.name}__{seed}.json"
     if path.is_file():
@@ -294,6 +303,7 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=None, help="where each run's record is kept (and found again)")
     ap.add_argument("--out", type=Path, default=None, help="write DIR/optimizers.md")
     ap.add_argument("--no-run", action="store_true", help="report what --data holds, run nothing")
+    ap.add_argument("--save", type=Path, default=None, help="write the records reported to this .jsonl file")
     ap.add_argument("--smoke", action="store_true", help="seconds: 1 seed, sep0-near, pycma directly and through pgrc")
     a = ap.parse_args()
     if a.smoke:
@@ -305,7 +315,10 @@ def main() -> None:
     lands = landscapes(a.landscapes)
     seeds = list(range(a.seeds))
     data = a.data or default_out("optimizers")
-    data.mkdir(parents=True, exist_ok=True)
+    if data.suffix != ".jsonl":
+        data.mkdir(parents=True, exist_ok=True)
+    elif not a.no_run:
+        raise SystemExit(f"--data {data}: a .jsonl file of records is read only; add --no-run")
     load0, t0 = os.getloadavg(), time.perf_counter()
     with tempfile.TemporaryDirectory() as root:
         if not a.no_run:
@@ -314,10 +327,11 @@ def main() -> None:
                     for arm in chosen:
                         run_arm(arm, L, s, data, Path(root))
     by = {}
-    for p in sorted((data / "records").glob("*.json")):
-        r = json.loads(p.read_text())
+    for r in records(data):
         if r["arm"] in chosen and r["landscape"] in lands and r["seed"] in seeds:
             by[(r["arm"], r["landscape"], r["seed"])] = r
+    if a.save is not None:  # every record, one a line: what the report was made from (experiments/results/)
+        a.save.write_text("".join(json.dumps(by[k], sort_keys=True) + "\n" for k in sorted(by)), encoding="utf-8")
     body = report(by, list(lands), seeds)
     print("\n".join(body))
     if a.out is not None:

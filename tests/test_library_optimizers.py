@@ -180,7 +180,7 @@ def test_the_command_refuses_in_one_line_before_writing(tmp_path, args, missing,
     if missing:
         stub = tmp_path / "stub"
         stub.mkdir()
-        (stub / f"{missing}.py").write_text(f"raise ImportError('No module named {missing!r}')\n")
+        (stub / f"{missing}.py").write_text(f"raise ModuleNotFoundError('No module named {missing}', name={missing!r})\n")
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(stub), env.get("PYTHONPATH")]))
     run_dir = tmp_path / "run"
     proc = subprocess.run(command("pgrc") + args + ["scenario=synthetic", "rerun=off", "budget.factor=2",

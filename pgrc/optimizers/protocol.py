@@ -67,8 +67,10 @@ def require(extra: str, module: str, what: str) -> Any:
 
     try:
         return importlib.import_module(module)
-    except ImportError:
-        raise ConfigError(f"{what} needs the Python package '{module}', which is not installed; install it with: "
+    except ImportError as exc:
+        missing = getattr(exc, "name", None) or module  # a package the library itself imports (optuna 2: cmaes)
+        package = f"'{missing}'" + (f" (which {module} imports)" if missing != module else "")
+        raise ConfigError(f"{what} needs the Python package {package}, which is not installed; install it with: "
                           f'pip install -e ".[{extra}]"') from None
 
 
