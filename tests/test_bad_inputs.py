@@ -57,7 +57,9 @@ def runs(tmp_path_factory) -> Path:
     copy("truncated", (syn / "results.json").read_text()[:100])
     copy("foreign", json.dumps({"hello": "world"}))
     copy("list", json.dumps([1, 2, 3]))
-    copy("strategies_list", json.dumps({**full, "strategies": list(full["strategies"])}))
+    from pgrc.runs.journal import sealed  # its digest recomputed (it has no key): what start.from checks beyond it
+
+    copy("strategies_list", json.dumps(sealed({**full, "strategies": list(full["strategies"])})))
     copy("unfinished", None)
     (base / "regular").write_text("a regular file\n")
     (base / "broken_best_params.yaml").write_text("strategies: {S1: [1,\n  bad: ::\n")
@@ -96,7 +98,7 @@ PGRC = {
     "a sink twice": (["sinks=[journal,journal,plots]"], ["journal", "listed twice"]),
     "options of a sink not built": (["+sink_options.nosuch.x=1"], ["sink_options.nosuch", "no sink 'nosuch'"]),
     "options of the journal": (["+sink_options.journal.bogus=1"], ["sink_options.journal.bogus", "no options"]),
-    "options of the journal without +": (["sink_options.journal.bogus=1"], ["sink_options.journal", "+sink_options"]),
+    "options of the journal without +": (["sink_options.journal.bogus=1"], ["sink_options.journal.bogus", "no options"]),
     # engine keys
     "a number for a bool": (["common_random_numbers=2"], ["common_random_numbers=2", "true or false"]),
     "a number for a bool of a section": (["selection.handover=1"], ["selection.handover=1", "true or false"]),
@@ -263,7 +265,8 @@ RESUME = {  # id: (how the unfinished run is changed, words the one line must co
 
 
 def _snapshot(d: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+    """A run directory's files and contents, but run.lock's, which names its last holder (information only)."""
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file() and p.name != "run.lock"}
 
 
 @pytest.mark.parametrize("case", list(RESUME), ids=list(RESUME))
@@ -284,7 +287,7 @@ def test_pgrc_resume_refuses_a_directory_that_holds_only_hydra_files(tmp_path):
     d = tmp_path / "foreign"
     (d / ".hydra").mkdir(parents=True)
     cfg = run("pgrc", ["--cfg", "job"] + SMALL, tmp_path)
-    (d / ".hydra" / "config.yaml").write_text(cfg.stdout)
+    (d / ".hydra" / "config.yaml").write_text(cfg.stdout.replace("  from:", "  from_:"))  # as a run stores it
     line = one_line(run("pgrc-resume", [str(d)], tmp_path), "pgrc-resume: error: ")
     assert "not a pgrc run" in line and "run.json" in line
     assert sorted(p.name for p in d.iterdir()) == [".hydra"]
