@@ -59,6 +59,12 @@ CHEAP: dict[str, tuple[str, str]] = {
     "pgrc experiment=paper algorithm=cmaes algorithm.sigma0=0.1": (
         "pgrc experiment=paper algorithm=cmaes algorithm.sigma0=0.1 --cfg job",
         "as experiment=paper, with another algorithm option (tests/test_contracts.py runs cmaes)"),
+    "pgrc experiment=paper algorithm=nevergrad algorithm.optimizer=TBPSA": (
+        "pgrc algorithm=nevergrad algorithm.optimizer=TBPSA scenario=synthetic rerun=off budget.factor=2",
+        "the optimizer on the synthetic world (tests/test_library_optimizers.py runs it on more)"),
+    "pgrc experiment=paper algorithm=optuna algorithm.sampler=tpe": (
+        "pgrc algorithm=optuna algorithm.sampler=tpe scenario=synthetic rerun=off budget.factor=2",
+        "the optimizer on the synthetic world (tests/test_library_optimizers.py runs it on more)"),
     "pgrc evaluator=process evaluator.workers=2": (
         "pgrc evaluator=process evaluator.workers=2 --cfg job", "the demo's own evaluator: `pgrc` above ran it"),
     "pgrc -m algorithm=pg,pgrc seed=0,1,2,3,4": (
