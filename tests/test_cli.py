@@ -151,7 +151,7 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
     "negative seed": (["seed=-1"], None, ["seed", "-1", "[0, 2^63)"]),
     "infinite policies factor": (["algorithm.policies_factor=inf"], None, ["algorithm.policies_factor", "inf"]),
     "huge policies factor": (["algorithm.policies_factor=1e6"], None, ["algorithm.policies_factor", "(0, 100]"]),
-    "infinite eta": (["algorithm.eta=inf"], None, ["algorithm.eta", "inf", "(0, 100]"]),
+    "infinite eta": (["algorithm.eta=inf"], None, ["algorithm.eta", "inf", "[0.01, 100]"]),
     "no centers averaged": (["algorithm.average=0"], None, ["algorithm.average", "0", "[1, 100]"]),
     "infinite evidence threshold": (["algorithm.evidence_threshold=inf"], None, ["algorithm.evidence_threshold"]),
     "negative min experiments": (["faults.min_experiments=-5"], None, ["faults.min_experiments", "-5"]),
@@ -196,7 +196,7 @@ def test_bad_input_fails_with_one_line(case, tmp_path):
 def test_help_lists_the_config_groups(tmp_path):
     proc = run(["--help"], tmp_path)
     assert proc.returncode == 0, proc.stderr
-    for group in ("algorithm: cmaes, pg, pgrc, pgrc_paper, random", "scenario:", "strategies:", "experiment:", "rerun:"):
+    for group in ("algorithm: cmaes, nevergrad, optuna, pg, pgrc, pgrc_paper, random", "scenario:", "strategies:", "experiment:", "rerun:"):
         assert group in proc.stdout
 
 
