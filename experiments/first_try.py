@@ -139,6 +139,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", type=int, default=10, help="run seeds of the new arm")
     ap.add_argument("--side-seeds", type=int, default=5, help="run seeds of the other arms and of the demo")
     ap.add_argument("--arms", default="new,old,lookahead,pgrc,tuned")
+    ap.add_argument("--arm-seeds", default="", help="run seeds of single arms, e.g. old=4,pgrc=2 (else --side-seeds)")
+    ap.add_argument("--demo-seeds", type=int, default=None, help="run seeds of the demo (default: --side-seeds)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--budget-factor", type=float, default=None, help="default: the preset's (10)")
     ap.add_argument("--final-repeats", type=int, default=None, help="default: the preset's (10)")
@@ -149,9 +151,13 @@ def main(argv: list[str] | None = None) -> None:
     unknown = sorted(set(arms) - set(ARMS))
     if unknown:
         ap.error(f"--arms: unknown {', '.join(unknown)}; valid: {', '.join(ARMS)}")
+    try:
+        arm_seeds = {k.strip(): int(v) for k, v in (x.split("=") for x in args.arm_seeds.split(",") if x.strip())}
+    except ValueError:
+        ap.error(f"--arm-seeds={args.arm_seeds!r}: need ARM=N,... (e.g. old=4,pgrc=2)")
     summaries = {}
     for arm in arms:
-        n = args.seeds if arm == "new" else args.side_seeds
+        n = arm_seeds.get(arm, args.seeds if arm == "new" else args.side_seeds)
         if n > 0:
             summaries[arm] = run_arm(arm, n, args)
     print("\n## Figures")
@@ -159,7 +165,7 @@ def main(argv: list[str] | None = None) -> None:
         figures(arm, s)
     if "new" in summaries and "pgrc" in summaries:
         pgrc_against_pg(args.runs, summaries["new"], summaries["pgrc"])
-    demo(args.runs, args.side_seeds)
+    demo(args.runs, args.side_seeds if args.demo_seeds is None else args.demo_seeds)
 
 
 if __name__ == "__main__":
