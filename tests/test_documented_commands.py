@@ -60,11 +60,11 @@ CHEAP: dict[str, tuple[str, str]] = {
         "pgrc experiment=paper algorithm=cmaes algorithm.sigma0=0.1 --cfg job",
         "as experiment=paper, with another algorithm option (tests/test_contracts.py runs cmaes)"),
     "pgrc experiment=paper algorithm=nevergrad algorithm.optimizer=TBPSA": (
-        "pgrc algorithm=nevergrad algorithm.optimizer=TBPSA scenario=synthetic rerun=off budget.factor=2",
-        "the optimizer on the synthetic world (tests/test_library_optimizers.py runs it on more)"),
+        "pgrc algorithm=nevergrad algorithm.optimizer=TBPSA scenario=synthetic rerun=off budget.factor=2 hydra.run.dir=nevergrad-run",
+        "the optimizer on the synthetic world, beside outputs/ (tests/test_library_optimizers.py runs it on more)"),
     "pgrc experiment=paper algorithm=optuna algorithm.sampler=tpe": (
-        "pgrc algorithm=optuna algorithm.sampler=tpe scenario=synthetic rerun=off budget.factor=2",
-        "the optimizer on the synthetic world (tests/test_library_optimizers.py runs it on more)"),
+        "pgrc algorithm=optuna algorithm.sampler=tpe scenario=synthetic rerun=off budget.factor=2 hydra.run.dir=optuna-run",
+        "the optimizer on the synthetic world, beside outputs/ (tests/test_library_optimizers.py runs it on more)"),
     "pgrc evaluator=process evaluator.workers=2": (
         "pgrc evaluator=process evaluator.workers=2 --cfg job", "the demo's own evaluator: `pgrc` above ran it"),
     "pgrc -m algorithm=pg,pgrc seed=0,1,2,3,4": (
@@ -86,6 +86,9 @@ CHEAP: dict[str, tuple[str, str]] = {
     "rerun outputs/DATE/TIME/pgrc.rrd": (
         "rerun rrd verify outputs/DATE/TIME/pgrc.rrd", "opens a viewer window: check the file loads instead"),
     # docs/writing-plugins.md
+    # docs/writing-optimizers.md
+    'pip install -e ".[nevergrad,optuna]"': (
+        'python -c "import nevergrad, optuna"', "the test extra installs both (.ci/run makes that install)"),
     "pip install -e examples/pgrc-soccer-kick": (
         "python -m pip install -q --no-deps --target {SITE} {ROOT}/examples/pgrc-soccer-kick",
         "install into a throwaway target on this document's PYTHONPATH, not into the test's environment"),
