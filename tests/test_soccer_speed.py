@@ -32,8 +32,13 @@ STRATEGIES = strategy_behaviors("soccer")
 
 @pytest.fixture(scope="module")
 def params():
+    """The tuned start (start.from=tuned): its kick rolls the ball far enough to coast (the first try's barely does)."""
+    from pgrc_plugins.soccer.groups_attack import tuned_kick
+
     space = ParameterSpace.from_groups([GAIT_GROUP, CONTROL_GROUP, KICK_GROUP])
-    return split_groups(space.as_dict(space.init_unit()))
+    out = split_groups(space.as_dict(space.init_unit()))
+    out["kick"].update(tuned_kick())
+    return out
 
 
 def scenario(speed: SpeedSettings, **options) -> AttackLeft:
