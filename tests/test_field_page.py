@@ -169,6 +169,8 @@ class Page:
 
     def save(self, i: int, values: dict[str, object]) -> None:
         """Fill the form and save: the page's reply has come, and says saved."""
+        # under load a live update may still be laying the card out: wait for its button, not a time
+        self.tab.wait_for_selector(f"#exp-{i} .save", state="visible", timeout=120_000)
         self.fill(i, values)
         n = self.tab.evaluate("window.pgrcField.timings.length")
         self.tab.click(f"#exp-{i} .save", force=True)
