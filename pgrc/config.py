@@ -126,6 +126,10 @@ class FitnessConfig:
     weights: dict[str, float] = field(default_factory=dict)
     # terms scored at each layer (by layer number, 1-based); empty = the terms of the roles it runs
     layers: dict[str, list[str]] = field(default_factory=dict)
+    # layered learning's objective per layer (docs/algorithm.md, "Layers that keep what they learned")
+    whole_chain: bool = option(False, "every layer learns and races on its strategies' whole chains, every term "
+                               "scored (the later behaviors at their start values, the strategies in turn), not "
+                               "on its own terms alone: a walk cannot spoil the kick unseen")
 
 
 @dataclass
@@ -229,6 +233,7 @@ def validate(cfg: RunConfig) -> None:
     check_fields(cfg.final, "final")
     check_fields(cfg.selection, "selection")
     check_fields(cfg.faults, "faults")
+    check_fields(cfg.fitness, "fitness")
     _need(isinstance(cfg.strategies, dict) and bool(cfg.strategies), "strategies", cfg.strategies,
           "give at least one strategy (name: [behaviors]): strategies=NAME (a set or a registered strategy), "
           "'+strategies.S6=[...]'; a world brings its own as Scenario.defaults['strategies']")

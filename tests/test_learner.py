@@ -292,7 +292,7 @@ def test_an_interrupted_run_keeps_its_journal_and_writes_its_results(tmp_path):
 # -- the hand-over to a chain's last session (selection.handover) ------------------------------
 
 
-def _handoff(tmp_path, handover, lookahead=False):
+def _handoff(tmp_path, handover, lookahead=False, whole_chain=False):
     """The handoff world (tests/plugins/handoff_world.py): the first layer's long stride serves the
     approach and spoils the shot, which weighs 4. The first layer's race reads its own term unless
     ``lookahead``."""
@@ -304,10 +304,11 @@ def _handoff(tmp_path, handover, lookahead=False):
     sys.path.insert(0, str(Path(__file__).parent / "plugins"))
     cfg = RunConfig(scenario=ScenarioConfig("handoff"), strategies={"H": ["stride_walk", "power_shot"]},
                     plugins=["handoff_world"], algorithm=AlgorithmConfig("pg"), seed=0, progress=False,
-                    fitness=FitnessConfig(weights={"handoff_shot": 4.0}), budget=BudgetConfig(factor=30),
+                    fitness=FitnessConfig(weights={"handoff_shot": 4.0}, whole_chain=whole_chain),
+                    budget=BudgetConfig(factor=30),
                     selection=SelectionConfig(handover=handover, handover_evaluations=3, lookahead=lookahead),
                     final=FinalConfig(repeats=4))
-    return run(cfg, tmp_path / f"handover-{handover}-lookahead-{lookahead}")["strategies"]["H"]
+    return run(cfg, tmp_path / f"handover-{handover}-lookahead-{lookahead}-whole-{whole_chain}")["strategies"]["H"]
 
 
 def _returned(layer):
@@ -332,6 +333,22 @@ def test_the_lookahead_race_keeps_a_lower_layer_from_returning_what_spoils_the_n
     first = ahead["layers"]["1"]
     assert _returned(first)["legs.stride"] < 0.6 and "handover" not in ahead["layers"]["2"]
     assert ahead["fitness"] > blind["fitness"] + 0.3
+
+
+def test_a_whole_chain_fitness_teaches_the_lower_layer_what_serves_the_next(tmp_path):
+    """``fitness.whole_chain``: layer 1 learns the stride on the whole chain's fitness (approach +
+    4·shot, the shot at its start power), so it shortens the stride that its own term would lengthen,
+    every layer-1 experiment runs the shot too, and the chain keeps the first layer's gain."""
+    whole, blind = _handoff(tmp_path, False, whole_chain=True), _handoff(tmp_path, False)
+    first = whole["layers"]["1"]
+    assert _returned(blind["layers"]["1"])["legs.stride"] > 0.6  # on its own term: the long stride
+    assert _returned(first)["legs.stride"] < 0.3 and first["fitness"] > first["start_fitness"]  # 0.3 at ⁰X
+    evals = read_jsonl(tmp_path / "handover-False-lookahead-False-whole-True" / "evaluations.jsonl")
+    lower = [e for e in evals if e["layer"] == 1]
+    assert lower and all(set(e["terms"]) == {"handoff_approach", "handoff_shot"} for e in lower)
+    assert all(e["terms"]["handoff_shot"] > 0 for e in lower)  # the shot ran in every one of them
+    assert whole["params"]["legs.stride"] < 0.3  # the chain kept the first layer's gain ...
+    assert whole["fitness"] > blind["fitness"] + 0.1  # ... which its own term would have spoiled
 
 
 def test_handover_keeps_the_previous_layers_result_when_it_does_better(tmp_path):

@@ -137,6 +137,15 @@ def test_the_races_new_options_refuse_bad_values_in_one_line(key, value, valid):
     assert "\n" not in str(err.value) and valid in str(err.value)
 
 
+def test_a_bad_whole_chain_value_is_one_line(tmp_path):
+    from pgrc.config import FitnessConfig, validate
+    from pgrc.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="fitness.whole_chain=") as err:
+        validate(RunConfig(fitness=FitnessConfig(whole_chain="maybe")))
+    assert "\n" not in str(err.value) and "true or false" in str(err.value)
+
+
 def test_a_bad_race_option_on_the_command_line_is_one_line_before_anything_is_written(tmp_path):
     import subprocess
 

@@ -123,13 +123,13 @@ class Learner(Selection):
 
     def _evaluate(self, requests: list[Request]) -> list[dict[str, Any]]:
         """Evaluate requests in one evaluator batch; each is journaled and counted."""
-        jobs = []
+        jobs, weighed = [], []
         for req in requests:
             params = self.space.as_dict(req.x)
             record = any(sk.record_rollouts(req.role) for sk in self.sinks)
-            chain = req.chain if req.chain is not None else req.session.plan.prefix
-            weights = req.weights if req.weights is not None else req.session.weights
-            for r in range(self.cfg.repeats):
+            chains = self._chains(req)
+            weighed.append(chains[0][1] if req.weights is None and req.chain is None else req.weights)
+            for r, (chain, weights) in enumerate(chains):
                 jobs.append(Job(chain, params, weights, self._seed(req, r), record))
         outcomes = self.evaluator.run(jobs)
         records = []
@@ -137,7 +137,7 @@ class Learner(Selection):
         with interrupt.deferred():  # a signal waits until the batch is counted and journaled
             for i, req in enumerate(requests):
                 outs = outcomes[i * n : (i + 1) * n]
-                rec = self._record(req.session, req.x, req.role, outs, req.weights)
+                rec = self._record(req.session, req.x, req.role, outs, weighed[i])
                 req.session.used += 1
                 records.append(rec)
                 if req.session.exact is not None:
@@ -147,6 +147,25 @@ class Learner(Selection):
                 self.emit("evaluation", rec, [o.trace for o in outs if o.trace is not None])
                 self._count_failures(outs, req.session)
         return records
+
+    def _chains(self, req: Request) -> list[tuple[tuple[str, ...], dict[str, float]]]:
+        """Per experiment of ``req``: the chain it runs and the terms it scores. A session's own prefix
+        and terms; with ``fitness.whole_chain`` a session that does not end its chain runs its
+        strategies' whole chains instead, every term scored, in turn — experiment ``r`` of seed
+        iteration ``t`` runs strategy ``(t · repeats + r)`` mod their number, the same for every point
+        an iteration (or a race's evaluation) compares, so its pairs stay paired."""
+        s, n = req.session, self.cfg.repeats
+        if req.chain is not None:
+            return [(tuple(req.chain), req.weights if req.weights is not None else s.weights)] * n
+        if not self.cfg.fitness.whole_chain or self._ends_chain(s):
+            return [(tuple(s.plan.prefix), req.weights if req.weights is not None else s.weights)] * n
+        names = sorted(s.plan.strategies)
+        t = s.iteration if req.seed_iteration is None else req.seed_iteration
+        out = []
+        for r in range(n):
+            chain = tuple(self.strategies[names[(t * n + r) % len(names)]])
+            out.append((chain, self.layer_terms[len(chain)]))
+        return out
 
     def _record(self, s: Session, x: np.ndarray, role: str, outs: list[Outcome],
                 weights: dict[str, float] | None = None) -> dict[str, Any]:

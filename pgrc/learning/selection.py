@@ -186,7 +186,7 @@ class Selection:
         strategies' chains in turn (evaluation ``e`` runs strategy ``e`` mod their number, the same for
         every candidate, so the pairs stay paired), the later behaviors at their start values. It
         learned on its own terms (a walk on f_WG); what it returns must not spoil what follows."""
-        if not self.cfg.selection.lookahead or self._ends_chain(s):
+        if not self.cfg.selection.lookahead or self.cfg.fitness.whole_chain or self._ends_chain(s):
             return Request(s, x, "race", 0, seed_iteration=e)
         names = sorted(s.plan.strategies)
         chain = tuple(self.strategies[names[e % len(names)]])
