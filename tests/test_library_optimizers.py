@@ -199,3 +199,24 @@ def test_the_options_are_listed_by_pgrc_plugins():
     assert proc.returncode == 0, proc.stderr
     for key in ("algorithm.optimizer", "algorithm.noisy", "algorithm.sampler", "algorithm.n_startup_trials"):
         assert key in proc.stdout
+
+
+@pytest.mark.parametrize("args", [["algorithm=nevergrad", "algorithm.optimizer=TBPSA"], ["algorithm=optuna"]])
+def test_the_learn_preset_composes_with_each_library(args):
+    """experiment=learn sets algorithm.eps (the parameter space's ε): each library's options take it too."""
+    from hydra import compose as hydra_compose, initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    import pgrc.commands.run
+    from pgrc.config import validate
+
+    pgrc.commands.run.register_configs()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_module(pgrc.commands.run.CONFIG_MODULE, version_base="1.3"):
+            cfg = OmegaConf.to_object(hydra_compose("config", overrides=["experiment=learn", *args, "algorithm.batch=2"]))
+    finally:
+        GlobalHydra.instance().clear()
+    validate(cfg)
+    assert (cfg.algorithm.eps, cfg.algorithm.batch, cfg.common_random_numbers, cfg.budget.factor) == (0.1, 2, True, 10)

@@ -28,6 +28,7 @@ from pgrc.errors import ConfigError
 from pgrc.optimizers.library import LibraryOptimizer
 from pgrc.optimizers.protocol import Step, require
 from pgrc.options import check_fields, option
+from pgrc.params import FRACTION_MIN
 
 #: the names the error for an unknown optimizer suggests first (the rest of the registry is valid too)
 COMMON = ("NGOpt", "TBPSA", "NoisyOnePlusOne", "OptimisticNoisyOnePlusOne", "CMA", "DiagonalCMA", "OnePlusOne",
@@ -61,6 +62,8 @@ class Nevergrad(LibraryOptimizer):
         budget: Optional[int] = option(None, "the evaluations Nevergrad plans for", low=1, high=10**9, integer=True,
                                        none="what the learner plans for the session: its budget less the start's "
                                             "evaluation and the race's share")
+        eps: float = option(0.1, "ε as a fraction of Δ (unused by the library; kept for the parameter space's ε "
+                            "column, so that a preset's algorithm.eps applies to it too)", low=FRACTION_MIN, high=1)
 
         def __post_init__(self) -> None:
             check_fields(self, "algorithm")  # each field against its bounds (option metadata)

@@ -24,6 +24,7 @@ import numpy as np
 from pgrc.optimizers.library import LibraryOptimizer
 from pgrc.optimizers.protocol import Step, require
 from pgrc.options import check_fields, option
+from pgrc.params import FRACTION_MIN
 
 SAMPLERS = ("tpe", "cmaes", "random")
 
@@ -46,6 +47,8 @@ class Optuna(LibraryOptimizer):
                                                  "sampler's own", low=0, high=100000, integer=True,
                                                  none="the sampler's default: tpe 10, cmaes 1")
         multivariate: bool = option(False, "tpe: the multivariate TPE (one density over all parameters)")
+        eps: float = option(0.1, "ε as a fraction of Δ (unused by the library; kept for the parameter space's ε "
+                            "column, so that a preset's algorithm.eps applies to it too)", low=FRACTION_MIN, high=1)
 
         def __post_init__(self) -> None:
             check_fields(self, "algorithm")  # each field against its bounds (option metadata)
