@@ -64,7 +64,7 @@ STUDY = Study(
 )
 
 BUDGET, EXPERIMENTS, K = 240, 2, 24
-LANDSCAPES = ["sep0-near", "sep50-far", "rot0-near", "chain25-far", "heavy50-near"]
+LANDSCAPES = ["sep0-near", "sep50-far", "rot0-near", "chain25-near", "heavy50-near"]
 SIGMA0 = 0.1  # pycma's σ0, directly and through pgrc (pgrc's cmaes default)
 TARGET = 0.9  # of the optimum (1)
 BEGIN, END = "<!-- reading: begin -->", "<!-- reading: end -->"  # the report's hand-written part
@@ -80,6 +80,7 @@ ALGORITHMS = {
     "optuna-cmaes": {"name": "optuna", "sampler": "cmaes"}, "tpe": {"name": "optuna", "sampler": "tpe"},
 }
 BATCH_ONE = {"ngopt", "tbpsa", "optuna-cmaes", "tpe"}  # one point per iteration: common random numbers share nothing
+CRN_BATCH = 2  # their rows with common random numbers: `algorithm.batch=2`, the two points of a round share seeds
 # the parity pairs: library -> (direct arm, pgrc's own pick, pgrc's defaults)
 PARITY = {"pycma (CMA-ES)": ("pycma-direct", "cmaes-rec", "cmaes-race"),
           "Nevergrad NGOpt": ("ngopt-direct", "ngopt-rec", "ngopt-race"),
@@ -95,7 +96,7 @@ def arms() -> list[str]:
     out = list(DIRECT)
     out += [f"{a}-rec" for a in ("cmaes", "ngopt", "tbpsa", "optuna-cmaes", "tpe")]
     out += [f"{a}-race" for a in ALGORITHMS]
-    out += [f"{a}-race-crn" for a in ALGORITHMS if a not in BATCH_ONE]
+    out += [f"{a}-race-crn" for a in ALGORITHMS]  # the one-point-per-iteration ones at batch=CRN_BATCH
     return out
 
 
@@ -170,6 +171,8 @@ def through_pgrc(arm: str, L, seed: int, root: Path) -> dict:
     alg = dict(ALGORITHMS[name])
     if rule == "rec" and name == "cmaes":
         alg["evaluate_mean"] = False  # its ask/tell is then pycma's alone
+    if rule.endswith("crn") and name in BATCH_ONE:
+        alg["batch"] = CRN_BATCH  # a batch of one shares its seeds with nothing
     cfg = RunConfig(algorithm=alg, scenario=ScenarioConfig("landscape", {"landscape": L.name}),
                     strategies={"L": ["landscape_point"]}, plugins=["_landscape_world"], seed=seed,
                     repeats=EXPERIMENTS, final=FinalConfig(repeats=0, start=False), progress=False, sinks=["journal"],
@@ -201,6 +204,8 @@ def records(data: Path) -> list[dict]:
 
 
 def run_arm(arm: str, L, seed: int, data: Path, root: Path) -> dict:
+    if isinstance(L, str):  # a worker of --workers builds its own landscape
+        L = landscapes([L])[L]
     path = data / "records" / f"{arm}__{L.name}__{seed}.json"
     if path.is_file():
         return json.loads(path.read_text())
@@ -215,6 +220,100 @@ def run_arm(arm: str, L, seed: int, data: Path, root: Path) -> dict:
     print(f"[{time.strftime('%H:%M:%S')}] {arm:22s} {L.name:13s} seed {seed}: {rec['value']:.3f} "
           f"({rec['wall_s']:.1f} s)", flush=True)
     return rec
+
+
+# -- the soccer world -----------------------------------------------------------------------------
+
+# the optimizers on the soccer world: name -> pgrc overrides (the libraries at batch=CRN_BATCH: at
+# experiment=learn the points of a round share their seeds, and the evaluator's 2 workers have 2 to run)
+SOCCER = {
+    "pg": ["algorithm=pg"], "pgrc": ["algorithm=pgrc"], "cmaes": ["algorithm=cmaes"],
+    "ngopt": ["algorithm=nevergrad", "algorithm.optimizer=NGOpt", f"algorithm.batch={CRN_BATCH}"],
+    "tbpsa": ["algorithm=nevergrad", "algorithm.optimizer=TBPSA", f"algorithm.batch={CRN_BATCH}"],
+    "optuna-cmaes": ["algorithm=optuna", "algorithm.sampler=cmaes", f"algorithm.batch={CRN_BATCH}"],
+    "tpe": ["algorithm=optuna", "algorithm.sampler=tpe", f"algorithm.batch={CRN_BATCH}"],
+    "random": ["algorithm=random"],
+}
+
+
+def soccer_overrides(name: str, seed: int, workers: int) -> list[str]:
+    """``pgrc experiment=learn`` from the first try with one optimizer: the same budget and, for a
+    run seed, the same final fresh seeds for every optimizer."""
+    return ["experiment=learn", "start.from=default", *SOCCER[name], f"seed={seed}", "evaluator=process",
+            f"evaluator.workers={workers}"]
+
+
+def soccer_run(name: str, seed: int, data: Path, workers: int) -> dict:
+    """One soccer run's record (kept in ``data/records``, found again): per strategy its result's
+    and its start's experiments on the run's final fresh seeds."""
+    from _common import run_once
+
+    path = data / "records" / f"{name}__{seed}.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    load0, t0 = os.getloadavg()[0], time.perf_counter()
+    _, res = run_once(f"{name}-s{seed}", soccer_overrides(name, seed, workers), data / "runs", reuse=True)
+    if res.get("status") != "ok":
+        raise SystemExit(f"soccer {name} seed {seed}: pgrc run {res.get('status')}: {res.get('error')}")
+    strategies = {}
+    for s, e in res["strategies"].items():
+        strategies[s] = {"F": e["fitness"], "start": e["start_fitness"], "gain": e["gain"],
+                         "worse": bool(e["worse_than_start"]), "evaluations": e["evaluations"],
+                         "final": [x["fitness"] for x in e["reevaluation"]["experiments"]],
+                         "final_start": [x["fitness"] for x in e["start"]["experiments"]]}
+    rec = {"world": "soccer", "arm": name, "seed": seed, "overrides": soccer_overrides(name, seed, workers),
+           "evaluations": res["evaluations"], "strategies": strategies, "wall_s": time.perf_counter() - t0,
+           "load": [load0, os.getloadavg()[0]], "commit": source_commit()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(rec))
+    os.replace(tmp, path)
+    print(f"[{time.strftime('%H:%M:%S')}] soccer {name:13s} seed {seed}: mean gain "
+          f"{statistics.mean(v['gain'] for v in strategies.values()):+.1%} ({rec['wall_s']:.0f} s, load "
+          f"{load0:.1f}-{rec['load'][1]:.1f})", flush=True)
+    return rec
+
+
+def soccer_report(recs: list[dict]) -> list[str]:
+    """The soccer world's rows: per optimizer and strategy the result's fitness on the final fresh
+    seeds (mean [95 % interval] over the pooled experiments of its run seeds), its gain over the
+    start on the same seeds, the results worse than their start, evaluations and wall time."""
+    if not recs:
+        return []
+    names = [a for a in COMPARISON if any(r["arm"] == a for r in recs)]
+    strategies = sorted({s for r in recs for s in r["strategies"]})
+    seeds = sorted({r["seed"] for r in recs})
+    out = ["## The soccer world: `pgrc experiment=learn start.from=default`", "",
+           f"Every optimizer from the first try at the learn protocol's budget (10·k evaluations per session and "
+           f"layer, 2 experiments each, common random numbers), its results re-evaluated on the run's final fresh "
+           f"seeds ({len(recs[0]['strategies'][strategies[0]]['final'])} a strategy; the same seeds for every "
+           f"optimizer at a run seed, and its start on the same seeds). Run seeds: "
+           f"{', '.join(map(str, seeds))}. Nevergrad and Optuna at `algorithm.batch={CRN_BATCH}`. F: the eq.-2 "
+           "fitness, mean [95 % interval] over the pooled fresh-seed experiments of the run seeds; gain: F / F(start) − 1 "
+           "on the same seeds, mean over the (strategy, run seed) pairs; worse: pairs whose result is below its start; "
+           "wall: s per run, 2 workers, with the load (1-min average) at its start and end (an upper bound).", "",
+           "| optimizer | runs | " + " | ".join(f"{s} F" for s in strategies)
+           + " | mean gain | worse than start | evaluations | wall s (load) |",
+           "| --- | --- | " + " | ".join("---" for _ in strategies) + " | --- | --- | --- | --- |"]
+    for a in names:
+        rs = [r for r in recs if r["arm"] == a]
+        cells = []
+        for s in strategies:
+            m, h = mean_ci95([x for r in rs for x in r["strategies"][s]["final"]])
+            cells.append(f"{fmt(m)} [{fmt(m - h)}, {fmt(m + h)}]")
+        gains = [r["strategies"][s]["gain"] for r in rs for s in strategies]
+        worse = sum(r["strategies"][s]["worse"] for r in rs for s in strategies)
+        loads = ", ".join(f"{r['load'][0]:.0f}–{r['load'][1]:.0f}" for r in rs)
+        out.append(f"| {LABEL[a]} | {len(rs)} | " + " | ".join(cells) + f" | {statistics.mean(gains):+.1%} | "
+                   f"{worse}/{len(gains)} | {statistics.mean(r['evaluations'] for r in rs):.0f} | "
+                   f"{statistics.mean(r['wall_s'] for r in rs):.0f} ({loads}) |")
+    starts = {s: mean_ci95([x for r in recs if r["arm"] == names[0] for x in r["strategies"][s]["final_start"]])
+              for s in strategies}
+    out.append(f"| the start (first try) | – | " + " | ".join(f"{fmt(m)} [{fmt(m - h)}, {fmt(m + h)}]"
+                                                        for m, h in starts.values()) + " | – | – | – | – |")
+    out += ["", "Evaluations to 90 % of the best known are not given for the soccer world: a point's noise-free "
+            "fitness is not known there, and the sessions of the layers are shared between strategies.", ""]
+    return out
 
 
 # -- the report ------------------------------------------------------------------------------------
@@ -303,6 +402,11 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=None, help="where each run's record is kept (and found again)")
     ap.add_argument("--out", type=Path, default=None, help="write DIR/optimizers.md")
     ap.add_argument("--no-run", action="store_true", help="report what --data holds, run nothing")
+    ap.add_argument("--workers", type=int, default=1, help="landscapes: runs at once (processes), each run serial; "
+                    "soccer: the evaluator's workers of its one run at a time")
+    ap.add_argument("--soccer", action="store_true", help="run the soccer world's row (experiment=learn) into --data")
+    ap.add_argument("--soccer-data", type=Path, default=None,
+                    help="the soccer world's records for the report: a directory (records/*.json) or a .jsonl")
     ap.add_argument("--save", type=Path, default=None, help="write the records reported to this .jsonl file")
     ap.add_argument("--smoke", action="store_true", help="seconds: 1 seed, sep0-near, pycma directly and through pgrc")
     a = ap.parse_args()
@@ -314,6 +418,17 @@ def main() -> None:
         raise SystemExit(f"unknown arm(s) {unknown}; valid: {', '.join(arms())}")
     lands = landscapes(a.landscapes)
     seeds = list(range(a.seeds))
+    if a.soccer:  # seed by seed, one run at a time (its evaluator's --workers)
+        data = a.data or default_out("optimizers_soccer")
+        names = [x for x in (a.arms or COMPARISON)]
+        bad = [x for x in names if x not in SOCCER]
+        if bad:
+            raise SystemExit(f"unknown soccer arm(s) {bad}; valid: {', '.join(SOCCER)}")
+        recs = [soccer_run(n, s, data, max(1, a.workers)) for s in seeds for n in names]
+        if a.save is not None:
+            a.save.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in recs), encoding="utf-8")
+        print("\n".join(soccer_report(recs)))
+        return
     data = a.data or default_out("optimizers")
     if data.suffix != ".jsonl":
         data.mkdir(parents=True, exist_ok=True)
@@ -321,11 +436,17 @@ def main() -> None:
         raise SystemExit(f"--data {data}: a .jsonl file of records is read only; add --no-run")
     load0, t0 = os.getloadavg(), time.perf_counter()
     with tempfile.TemporaryDirectory() as root:
-        if not a.no_run:
-            for s in seeds:  # seed by seed: a study stopped early has the same seeds in every cell
-                for name, L in lands.items():
-                    for arm in chosen:
-                        run_arm(arm, L, s, data, Path(root))
+        if not a.no_run:  # seed by seed: a study stopped early has the same seeds in every cell
+            jobs = [(arm, name, s) for s in seeds for name in lands for arm in chosen]
+            if a.workers <= 1:
+                for arm, name, s in jobs:
+                    run_arm(arm, lands[name], s, data, Path(root))
+            else:
+                from concurrent.futures import ProcessPoolExecutor
+
+                with ProcessPoolExecutor(a.workers) as pool:
+                    for f in [pool.submit(run_arm, arm, name, s, data, Path(root)) for arm, name, s in jobs]:
+                        f.result()
     by = {}
     for r in records(data):
         if r["arm"] in chosen and r["landscape"] in lands and r["seed"] in seeds:
@@ -333,6 +454,8 @@ def main() -> None:
     if a.save is not None:  # every record, one a line: what the report was made from (experiments/results/)
         a.save.write_text("".join(json.dumps(by[k], sort_keys=True) + "\n" for k in sorted(by)), encoding="utf-8")
     body = report(by, list(lands), seeds)
+    if a.soccer_data is not None:
+        body += soccer_report(records(a.soccer_data))
     print("\n".join(body))
     if a.out is not None:
         commit = ", ".join(sorted({r.get("commit") or "?" for r in by.values()})) or source_commit()
