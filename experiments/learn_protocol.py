@@ -82,9 +82,9 @@ def main(argv: list[str] | None = None) -> None:
                 n = len(e["reevaluation"]["experiments"])
                 fs = [experiment_seed(res["seed"], 0, si, 0, "final", 0, r) for r in range(n)]
                 ref_name = _reference(args.reference, s, base)
-                for name, point in ((start_name, x0), (ref_name, refs[s])):
-                    if f"{s}:{name}" not in cache:
-                        cache[f"{s}:{name}"] = ev(base.strategies[s], point, fs)
+                for which, point in ((start_name, x0), (ref_name, refs[s])):
+                    if f"{s}:{which}" not in cache:
+                        cache[f"{s}:{which}"] = ev(base.strategies[s], point, fs)
                 learned = summarize(e["reevaluation"]["experiments"])
                 st, rf = summarize(cache[f"{s}:{start_name}"]), summarize(cache[f"{s}:{ref_name}"])
                 gap = rf["F"] - st["F"]
