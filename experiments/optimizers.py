@@ -56,7 +56,7 @@ from pgrc.stats import mean_ci95, wilcoxon
 
 shared(__file__, "_common", "landscapes")  # experiments/_common.py and landscapes.py, importable by name
 from _common import command_line, default_out  # noqa: E402
-from landscapes import landscapes  # noqa: E402
+from landscapes import NOISE, landscapes  # noqa: E402
 
 STUDY = Study(
     doc="pycma, Nevergrad and Optuna directly and through pgrc, and every optimizer, on the 24-D landscapes",
@@ -93,7 +93,7 @@ LABEL = {"pg": "PG", "pgrc": "PG-RC", "cmaes": "CMA-ES (pycma)", "ngopt": "Never
 
 
 def arms() -> list[str]:
-    out = list(DIRECT)
+    out = list(DIRECT) + [f"{a}-bounded" for a in DIRECT]  # -bounded: scored as pgrc scores an experiment
     out += [f"{a}-rec" for a in ("cmaes", "ngopt", "tbpsa", "optuna-cmaes", "tpe")]
     out += [f"{a}-race" for a in ALGORITHMS]
     out += [f"{a}-race-crn" for a in ALGORITHMS]  # the one-point-per-iteration ones at batch=CRN_BATCH
@@ -108,13 +108,26 @@ def first_hit(values: list[float]) -> int | None:
     return next((i + 1 for i, v in enumerate(values) if v >= TARGET), None)
 
 
+def bounded(L, z: np.ndarray, noise: np.random.Generator) -> float:
+    """One evaluation as pgrc scores it: its experiments drawn as ``Landscape.evaluate`` draws them,
+    but one outside [0, 1] is a failed experiment scoring ``failure_penalty`` (0): a fitness term
+    scores in [0, 1] (pgrc.evaluation.experiment)."""
+    f = float(L.true(z)[0])
+    dist, scale = NOISE[L.noise]
+    n = noise.standard_t(2, size=(1, EXPERIMENTS)) if dist == "t2" else noise.standard_normal((1, EXPERIMENTS))
+    v = f + scale * n[0]
+    return float(np.where((v >= 0.0) & (v <= 1.0), v, 0.0).mean())
+
+
 def direct(arm: str, L, seed: int) -> dict:
-    lib, what = DIRECT[arm]
+    lib, what = DIRECT[arm.removesuffix("-bounded")]
     noise = np.random.default_rng([31, seed])  # the landscape's noise of this run
     true: list[float] = []
 
     def evaluate(z: np.ndarray) -> float:
         true.append(float(L.true(z)[0]))
+        if arm.endswith("-bounded"):
+            return bounded(L, z, noise)
         return float(L.evaluate(z[None, :], noise, EXPERIMENTS)[0])
 
     if lib == "pycma":
@@ -210,7 +223,7 @@ def run_arm(arm: str, L, seed: int, data: Path, root: Path) -> dict:
     if path.is_file():
         return json.loads(path.read_text())
     t0 = time.perf_counter()
-    rec = direct(arm, L, seed) if arm in DIRECT else through_pgrc(arm, L, seed, root)
+    rec = direct(arm, L, seed) if arm.removesuffix("-bounded") in DIRECT else through_pgrc(arm, L, seed, root)
     rec.update(arm=arm, landscape=L.name, seed=seed, start=float(L.true(L.x0)[0]), wall_s=time.perf_counter() - t0,
                commit=source_commit())
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -366,6 +379,24 @@ def report(by: dict, lands: list[str], seeds: list[int]) -> list[str]:
                        + (f"{fmt(np.mean([b for _, b in pc]))} | {dc.mean():+.3f} | {fmt(pcv)} | "
                           f"{statistics.mean(x['race'] for x in c):.0f} |" if pc else "– | – | – | – |"))
     out += ["", f"parity: {agree_all} of {total} library × landscape pairs agree", ""]
+    rows = []
+    for lib, (d_arm, r_arm, _) in PARITY.items():
+        for land in lands:
+            d, b, r = have(d_arm, land), have(f"{d_arm}-bounded", land), have(r_arm, land)
+            if not b or not r:
+                continue
+            bs, ds = {x["seed"]: x["value"] for x in b}, {x["seed"]: x["value"] for x in d}
+            pr = [(bs[x["seed"]], x["value"]) for x in r if x["seed"] in bs]
+            diff = np.array([y - x for x, y in pr])
+            p = wilcoxon(diff) if len(diff) > 1 else float("nan")
+            rows.append(f"| {lib} | {land} | {len(pr)} | {fmt(np.mean(list(ds.values())))} | {fmt(np.mean([x for x, _ in pr]))} | "
+                        f"{fmt(np.mean([y for _, y in pr]))} | {diff.mean():+.3f} | {fmt(p)} |")
+    if rows:
+        out += ["The library run directly with pgrc's scoring of an experiment (`-bounded`: the same draws, but an "
+                "experiment outside [0, 1] is a failed one and scores the failure penalty, 0, as a fitness term "
+                "outside [0, 1] does in pgrc); Δ = pgrc rec − direct bounded, paired by seed:", "",
+                "| library | landscape | seeds | direct | direct bounded | pgrc rec | Δ | p |",
+                "| --- | --- | --- | --- | --- | --- | --- | --- |", *rows, ""]
 
     for crn in (False, True):
         title = "with common random numbers" if crn else "without common random numbers"
