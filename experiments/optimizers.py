@@ -222,10 +222,10 @@ def run_arm(arm: str, L, seed: int, data: Path, root: Path) -> dict:
     path = data / "records" / f"{arm}__{L.name}__{seed}.json"
     if path.is_file():
         return json.loads(path.read_text())
-    t0 = time.perf_counter()
+    t0, load0 = time.perf_counter(), os.getloadavg()[0]
     rec = direct(arm, L, seed) if arm.removesuffix("-bounded") in DIRECT else through_pgrc(arm, L, seed, root)
     rec.update(arm=arm, landscape=L.name, seed=seed, start=float(L.true(L.x0)[0]), wall_s=time.perf_counter() - t0,
-               commit=source_commit())
+               load=[load0, os.getloadavg()[0]], commit=source_commit())  # the 1-min load at its start and end
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(rec))
@@ -342,7 +342,8 @@ def cell(recs: list[dict]) -> dict:
     hits = [r["to_target"] for r in recs if r["to_target"] is not None]
     return {"n": len(v), "mean": m, "ci": h, "to_target": statistics.median(hits) if hits else None,
             "reached": len(hits), "worse": sum(r["value"] < r["start"] for r in recs),
-            "race": statistics.mean(r["race"] for r in recs), "wall": statistics.mean(r["wall_s"] for r in recs)}
+            "race": statistics.mean(r["race"] for r in recs), "wall": statistics.mean(r["wall_s"] for r in recs),
+            "load": [x for r in recs for x in r.get("load", [])]}  # older records have no load
 
 
 def report(by: dict, lands: list[str], seeds: list[int]) -> list[str]:
@@ -404,11 +405,13 @@ def report(by: dict, lands: list[str], seeds: list[int]) -> list[str]:
                 "Final value: mean [95 % interval] over the seeds, noise-free, optimum 1; to 90 %: the median "
                 "evaluations until the first evaluated point within 90 % of the optimum, over the seeds that got "
                 "there (how many); worse: results below the start (noise-free); wall: s per run (shared machine: "
-                "an upper bound).", ""]
+                "an upper bound), with the range of the 1-min load at the runs' starts and ends where it was "
+                "recorded.", ""]
         if crn:
-            out += [f"Not run with common random numbers: {', '.join(LABEL[a] for a in COMPARISON if a in BATCH_ONE)} "
-                    "(one point per iteration, `batch=1`: nothing shares a seed, so the rows would repeat the ones "
-                    "without).", ""]
+            out += [f"{', '.join(LABEL[a] for a in COMPARISON if a in BATCH_ONE)} ask one point per iteration "
+                    f"(`batch=1`), which shares its seeds with nothing: with common random numbers they run at "
+                    f"`algorithm.batch={CRN_BATCH}`, the points of a round sharing their seeds (a change of the "
+                    "library's schedule too: Nevergrad's num_workers, Optuna's trials asked before told).", ""]
         out += ["| optimizer | landscape | seeds | final value | to 90 % | worse than start | race evals | wall s |",
                 "| --- | --- | --- | --- | --- | --- | --- | --- |"]
         for a in COMPARISON:
@@ -420,7 +423,8 @@ def report(by: dict, lands: list[str], seeds: list[int]) -> list[str]:
                 c = cell(recs)
                 out.append(f"| {LABEL[a]} | {land} | {c['n']} | {fmt(c['mean'])} [{fmt(c['mean'] - c['ci'])}, "
                            f"{fmt(c['mean'] + c['ci'])}] | {fmt(c['to_target'], 0)} ({c['reached']}/{c['n']}) | "
-                           f"{c['worse']}/{c['n']} | {c['race']:.0f} | {c['wall']:.1f} |")
+                           f"{c['worse']}/{c['n']} | {c['race']:.0f} | {c['wall']:.1f}"
+                           + (f" ({min(c['load']):.0f}–{max(c['load']):.0f})" if c["load"] else "") + " |")
         out.append("")
     return out
 
