@@ -67,17 +67,40 @@ def run_once(name: str, overrides: list[str], runs: Path, reuse: bool, edit=None
 
     run_dir = runs / name
     res_path = run_dir / "results.json"
-    if reuse and res_path.is_file():
-        return run_dir, json.loads(res_path.read_text())
     cfg = compose(overrides)
     cfg.progress, cfg.sinks = False, [s for s in cfg.sinks if s != "rerun"]  # no recording
     if edit is not None:
         edit(cfg)
+    if reuse and res_path.is_file():
+        res = json.loads(res_path.read_text())
+        _same_config(run_dir, res.get("config") or {}, cfg)
+        return run_dir, res
     t0 = time.perf_counter()
     print(f"[{time.strftime('%H:%M:%S')}] {name}: pgrc {' '.join(overrides)}", flush=True)
     res = run_config(cfg, run_dir)
     print(f"    {time.perf_counter() - t0:.0f} s, best {res['best']['strategy']} {res['best']['fitness']:.3f}", flush=True)
     return run_dir, res
+
+
+def _same_config(run_dir: Path, saved: dict[str, Any], cfg) -> None:
+    """A reused run must be the run asked for: its results.json's configuration equals ``cfg``'s
+    (what a run does not depend on — its sinks, progress lines, evaluator — aside), else one line."""
+    from pgrc.config import as_plain
+
+    def differ(want: Any, have: Any, default: Any, key: str) -> str | None:
+        if isinstance(want, dict) and isinstance(have, dict):
+            default = default if isinstance(default, dict) else {}
+            for k in want:  # an option newer than the saved run is not in it: the run had its default
+                if (d := differ(want[k], have.get(k, default.get(k, want[k])), default.get(k), f"{key}.{k}" if key else k)):
+                    return d
+            return None
+        return None if want == have else f"{key} ({have!r}, asked for {want!r})"
+
+    from pgrc.config import RunConfig
+
+    want = {k: v for k, v in as_plain(cfg).items() if k not in ("sinks", "sink_options", "progress", "rerun", "evaluator")}
+    if (d := differ(want, saved, as_plain(RunConfig()), "")):
+        raise SystemExit(f"--reuse: {run_dir} was made with another {d}; remove it or give another --out")
 
 
 class Evaluate:
