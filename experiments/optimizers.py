@@ -282,7 +282,7 @@ def soccer_run(name: str, seed: int, data: Path, workers: int) -> dict:
     tmp.write_text(json.dumps(rec))
     os.replace(tmp, path)
     print(f"[{time.strftime('%H:%M:%S')}] soccer {name:13s} seed {seed}: mean gain "
-          f"{statistics.mean(v['gain'] for v in strategies.values()):+.1%} ({rec['wall_s']:.0f} s, load "
+          f"{statistics.mean(v['F'] / v['start'] - 1 for v in strategies.values()):+.1%} ({rec['wall_s']:.0f} s, load "
           f"{load0:.1f}-{rec['load'][1]:.1f})", flush=True)
     return rec
 
@@ -296,6 +296,7 @@ def soccer_report(recs: list[dict]) -> list[str]:
     names = [a for a in COMPARISON if any(r["arm"] == a for r in recs)]
     strategies = sorted({s for r in recs for s in r["strategies"]})
     seeds = sorted({r["seed"] for r in recs})
+    gain = lambda r, s: r["strategies"][s]["F"] / r["strategies"][s]["start"] - 1.0  # noqa: E731
     out = ["## The soccer world: `pgrc experiment=learn start.from=default`", "",
            f"Every optimizer from the first try at the learn protocol's budget (10·k evaluations per session and "
            f"layer, 2 experiments each, common random numbers), its results re-evaluated on the run's final fresh "
@@ -314,7 +315,7 @@ def soccer_report(recs: list[dict]) -> list[str]:
         for s in strategies:
             m, h = mean_ci95([x for r in rs for x in r["strategies"][s]["final"]])
             cells.append(f"{fmt(m)} [{fmt(m - h)}, {fmt(m + h)}]")
-        gains = [r["strategies"][s]["gain"] for r in rs for s in strategies]
+        gains = [gain(r, s) for r in rs for s in strategies]
         worse = sum(r["strategies"][s]["worse"] for r in rs for s in strategies)
         loads = ", ".join(f"{r['load'][0]:.0f}–{r['load'][1]:.0f}" for r in rs)
         out.append(f"| {LABEL[a]} | {len(rs)} | " + " | ".join(cells) + f" | {statistics.mean(gains):+.1%} | "
@@ -455,11 +456,16 @@ def main() -> None:
     seeds = list(range(a.seeds))
     if a.soccer:  # seed by seed, one run at a time (its evaluator's --workers)
         data = a.data or default_out("optimizers_soccer")
+        if data.suffix == ".jsonl" and not a.no_run:
+            raise SystemExit(f"--data {data}: a .jsonl file of records is read only; add --no-run")
         names = [x for x in (a.arms or COMPARISON)]
         bad = [x for x in names if x not in SOCCER]
         if bad:
             raise SystemExit(f"unknown soccer arm(s) {bad}; valid: {', '.join(SOCCER)}")
-        recs = [soccer_run(n, s, data, max(1, a.workers)) for s in seeds for n in names]
+        if a.no_run:
+            recs = [r for r in records(data) if r["arm"] in names and r["seed"] in seeds]
+        else:
+            recs = [soccer_run(n, s, data, max(1, a.workers)) for s in seeds for n in names]
         if a.save is not None:
             a.save.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in recs), encoding="utf-8")
         print("\n".join(soccer_report(recs)))
