@@ -69,6 +69,26 @@ def registry():
     return load_registry()
 
 
+@pytest.fixture(scope="session")
+def forked():
+    """``forked(*PATHS)``: a server of pgrc's console scripts whose PYTHONPATH starts with PATHS,
+    forking one process a command from a process that imported them (tests/forked.py); its
+    ``run(script, args, cwd=..., env=..., timeout=...)`` answers as ``subprocess.run`` does."""
+    from forked import Scripts
+
+    servers: dict[tuple[str, ...], Scripts] = {}
+
+    def server(*pythonpath) -> Scripts:
+        key = tuple(map(str, pythonpath))
+        if key not in servers:
+            servers[key] = Scripts(list(key))
+        return servers[key]
+
+    yield server
+    for s in servers.values():
+        s.close()
+
+
 def command(name: str) -> list[str]:
     """An installed console script, preferably the one beside this interpreter."""
     beside = Path(sys.executable).parent / name

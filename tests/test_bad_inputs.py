@@ -1,10 +1,12 @@
 """Every bad input is refused in one line, with exit code 2, before anything is written.
 
-Each case runs the installed console script as a user types it (``pgrc`` on the synthetic world
-with a small budget and a fixed ``hydra.run.dir``; ``pgrc-resume`` on a run directory whose files
-were changed) and checks: exit code 2, exactly one line on stderr (``pgrc: error: ...`` naming the
-key or file, the bad value and what is valid), no traceback, and that the run directory was not
-created (for ``pgrc-resume``: that no file of the run changed).
+Each case runs the console script as a user types it (``pgrc`` on the synthetic world with a small
+budget and a fixed ``hydra.run.dir``; ``pgrc-resume`` on a run directory whose files were changed)
+and checks: exit code 2, exactly one line on stderr (``pgrc: error: ...`` naming the key or file,
+the bad value and what is valid), no traceback, and that the run directory was not created (for
+``pgrc-resume``: that no file of the run changed). Each command is a process of its own, forked
+from one that imported the console scripts once (tests/forked.py: a refused command is mostly
+Python's start-up otherwise); the cases of ``AS_INSTALLED`` run the installed console scripts.
 """
 
 from __future__ import annotations
@@ -28,9 +30,23 @@ SOCCER = ["layers=[]", "final.repeats=1", "repeats=1", "rerun=off", "evaluator=s
 PLUGINS = str(Path(__file__).parent / "plugins")  # test plugins: plugins=[mute_kick], --plugin typo_strategy
 
 
-def run(script: str, args: list[str], cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+def run(script: str, args: list[str], cwd: Path, timeout: float = 120, scripts=None) -> subprocess.CompletedProcess:
+    """``script ARGS`` in ``cwd``: forked by ``scripts`` (the fixture), else the installed console script."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [PLUGINS, os.environ.get("PYTHONPATH")]))}
+    if scripts is not None:
+        return scripts.run(script, args, cwd=cwd, env=env, timeout=timeout)
     return subprocess.run(command(script) + args, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+
+
+@pytest.fixture(scope="module")
+def scripts(forked):
+    """The console scripts, forked, with the test plugins on their PYTHONPATH."""
+    return forked(PLUGINS)
+
+
+#: cases run as the installed console scripts (the others: forked, see the module's doc)
+AS_INSTALLED = {"start.set outside the window", "run dir where nothing can be created",
+                "a bad value among a sweep's values", "run.json of a later format"}
 
 
 @pytest.fixture(scope="module")
@@ -175,13 +191,14 @@ def one_line(proc: subprocess.CompletedProcess, prefix: str) -> str:
 
 
 @pytest.mark.parametrize("case", list(PGRC), ids=list(PGRC))
-def test_a_bad_input_is_refused_in_one_line_before_the_run_directory_exists(case, runs, tmp_path):
+def test_a_bad_input_is_refused_in_one_line_before_the_run_directory_exists(case, runs, tmp_path, scripts):
     args, words = PGRC[case]
     args = [a.replace("RUNS", str(runs)) for a in args]
     run_dir = tmp_path / "run"
     if not any(a.startswith("hydra.run.dir=") for a in args):
         args.append(f"hydra.run.dir={run_dir}")
-    line = one_line(run("pgrc", SMALL + args, tmp_path), "pgrc: error: ")
+    line = one_line(run("pgrc", SMALL + args, tmp_path, scripts=None if case in AS_INSTALLED else scripts),
+                    "pgrc: error: ")
     for word in words:
         assert word in line, f"{word!r} not in {line!r}"
     assert not run_dir.exists() and not (tmp_path / "outputs").exists()
@@ -196,42 +213,44 @@ MULTIRUN = {  # id: (sweep overrides, words the one line must contain)
 
 
 @pytest.mark.parametrize("case", list(MULTIRUN), ids=list(MULTIRUN))
-def test_a_bad_input_of_a_multirun_is_refused_before_the_sweep_directory_exists(case, tmp_path):
+def test_a_bad_input_of_a_multirun_is_refused_before_the_sweep_directory_exists(case, tmp_path, scripts):
     """Every value a sweep lists is checked (each swept key's values in turn), before Hydra
     creates the sweep's directory or starts a job."""
     args, words = MULTIRUN[case]
     sweep = tmp_path / "mr"
-    line = one_line(run("pgrc", ["-m", *args, f"hydra.sweep.dir={sweep}"] + SMALL, tmp_path), "pgrc: error: ")
+    line = one_line(run("pgrc", ["-m", *args, f"hydra.sweep.dir={sweep}"] + SMALL, tmp_path,
+                        scripts=None if case in AS_INSTALLED else scripts), "pgrc: error: ")
     for word in words:
         assert word in line, f"{word!r} not in {line!r}"
     assert not sweep.exists() and not (tmp_path / "multirun").exists()
 
 
-def test_a_sweep_whose_job_names_would_be_too_long_names_its_jobs_by_number(tmp_path):
+def test_a_sweep_whose_job_names_would_be_too_long_names_its_jobs_by_number(tmp_path, scripts):
     """Hydra names a job's directory by its overrides; past the file system's 255 bytes the
     sweep falls back to job numbers (each job's overrides stay in .hydra/overrides.yaml)."""
     strategies = [f"+strategies.S{i}=[fast_approach,rotational_carry,head_straight_kick]" for i in range(6, 12)]
     proc = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'mr'}"] + SMALL + strategies,
-               tmp_path)
+               tmp_path, scripts=scripts)
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in (tmp_path / "mr").iterdir() if p.is_dir()) == ["0", "1"]
-    short = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'short'}"] + SMALL, tmp_path)
+    short = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'short'}"] + SMALL, tmp_path,
+                scripts=scripts)
     assert short.returncode == 0, short.stderr
     assert all("seed=" in p.name for p in (tmp_path / "short").iterdir() if p.is_dir())
 
 
-def test_a_new_world_inherits_no_other_worlds_defaults(tmp_path):
+def test_a_new_world_inherits_no_other_worlds_defaults(tmp_path, scripts):
     """A world's fitness weights and extra parameters come with its scenario (Scenario.defaults):
     a plugin's world runs without deleting the soccer world's keys one by one."""
     d = tmp_path / "run"
     proc = run("pgrc", SMALL + ["plugins=[tiny_world]", "scenario=tiny", "strategies=T1", f"hydra.run.dir={d}"],
-               tmp_path)
+               tmp_path, scripts=scripts)
     assert proc.returncode == 0, proc.stderr
     config = json.loads((d / "results.json").read_text())["config"]
     assert config["fitness"]["weights"] == {} and config["extra_parameters"] == {}
     import yaml
 
-    soccer = yaml.safe_load(run("pgrc", ["--cfg", "job"], tmp_path).stdout)  # attack_left's defaults
+    soccer = yaml.safe_load(run("pgrc", ["--cfg", "job"], tmp_path, scripts=scripts).stdout)  # attack_left's defaults
     assert soccer["fitness"]["weights"] == {"approach": 1.0, "control": 1.0, "kick": 1.0}
     assert [p["name"] for p in soccer["extra_parameters"]["kick"]] == ["unused"]
 
@@ -270,23 +289,24 @@ def _snapshot(d: Path) -> dict[str, bytes]:
 
 
 @pytest.mark.parametrize("case", list(RESUME), ids=list(RESUME))
-def test_pgrc_resume_refuses_a_bad_run_in_one_line_before_replaying(case, runs, tmp_path):
+def test_pgrc_resume_refuses_a_bad_run_in_one_line_before_replaying(case, runs, tmp_path, scripts):
     make, words = RESUME[case]
     d = tmp_path / "run"
     shutil.copytree(runs / "syn", d)
     (d / "results.json").unlink()  # unfinished: pgrc-resume would continue it
     make(d)
     before = _snapshot(d)
-    line = one_line(run("pgrc-resume", [str(d)], tmp_path), "pgrc-resume: error: ")
+    line = one_line(run("pgrc-resume", [str(d)], tmp_path, scripts=None if case in AS_INSTALLED else scripts),
+                    "pgrc-resume: error: ")
     for word in words:
         assert word in line, f"{word!r} not in {line!r}"
     assert _snapshot(d) == before
 
 
-def test_pgrc_resume_refuses_a_directory_that_holds_only_hydra_files(tmp_path):
+def test_pgrc_resume_refuses_a_directory_that_holds_only_hydra_files(tmp_path, scripts):
     d = tmp_path / "foreign"
     (d / ".hydra").mkdir(parents=True)
-    cfg = run("pgrc", ["--cfg", "job"] + SMALL, tmp_path)
+    cfg = run("pgrc", ["--cfg", "job"] + SMALL, tmp_path, scripts=scripts)
     (d / ".hydra" / "config.yaml").write_text(cfg.stdout.replace("  from:", "  from_:"))  # as a run stores it
     line = one_line(run("pgrc-resume", [str(d)], tmp_path), "pgrc-resume: error: ")
     assert "not a pgrc run" in line and "run.json" in line
