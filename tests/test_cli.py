@@ -2,7 +2,8 @@
 runs and multiruns write their directories, and ``pgrc-compare`` summarizes a sweep.
 
 Commands run as subprocesses of the installed console scripts, from a temporary directory, on the
-synthetic scenario with small budgets.
+synthetic scenario with small budgets (most refusals as processes forked from one that imported
+the console scripts once, tests/forked.py).
 """
 
 from __future__ import annotations
@@ -169,7 +170,9 @@ ERRORS = {  # id: (arguments, plugin module source or None, words the one line m
 
 @pytest.mark.slow  # console scripts as subprocesses
 @pytest.mark.parametrize("case", list(ERRORS), ids=list(ERRORS))
-def test_bad_input_fails_with_one_line(case, tmp_path):
+def test_bad_input_fails_with_one_line(case, tmp_path, forked):
+    """A plugin module written for the case is on the console script's PYTHONPATH; the other cases
+    are forked from one process that imported the console scripts (tests/forked.py)."""
     args, plugin_source, words = ERRORS[case]
     env = dict(os.environ)
     if plugin_source is not None:
@@ -177,7 +180,10 @@ def test_bad_input_fails_with_one_line(case, tmp_path):
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(tmp_path), env.get("PYTHONPATH")]))
     (tmp_path / "FILE").write_text("a regular file")
     args = [a.replace("FILE", str(tmp_path / "FILE")) for a in args]
-    proc = run(SMALL + args, tmp_path, env)
+    if plugin_source is None:
+        proc = forked().run("pgrc", SMALL + args, cwd=tmp_path, env=env, timeout=120)
+    else:
+        proc = run(SMALL + args, tmp_path, env)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode != 0
     assert "Traceback" not in proc.stderr
