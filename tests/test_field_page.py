@@ -30,7 +30,8 @@ import pytest
 
 from conftest import command
 from supervisor import call, finished
-from test_manual import simulated, waiting  # noqa: F401 (fixtures: a simulated start; a run waiting for answers)
+from test_manual import simulated, stopped_bridge_run, waiting  # noqa: F401 (fixtures: a simulated start; a run
+# waiting for answers, made once and copied for each test)
 
 from pgrc.runs import records
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -199,13 +200,21 @@ def test_a_bridge_run_stops_after_waiting_and_resumes_with_the_answers_given_mea
     assert [e["id"] for e in json.loads((d / "pending.json").read_text())["experiments"]] == [3, 4]
 
 
-@pytest.fixture
-def waiting(tmp_path):
-    """A bridge run stopped while experiments 1 and 2 (approach only) wait for answers."""
-    d = tmp_path / "run"
+@pytest.fixture(scope="module")
+def stopped_bridge_run(tmp_path_factory):
+    """A bridge run stopped while experiments 1 and 2 (approach only) wait for answers (made once a module)."""
+    d = tmp_path_factory.mktemp("waiting") / "run"
     r = subprocess.run(command("pgrc") + ROBOT + ["layers=[]", "evaluator.ask=bridge", "evaluator.wait_s=1",
                                                   f"hydra.run.dir={d}"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 75, r.stderr
+    return d
+
+
+@pytest.fixture
+def waiting(stopped_bridge_run, tmp_path):
+    """That run, copied for the test (which answers into it)."""
+    d = tmp_path / "run"
+    shutil.copytree(stopped_bridge_run, d, symlinks=True)
     return d
 
 
