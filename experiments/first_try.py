@@ -10,11 +10,14 @@ evaluator=process evaluator.workers=2`` run; each result, its start and the best
 run's own fresh final seeds, so every comparison is paired and every arm of one run seed has the same
 fresh seeds). The arms, on run seeds 0.. (``--seeds`` for the first, ``--side-seeds`` for the others):
 
-* **new**: PG from the first try with today's defaults (the two-stage race, a chain's last session
-  racing against its own start with ⁰X a challenger);
-* **old**: the same with the race and layering before 2026-12-25 (``selection.race=all
+* **new**: PG from the first try with today's defaults (every layer learning and racing on whole
+  chains, ``fitness.whole_chain=true``; the two-stage race; a chain's last session racing against its
+  own start with ⁰X a challenger);
+* **own**: the same with every layer on its own terms (``fitness.whole_chain=false``, the layering
+  of the paper and of pgrc before 2026-12-25's second study);
+* **old**: own terms with the race and layering before 2026-12-25 (``selection.race=all
   selection.incumbent=chain_start``);
-* **lookahead**: today's with the lower layers' races on whole chains (``selection.lookahead=true``);
+* **lookahead**: own terms with the lower layers' races on whole chains (``selection.lookahead=true``);
 * **pgrc**: PG-RC from the first try (today's defaults);
 * **tuned**: PG from the tuned start (``start.from=tuned``).
 
@@ -49,9 +52,11 @@ STUDY = Study(
     expect="all pairs", seeds="--seeds", out="--runs",
 )
 
-OLD = ["selection.lookahead=false", "selection.race=all", "selection.incumbent=chain_start"]  # lookahead: as run
-ARMS = {"new": ("pg", []), "old": ("pg", OLD), "lookahead": ("pg", ["selection.lookahead=true"]),
-        "pgrc": ("pgrc", []), "tuned": ("pg", ["start.from=tuned"])}
+OWN = ["fitness.whole_chain=false"]  # every layer on its own terms (before this study's layering)
+OLD = OWN + ["selection.lookahead=false", "selection.race=all", "selection.incumbent=chain_start"]
+ARMS = {"new": ("pg", []), "own": ("pg", OWN), "old": ("pg", OLD),
+        "lookahead": ("pg", OWN + ["selection.lookahead=true"]), "pgrc": ("pgrc", []),
+        "tuned": ("pg", ["start.from=tuned"])}
 
 
 def run_arm(arm: str, seeds: int, args) -> dict:
@@ -138,7 +143,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=10, help="run seeds of the new arm")
     ap.add_argument("--side-seeds", type=int, default=5, help="run seeds of the other arms and of the demo")
-    ap.add_argument("--arms", default="new,old,lookahead,pgrc,tuned")
+    ap.add_argument("--arms", default="new,own,old,lookahead,pgrc,tuned")
     ap.add_argument("--arm-seeds", default="", help="run seeds of single arms, e.g. old=4,pgrc=2 (else --side-seeds)")
     ap.add_argument("--demo-seeds", type=int, default=None, help="run seeds of the demo (default: --side-seeds)")
     ap.add_argument("--workers", type=int, default=2)

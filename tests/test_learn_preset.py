@@ -27,6 +27,9 @@ def test_the_learn_preset_is_the_papers_budget_with_common_random_numbers(algori
     assert learn.budget.factor == paper.budget.factor == 10  # the paper's 10·k evaluations per layer
     assert learn.common_random_numbers is True and paper.common_random_numbers is False
     assert (learn.repeats, learn.algorithm.eps, learn.final.repeats) == (2, 0.1, 10)  # docs/reports/learn-protocol.md
+    # every layer learns on whole chains in pgrc's protocol; the paper's layers each on their own terms
+    assert learn.fitness.whole_chain is True and paper.fitness.whole_chain is False
+    assert compose([]).fitness.whole_chain is True  # the demo
     assert [p["name"] for p in learn.extra_parameters["kick"]] == ["unused"]  # the paper's 24th kick parameter
 
 

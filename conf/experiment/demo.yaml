@@ -7,6 +7,10 @@
 #   pgrc scenario=synthetic      (no physics: a second)
 defaults:
   - override /evaluator: process
+# every layer learns and races on its strategies' whole chains, every term (docs/algorithm.md,
+# "Layers that keep what they learned"): a walk learned on f_WG alone spoiled the kick unseen
+fitness:
+  whole_chain: true
 repeats: 2        # experiments per evaluation (paper: 2)
 budget:
   factor: 5       # evaluations per session per layer = factor · k (paper 10)

@@ -12,6 +12,10 @@
 #   pgrc experiment=learn algorithm=pg evaluator=process evaluator.workers=2
 #   pgrc -m experiment=learn algorithm=pg,pgrc seed=0,1,2
 # experiment=paper stays the paper's protocol (ε 0.1, 2 experiments, every experiment its own seed).
+# every layer learns and races on its strategies' whole chains, every term (docs/algorithm.md,
+# "Layers that keep what they learned"): a walk learned on f_WG alone spoiled the kick unseen
+fitness:
+  whole_chain: true
 common_random_numbers: true
 repeats: 2
 algorithm:
