@@ -142,7 +142,8 @@ def test_of_two_resumes_of_one_killed_run_one_goes_on_and_the_journal_stays_one_
 
 
 @pytest.mark.parametrize("where", ["empty", "dangling link", "link to a directory"])
-def test_a_run_directory_that_is_not_a_directory_of_its_own_is_refused_in_one_line(tmp_path, where):
+def test_a_run_directory_that_is_not_a_directory_of_its_own_is_refused_in_one_line(tmp_path, where, forked):
+    """``pgrc`` forked from a process that imported it (tests/forked.py): a process of its own."""
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     if where == "empty":
@@ -153,7 +154,7 @@ def test_a_run_directory_that_is_not_a_directory_of_its_own_is_refused_in_one_li
             target.mkdir()
         os.symlink(target, tmp_path / "link")
         arg = f"hydra.run.dir={tmp_path / 'link'}"
-    r = subprocess.run(command("pgrc") + SMALL + [arg], capture_output=True, text=True, cwd=cwd, timeout=120)
+    r = forked().run("pgrc", SMALL + [arg], cwd=cwd, timeout=120)
     assert r.returncode == 2, r.stderr
     (line,) = r.stderr.strip().splitlines()
     assert line.startswith("pgrc: error: hydra.run.dir=") and ("empty" in line or "symbolic link" in line), line
@@ -162,14 +163,13 @@ def test_a_run_directory_that_is_not_a_directory_of_its_own_is_refused_in_one_li
         assert list((tmp_path / "elsewhere").iterdir()) == []
 
 
-def test_a_folder_holding_a_users_own_files_is_not_written_into(tmp_path):
+def test_a_folder_holding_a_users_own_files_is_not_written_into(tmp_path, forked):
     folder = tmp_path / "mine"
     folder.mkdir()
     for name, text in (("best_params.yaml", "my: own\n"), ("learning_curves.png", "my picture")):
         (folder / name).write_text(text)
     before = files(folder)
-    r = subprocess.run(command("pgrc") + SMALL + [f"hydra.run.dir={folder}"], capture_output=True, text=True,
-                       cwd=tmp_path, timeout=120)
+    r = forked().run("pgrc", SMALL + [f"hydra.run.dir={folder}"], cwd=tmp_path, timeout=120)
     assert r.returncode == 2, r.stderr
     (line,) = r.stderr.strip().splitlines()
     assert f"run directory {folder} holds files of its own" in line and "best_params.yaml" in line

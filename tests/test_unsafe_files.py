@@ -48,7 +48,10 @@ def unfinished(finished: Path, tmp_path: Path) -> Path:
     return run
 
 
-def tool(name: str, *args, cwd: Path | None = None) -> subprocess.CompletedProcess:
+def tool(name: str, *args, cwd: Path | None = None, scripts=None) -> subprocess.CompletedProcess:
+    """The console script ``name ARGS``: installed, or forked by ``scripts`` (the forked fixture's, tests/forked.py)."""
+    if scripts is not None:
+        return scripts.run(name, [str(a) for a in args], cwd=cwd, timeout=TIMEOUT)
     return subprocess.run(command(name) + [str(a) for a in args], capture_output=True, text=True, timeout=TIMEOUT,
                           cwd=cwd)
 
@@ -108,7 +111,8 @@ def test_replay_out_never_overwrites_a_runs_files(finished, tmp_path, name, caps
 # -- odd files are read as data --------------------------------------------------------------------------
 
 
-def test_a_fifo_where_a_tool_reads_a_run_file_is_refused_not_waited_on(finished, tmp_path):
+def test_a_fifo_where_a_tool_reads_a_run_file_is_refused_not_waited_on(finished, tmp_path, forked):
+    """Each tool a process of its own (forked: tests/forked.py; pgrc-tell below runs installed)."""
     cases = [("pgrc-compare", "results.json", False), ("pgrc-replay", "results.json", False),
              ("pgrc-resume", "evaluations.jsonl", True), ("pgrc-resume", "run.json", True),
              ("pgrc-ask", "pending.json", False)]
@@ -117,15 +121,15 @@ def test_a_fifo_where_a_tool_reads_a_run_file_is_refused_not_waited_on(finished,
         if (run / name).exists():
             (run / name).unlink()
         os.mkfifo(run / name)
-        one_line(tool(prog, run), prog, str(run / name), "FIFO")
+        one_line(tool(prog, run, scripts=forked()), prog, str(run / name), "FIFO")
 
 
-def test_a_results_json_linked_to_dev_zero_is_not_read(finished, tmp_path):
+def test_a_results_json_linked_to_dev_zero_is_not_read(finished, tmp_path, forked):
     run = copy(finished, tmp_path)
     (run / "results.json").unlink()
     os.symlink("/dev/zero", run / "results.json")
     for prog in ("pgrc-compare", "pgrc-replay"):
-        one_line(tool(prog, run), prog, "results.json", "device")
+        one_line(tool(prog, run, scripts=forked()), prog, "results.json", "device")
 
 
 def test_json_nested_200k_deep_is_one_line(finished, tmp_path, capsys):
