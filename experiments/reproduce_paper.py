@@ -375,6 +375,10 @@ def handoff(runs: dict, algs: list[str]) -> list[str]:
         for _, r in runs[a]:
             for name, st in r["strategies"].items():
                 race = {c["candidate"]: c for c in (st.get("layers", {}).get("3", {}) or {}).get("race") or []}
+                if "start" in race and "chain start" not in race:
+                    # a race names a point once: ⁰X is not raced apart where it is the session's start
+                    # (layers 1–2 handed it on unchanged, or did not learn)
+                    race["chain start"] = race["start"]
                 if "chain start" in race:
                     per.setdefault(name, []).append(race)
         for name, races in sorted(per.items()):
@@ -393,8 +397,8 @@ def race_winners(runs: dict, algs: list[str]) -> list[str]:
     incumbent (the session's start, or ⁰X in a chain's last session), the optimizer's
     recommendation (PG: the mean of its last 3 centers) or one of its best noisy centers."""
     kinds = ["chain start", "start", "recommendation", "a best center"]
-    L = ["What the races kept, sessions counted once per strategy and layer (the layer-3 incumbent is ⁰X, "
-         "the chain start):", "", "| algorithm | layer | " + " | ".join(kinds) + " |",
+    L = ["What the races kept, sessions counted once per strategy and layer (the incumbent is the session's "
+         "start; at layer 3 ⁰X, the chain start, is a challenger where it differs from it):", "", "| algorithm | layer | " + " | ".join(kinds) + " |",
          "| --- | --- | " + " | ".join("---" for _ in kinds) + " |"]
     for a in algs:
         for layer in ("1", "2", "3"):

@@ -29,8 +29,7 @@ def test_the_reproduction_script_writes_its_report_figures_and_claims(tmp_path, 
     assert "## The starts on the same fresh seeds" in md and "| S4 | reference |" in md
     assert (tmp_path / "runs" / "pg-s0" / "best_params.yaml").is_file()
     assert "| PG | all | **" in md and "PG-RC − PG, final fresh-seed fitness paired by run seed (1 seeds" in md
-    # "What layers 1–2 hand to layer 3" reads races with ⁰X as the incumbent (selection.incumbent=chain_start,
-    # the rule before 2026-12-25); the §5 report is still to be re-made on today's rule (#29, open)
+    assert "What layers 1–2 hand to layer 3" in md and "| PG | S1 | " in md.split("What layers 1–2 hand to layer 3")[1]
     assert "## Common random numbers (PG-RC)" in md and (tmp_path / "runs" / "pgrc-crn-s0" / "results.json").is_file()
     # the filmed kick is the learning's own rollout: the replay scores what the journal recorded
     rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in md.splitlines() if line.startswith("| ")]
