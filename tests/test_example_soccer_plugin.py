@@ -38,7 +38,7 @@ def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, 
     alone, its dive group learned at layer 3, every kick reporting its KickReport."""
     run_dir = tmp_path / "run"
     proc = subprocess.run(
-        command("pgrc") + strategies + ["budget.factor=2", "final.repeats=1", "evaluator=serial", "rerun=off", "progress=false",
+        command("pgrc") + strategies + ["budget.factor=1.2", "final.repeats=1", "evaluator=serial", "rerun=off", "progress=false",
                            f"hydra.run.dir={run_dir}"],
         cwd=tmp_path, env=example_env, capture_output=True, text=True, timeout=300,
     )
