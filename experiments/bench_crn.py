@@ -1,7 +1,7 @@
 """Common random numbers on the soccer world: the spread of PG's gradient estimate, and its cost.
 
     python experiments/bench_crn.py                      # 12 estimates per setting, S4's layer-3 start
-    python experiments/bench_crn.py --estimates 2        # a smoke run
+    python experiments/bench_crn.py --estimates 2 --repeats 1   # a smoke run
 
 At a strategy's layer-3 start (the hand-tuned ⁰X, the paper's 24 kick parameters), PG's gradient
 estimate A (one iteration: Λ·k policies, 2 experiments each, the paper's protocol) is drawn
@@ -33,7 +33,7 @@ from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="Common random numbers on the soccer world: the spread of PG's gradient estimate, and its cost",
-    smoke=["--estimates", "2"], expect="pairwise cosine",
+    smoke=["--estimates", "2", "--repeats", "1"], expect="pairwise cosine",  # one experiment per policy: half the work
 )
 
 UNUSED = {"name": "unused", "low": 0.0, "high": 1.0, "init": 0.5}
