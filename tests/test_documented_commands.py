@@ -7,7 +7,8 @@ stand for the newest such directory the document's earlier commands made.
 
 A command too long for CI runs as the cheap variant given in ``CHEAP`` below, one that keeps its
 config valid; and every ``pgrc`` command line of the docs — in a block or inline in the text —
-also composes with ``--cfg job`` (Hydra prints the config and exits 0, nothing written). Commands
+also composes with ``--cfg job`` (Hydra prints the config and exits 0, nothing written: each a
+process forked from one that imported pgrc once, in the document's environment, tests/forked.py). Commands
 known to fail are in ``KNOWN_BROKEN`` with the reason: they are strict xfails, so fixing one
 shows up as a failure until its entry goes.
 """
@@ -60,18 +61,20 @@ CHEAP: dict[str, tuple[str, str]] = {
         "pgrc experiment=paper algorithm=cmaes algorithm.sigma0=0.1 --cfg job",
         "as experiment=paper, with another algorithm option (tests/test_contracts.py runs cmaes)"),
     "pgrc experiment=paper algorithm=nevergrad algorithm.optimizer=TBPSA": (
-        "pgrc algorithm=nevergrad algorithm.optimizer=TBPSA scenario=synthetic rerun=off budget.factor=2 hydra.run.dir=nevergrad-run",
-        "the optimizer on the synthetic world, beside outputs/ (tests/test_library_optimizers.py runs it on more)"),
+        "pgrc experiment=paper algorithm=nevergrad algorithm.optimizer=TBPSA --cfg job",
+        "as experiment=paper, with another algorithm option: docs/writing-optimizers.md's "
+        "`pgrc algorithm=nevergrad algorithm.optimizer=TBPSA scenario=synthetic rerun=off` runs it as written"),
     "pgrc experiment=paper algorithm=optuna algorithm.sampler=tpe": (
         "pgrc algorithm=optuna algorithm.sampler=tpe scenario=synthetic rerun=off budget.factor=2 hydra.run.dir=optuna-run",
         "the optimizer on the synthetic world, beside outputs/ (tests/test_library_optimizers.py runs it on more)"),
     "pgrc evaluator=process evaluator.workers=2": (
         "pgrc evaluator=process evaluator.workers=2 --cfg job", "the demo's own evaluator: `pgrc` above ran it"),
     "pgrc -m algorithm=pg,pgrc seed=0,1,2,3,4": (
-        "pgrc -m algorithm=pg,pgrc seed=0,1 scenario=synthetic rerun=off", "ten soccer demos: four synthetic runs"),
+        "pgrc -m algorithm=pg,pgrc seed=0,1 scenario=synthetic rerun=off budget.factor=2 final.repeats=1",
+        "ten soccer demos: four small synthetic runs"),
     "pgrc -m hydra/launcher=joblib algorithm=pg,pgrc seed=0,1,2": (
-        "pgrc -m hydra/launcher=joblib algorithm=pg,pgrc seed=0,1 scenario=synthetic rerun=off",
-        "six soccer demos: four synthetic runs"),
+        "pgrc -m hydra/launcher=joblib algorithm=pg,pgrc seed=0,1 scenario=synthetic rerun=off budget.factor=2 "
+        "final.repeats=1", "six soccer demos: four small synthetic runs"),
     "pgrc experiment=robot evaluator=manual": (
         "pgrc experiment=robot evaluator=manual --cfg job", "asks a person for every score (tests/test_manual.py drives it)"),
     "pgrc-field outputs/DATE/TIME": (
@@ -92,12 +95,13 @@ CHEAP: dict[str, tuple[str, str]] = {
     "pip install -e examples/pgrc-soccer-kick": (
         "python -m pip install -q --no-deps --target {SITE} {ROOT}/examples/pgrc-soccer-kick",
         "install into a throwaway target on this document's PYTHONPATH, not into the test's environment"),
-    "pgrc strategies=dive": (f"pgrc strategies=dive {TINY}", "the demo's budget takes ~50 s"),
+    "pgrc strategies=dive": ("pgrc strategies=dive --cfg job", "the plugin's strategy learned on the soccer world "
+                             "(~50 s): tests/test_example_soccer_plugin.py learns it, at a tiny budget"),
     "pgrc 'strategies=[paper,dive]'": (
         "pgrc 'strategies=[paper,dive]' --cfg job", "the demo with a sixth strategy: `pgrc strategies=dive` ran dive"),
     "pgrc '~strategies' '+strategies.S6=[aligning_approach,gradual_reach,head_dive_kick]'": (
-        f"pgrc '~strategies' '+strategies.S6=[aligning_approach,gradual_reach,head_dive_kick]' {TINY}",
-        "the demo's budget"),
+        "pgrc '~strategies' '+strategies.S6=[aligning_approach,gradual_reach,head_dive_kick]' --cfg job",
+        "a soccer run: tests/test_example_soccer_plugin.py learns this chain, at a tiny budget"),
     "pgrc-plugins --plugin mymod": (
         "touch mymod.py && PYTHONPATH=.:$PYTHONPATH pgrc-plugins --plugin mymod",
         "mymod stands for the reader's module: an empty one on PYTHONPATH"),
@@ -253,6 +257,20 @@ class Session:
                         XDG_CONFIG_HOME=str(base / "xdg_config"), XDG_DATA_HOME=str(base / "xdg_data"),
                         MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
         self.env.pop("HYDRA_FULL_ERROR", None)
+        self._scripts = None
+
+    @property
+    def scripts(self):
+        """The console scripts forked in this document's environment (started when first asked for)."""
+        from forked import Scripts
+
+        if self._scripts is None:
+            self._scripts = Scripts(env=self.env)
+        return self._scripts
+
+    def close(self) -> None:
+        if self._scripts is not None:
+            self._scripts.close()
 
     def newest(self, top: str) -> str | None:
         runs = sorted((p for p in (self.cwd / top).glob("*/*") if p.is_dir()), key=lambda p: p.stat().st_mtime)
@@ -271,12 +289,17 @@ class Session:
 
     def compose(self, extra_env: dict[str, str], argv: list[str]) -> subprocess.CompletedProcess:
         env = dict(self.env, **{k: self.expand(v) for k, v in extra_env.items()})
+        if argv[0] == "pgrc" and self.scripts.serves(env):
+            return self.scripts.run("pgrc", argv[1:], cwd=self.cwd, env=env, timeout=TIMEOUT_S)
         return subprocess.run(argv, cwd=self.cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT_S)
 
 
 @pytest.fixture(scope="module")
 def sessions(tmp_path_factory) -> dict[Path, Session]:
-    return {doc: Session(tmp_path_factory.mktemp(doc.stem)) for doc in DOCS}
+    made = {doc: Session(tmp_path_factory.mktemp(doc.stem)) for doc in DOCS}
+    yield made
+    for session in made.values():
+        session.close()
 
 
 def _failure(what: str, done: subprocess.CompletedProcess) -> str:

@@ -20,7 +20,8 @@ from conftest import command, installed_env
 pytestmark = pytest.mark.slow  # the soccer example plugin: subprocesses, MuJoCo soccer physics
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "pgrc-soccer-kick"
-CHAIN = ["fast_approach", "rotational_carry", "head_dive_kick"]
+CHAIN = ["fast_approach", "rotational_carry", "head_dive_kick"]  # the plugin's strategy dive
+BY_HAND = ["aligning_approach", "gradual_reach", "head_dive_kick"]  # docs/writing-plugins.md's chain by hand
 DIVE = ["dive.crouch", "dive.rear", "dive.drop", "dive.nose"]
 
 
@@ -29,13 +30,14 @@ def example_env(tmp_path) -> dict[str, str]:
     return installed_env(EXAMPLE, tmp_path)
 
 
-@pytest.mark.parametrize("strategies, name", [
-    (["strategies=dive"], "dive"),  # the plugin's own strategy, by name
-    (["~strategies", f"+strategies.S6=[{','.join(CHAIN)}]"], "S6"),  # a chain given on the command line
+@pytest.mark.parametrize("strategies, name, chain", [
+    (["strategies=dive"], "dive", CHAIN),  # the plugin's own strategy, by name
+    (["~strategies", f"+strategies.S6=[{','.join(BY_HAND)}]"], "S6", BY_HAND),  # a chain given on the command line
 ])
-def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, example_env, strategies, name):
-    """The documented command (docs/writing-plugins.md), with a tiny budget: the plugin's strategy
-    alone, its dive group learned at layer 3, every kick reporting its KickReport."""
+def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, example_env, strategies, name, chain):
+    """The documented commands (docs/writing-plugins.md), with a tiny budget: the plugin's strategy
+    alone, its dive group learned at layer 3, every kick reporting its KickReport (the docs' test
+    composes them: tests/test_documented_commands.py)."""
     run_dir = tmp_path / "run"
     proc = subprocess.run(
         command("pgrc") + strategies + ["budget.factor=1.2", "final.repeats=1", "evaluator=serial", "rerun=off", "progress=false",
@@ -46,7 +48,7 @@ def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, 
     results = json.loads((run_dir / "results.json").read_text())
     assert list(results["strategies"]) == [name]
     s6 = results["strategies"][name]
-    assert s6["behaviors"] == CHAIN
+    assert s6["behaviors"] == chain
     assert set(DIVE) <= set(s6["params"])
     assert math.isfinite(s6["fitness"]) and s6["fitness"] > 0
     records = [json.loads(line) for line in (run_dir / "evaluations.jsonl").read_text().splitlines()]
