@@ -229,12 +229,13 @@ def test_a_sweep_whose_job_names_would_be_too_long_names_its_jobs_by_number(tmp_
     """Hydra names a job's directory by its overrides; past the file system's 255 bytes the
     sweep falls back to job numbers (each job's overrides stay in .hydra/overrides.yaml)."""
     strategies = [f"+strategies.S{i}=[fast_approach,rotational_carry,head_straight_kick]" for i in range(6, 12)]
-    proc = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'mr'}"] + SMALL + strategies,
+    once = ["final.repeats=1"]  # the jobs' names are the point, not their final evaluations
+    proc = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'mr'}"] + SMALL + strategies + once,
                tmp_path, scripts=scripts)
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in (tmp_path / "mr").iterdir() if p.is_dir()) == ["0", "1"]
-    short = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'short'}"] + SMALL, tmp_path,
-                scripts=scripts)
+    short = run("pgrc", ["-m", "seed=0,1", "layers=[]", f"hydra.sweep.dir={tmp_path / 'short'}"] + SMALL + once,
+                tmp_path, scripts=scripts)
     assert short.returncode == 0, short.stderr
     assert all("seed=" in p.name for p in (tmp_path / "short").iterdir() if p.is_dir())
 
