@@ -2,7 +2,7 @@
 
     python experiments/learn_protocol.py --experiment learn --seeds 10          # pgrc's protocol
     python experiments/learn_protocol.py --experiment paper --seeds 10          # the paper's
-    python experiments/learn_protocol.py --experiment learn --seeds 1 --budget-factor 1.5 \\
+    python experiments/learn_protocol.py --experiment learn --seeds 1 --budget-factor 1.2 \\
         --final-repeats 2 --out /tmp/lp                                          # a smoke run
 
 Each run is a normal pgrc run (``pgrc experiment=E algorithm=A seed=S evaluator=process``, its
@@ -33,7 +33,7 @@ from _common import Evaluate, compose, run_once, start_values, summarize  # noqa
 
 STUDY = Study(
     doc="PG (or any algorithm) at a protocol preset, over run seeds: its gains over the start and the gap it closes",
-    smoke=["--seeds", "1", "--budget-factor", "1.5", "--final-repeats", "1", "--workers", "1"],
+    smoke=["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "1", "--workers", "1"],  # 1.2: the least
     expect="(strategy, seed) pairs", seeds="--seeds", workers="--workers", out="--out",
 )
 

@@ -96,10 +96,10 @@ def main(argv: list[str] | None = None) -> None:
         import learn_protocol
 
         for alg in ("pg", "pgrc"):
-            learn_protocol.main(["--algorithm", alg, "--seeds", "1", "--budget-factor", "1.5", "--final-repeats", "1",
+            learn_protocol.main(["--algorithm", alg, "--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "1",
                                  "--workers", str(args.workers), "--out", str(args.runs), "--reuse"])
         args.seeds, args.first_seed, args.shifted = 1, 0, True
-        args.shifted_factor, args.shifted_repeats = 1.5, 2
+        args.shifted_factor, args.shifted_repeats = 1.2, 2  # 1.2: the least budget that learns
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     runs = {a: [(args.runs / f"learn-{a}-s{s}", json.loads((args.runs / f"learn-{a}-s{s}" / "results.json").read_text()))
                 for s in seeds] for a in ("pg", "pgrc")}
