@@ -4,8 +4,10 @@
     python experiments/optimizers.py --seeds 10 --data outputs/optimizers      # every arm (long: TPE)
     python experiments/optimizers.py --seeds 10 --data outputs/optimizers --arms tpe-direct tpe-rec
     python experiments/optimizers.py --seeds 10 --data outputs/optimizers --out docs/reports   # the report
-    python experiments/optimizers.py --no-run --data experiments/results/optimizers.jsonl --landscapes \
-        sep0-near sep50-far --out docs/reports        # docs/reports/optimizers.md again from its records
+    python experiments/optimizers.py --seeds 10 --workers 2 --data outputs/optimizers   # 2 runs at once
+    python experiments/optimizers.py --soccer --seeds 2 --workers 2 --data outputs/optimizers_soccer  # hours
+    python experiments/optimizers.py --no-run --data experiments/results/optimizers.jsonl --soccer-data \
+        experiments/results/optimizers_soccer.jsonl --out docs/reports   # docs/reports/optimizers.md again
     python experiments/optimizers.py --smoke                                    # seconds: 1 seed, 2 arms
 
 Protocol, the same for every arm: a landscape of ``landscapes.py`` (start 0.5 in every coordinate,
@@ -25,7 +27,14 @@ pgrc's defaults (the race at the session's end keeps up to 25 % of the budget, a
 challenger only if it beats the start on fresh seeds), without (``-race``) and with
 (``-race-crn``) common random numbers. Common random numbers make the points of one iteration
 share seeds; a batch of one point (Nevergrad and Optuna at ``batch=1``) shares with nothing, so
-those arms are run without.
+their ``-race-crn`` arms run at ``algorithm.batch=2`` (``CRN_BATCH``). ``*-direct-bounded`` arms run
+the library directly on pgrc's scoring of an experiment: a fitness term scores in [0, 1], and an
+experiment outside it is a failed one that scores ``failure_penalty`` (0).
+
+The soccer world (``--soccer``): ``pgrc experiment=learn start.from=default`` with each optimizer
+(``SOCCER``: the libraries at ``algorithm.batch=2``), run seeds 0..N−1, ``evaluator=process`` with
+``--workers`` workers, one run at a time; the same budget and, at a run seed, the same final fresh
+seeds for every optimizer; each strategy's result and its start on those seeds.
 
 Columns: the noise-free final value (mean and 95 % interval over seeds); the evaluations until the
 first evaluated point within 90 % of the optimum (noise-free; median over the seeds that got
