@@ -33,6 +33,18 @@ def test_the_learn_preset_is_the_papers_budget_with_common_random_numbers(algori
     assert [p["name"] for p in learn.extra_parameters["kick"]] == ["unused"]  # the paper's 24th kick parameter
 
 
+def test_the_demo_is_the_learn_protocol_run_with_pgrc():
+    """`pgrc` is `pgrc experiment=learn algorithm=pgrc` on two worker processes: what
+    docs/reports/first_try.md measures of that arm is what the demo does."""
+    import dataclasses
+
+    demo, learn = (dataclasses.asdict(compose(o)) for o in ([], ["experiment=learn", "algorithm=pgrc"]))
+    assert demo["evaluator"]["name"] == "process" and demo["evaluator"]["workers"] == 2
+    for key in set(demo) | set(learn):
+        if key != "evaluator":
+            assert demo.get(key) == learn.get(key), key
+
+
 def test_a_bad_value_on_top_of_the_learn_preset_is_refused_in_one_line():
     from pgrc.config import validate
     from pgrc.errors import ConfigError
