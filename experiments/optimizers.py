@@ -312,8 +312,9 @@ def soccer_report(recs: list[dict]) -> list[str]:
            f"seeds ({len(recs[0]['strategies'][strategies[0]]['final'])} a strategy; the same seeds for every "
            f"optimizer at a run seed, and its start on the same seeds). Run seeds: "
            f"{', '.join(map(str, seeds))}. Nevergrad and Optuna at `algorithm.batch={CRN_BATCH}`. F: the eq.-2 "
-           "fitness, mean [95 % interval] over the pooled fresh-seed experiments of the run seeds; gain: F / F(start) − 1 "
-           "on the same seeds, mean over the (strategy, run seed) pairs; worse: pairs whose result is below its start; "
+           "fitness, mean [95 % interval] over the pooled fresh-seed experiments of the row's run seeds (rows of different "
+           "runs are on different seeds: compare their gains); gain: F / F(start) − 1 "
+           "on the same seeds, mean [95 % interval] over the (strategy, run seed) pairs; worse: pairs whose result is below its start; "
            "wall: s per run, 2 workers, with the load (1-min average) at its start and end (an upper bound).", "",
            "| optimizer | runs | " + " | ".join(f"{s} F" for s in strategies)
            + " | mean gain | worse than start | evaluations | wall s (load) |",
@@ -327,12 +328,13 @@ def soccer_report(recs: list[dict]) -> list[str]:
         gains = [gain(r, s) for r in rs for s in strategies]
         worse = sum(r["strategies"][s]["worse"] for r in rs for s in strategies)
         loads = ", ".join(f"{r['load'][0]:.0f}–{r['load'][1]:.0f}" for r in rs)
-        out.append(f"| {LABEL[a]} | {len(rs)} | " + " | ".join(cells) + f" | {statistics.mean(gains):+.1%} | "
+        gm, gh = mean_ci95(gains)
+        out.append(f"| {LABEL[a]} | {len(rs)} | " + " | ".join(cells) + f" | {gm:+.1%} [{gm - gh:+.1%}, {gm + gh:+.1%}] | "
                    f"{worse}/{len(gains)} | {statistics.mean(r['evaluations'] for r in rs):.0f} | "
                    f"{statistics.mean(r['wall_s'] for r in rs):.0f} ({loads}) |")
     starts = {s: mean_ci95([x for r in recs if r["arm"] == names[0] for x in r["strategies"][s]["final_start"]])
               for s in strategies}
-    out.append(f"| the start (first try) | – | " + " | ".join(f"{fmt(m)} [{fmt(m - h)}, {fmt(m + h)}]"
+    out.append(f"| the start (first try), on {LABEL[names[0]]}'s run seeds | – | " + " | ".join(f"{fmt(m)} [{fmt(m - h)}, {fmt(m + h)}]"
                                                         for m, h in starts.values()) + " | – | – | – | – |")
     out += ["", "Evaluations to 90 % of the best known are not given for the soccer world: a point's noise-free "
             "fitness is not known there, and the sessions of the layers are shared between strategies.", ""]
