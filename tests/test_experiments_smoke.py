@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
 STUDIES = studies(EXPERIMENTS)
 #: studies whose smoke run has a test of its own (it checks the files written in the test's directory)
-OWN_TEST = {"reproduce_paper": "tests/test_reproduce_paper.py"}
+OWN_TEST = {"reproduce_paper": "tests/test_reproduce_paper.py",
+            "render_scene": "test_render_scene_writes_a_png_where_it_is_told, below"}
 TIMEOUT_S = 900  # a loaded 2-core machine runs these many times slower than an idle one
 
 
