@@ -142,7 +142,8 @@ def test_the_session_gives_nevergrad_its_budget_and_the_library_recommends():
     ({"optimizer": "NGopt"}, ["algorithm.optimizer='NGopt'", "did you mean NGOpt", "TBPSA", "registry"]),
     ({"optimizer": ""}, ["algorithm.optimizer=''", "registry"]),
     ({"batch": 0}, ["algorithm.batch=0", "[1, 10000]"]),
-    ({"sigma": 1.5}, ["algorithm.sigma=1.5", "(0, 1]"]),
+    ({"sigma": 1.5}, ["algorithm.sigma=1.5", "[0.001, 1]"]),
+    ({"sigma": 1e-300}, ["algorithm.sigma=1e-300", "[0.001, 1]"]),  # a step of 0.1 % of a range at least
     ({"noisy": "yes"}, ["algorithm.noisy='yes'", "true or false"]),
 ])
 def test_bad_nevergrad_options_are_one_line(options, words):
@@ -155,7 +156,8 @@ def test_bad_nevergrad_options_are_one_line(options, words):
 @pytest.mark.parametrize("options,words", [
     ({"sampler": "cma"}, ["algorithm.sampler='cma'", "tpe, cmaes, random"]),
     ({"batch": -1}, ["algorithm.batch=-1"]),
-    ({"sigma0": 0.0}, ["algorithm.sigma0=0.0", "(0, 1]"]),
+    ({"sigma0": 0.0}, ["algorithm.sigma0=0.0", "[0.001, 1]"]),
+    ({"sigma0": 1e-300}, ["algorithm.sigma0=1e-300", "[0.001, 1]"]),
     ({"n_startup_trials": 2.5}, ["algorithm.n_startup_trials=2.5", "integer"]),
 ])
 def test_bad_optuna_options_are_one_line(options, words):

@@ -57,7 +57,7 @@ class Nevergrad(LibraryOptimizer):
         noisy: bool = option(True, "tell Nevergrad the fitness is noisy (parametrization.function.deterministic "
                              "false): NGOpt then picks noise-aware optimizers")
         sigma: Optional[float] = option(None, "the parametrization's initial step, as a fraction of each parameter's "
-                                        "range Δ", low=0, high=1, low_open=True,
+                                        "range Δ", low=FRACTION_MIN, high=1,
                                         none="Nevergrad's default for a bounded array, 1/6")
         budget: Optional[int] = option(None, "the evaluations Nevergrad plans for", low=1, high=10**9, integer=True,
                                        none="what the learner plans for the session: its budget less the start's "

@@ -42,7 +42,7 @@ class Optuna(LibraryOptimizer):
         batch: int = option(1, "trials asked before they are told (what the evaluator may run at once)", low=1,
                             high=10000, integer=True)
         sigma0: Optional[float] = option(None, "cmaes: the initial step σ0, as a fraction of each parameter's range Δ",
-                                         low=0, high=1, low_open=True, none="Optuna's default, 1/6 of the range")
+                                         low=FRACTION_MIN, high=1, none="Optuna's default, 1/6 of the range")
         n_startup_trials: Optional[int] = option(None, "tpe, cmaes: the trials sampled at random before the "
                                                  "sampler's own", low=0, high=100000, integer=True,
                                                  none="the sampler's default: tpe 10, cmaes 1")
