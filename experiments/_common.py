@@ -82,6 +82,15 @@ def run_once(name: str, overrides: list[str], runs: Path, reuse: bool, edit=None
     return run_dir, res
 
 
+#: a run's configuration keys that no result depends on: where experiments run, what is shown and kept
+NOT_RESULTS = ("evaluator", "sinks", "sink_options", "progress", "rerun")
+
+
+def result_keys(plain: dict[str, Any]) -> dict[str, Any]:
+    """A plain configuration (``pgrc.config.as_plain``) without the keys no result depends on."""
+    return {k: v for k, v in plain.items() if k not in NOT_RESULTS}
+
+
 def _same_config(run_dir: Path, saved: dict[str, Any], cfg) -> None:
     """A reused run must be the run asked for: its results.json's configuration equals ``cfg``'s
     (what a run does not depend on — its sinks, progress lines, evaluator — aside), else one line."""
@@ -98,7 +107,7 @@ def _same_config(run_dir: Path, saved: dict[str, Any], cfg) -> None:
 
     from pgrc.config import RunConfig
 
-    want = {k: v for k, v in as_plain(cfg).items() if k not in ("sinks", "sink_options", "progress", "rerun", "evaluator")}
+    want = result_keys(as_plain(cfg))
     if (d := differ(want, saved, as_plain(RunConfig()), "")):
         raise SystemExit(f"--reuse: {run_dir} was made with another {d}; remove it or give another --out")
 

@@ -121,10 +121,11 @@ def demo(runs: Path, seeds: int) -> None:
     from _common import compose
     from pgrc.api import run
 
+    from _common import result_keys
     from pgrc.config import as_plain
 
     gains, walls = [], []
-    same = _plain(as_plain(compose([]))) == _plain(as_plain(compose(["experiment=learn", "algorithm=pgrc"])))
+    same = result_keys(as_plain(compose([]))) == result_keys(as_plain(compose(["experiment=learn", "algorithm=pgrc"])))
     if same:
         print("demo: `pgrc` composes to `pgrc experiment=learn algorithm=pgrc` (the evaluator aside, which no result "
               "depends on): its runs are the pgrc arm's")
@@ -143,11 +144,6 @@ def demo(runs: Path, seeds: int) -> None:
         print(f"demo (pgrc seed=0..{seeds - 1}): median gain over its start {statistics.median(gains):+.1%} over "
               f"{len(gains)} (strategy, seed) pairs, {sum(g < 0 for g in gains)} worse; wall per run median "
               f"{statistics.median(walls):.0f} s")
-
-
-def _plain(cfg: dict) -> dict:
-    """A composed configuration without what no result depends on (where experiments run)."""
-    return {k: v for k, v in cfg.items() if k not in ("evaluator", "sinks", "sink_options", "progress", "rerun")}
 
 
 def main(argv: list[str] | None = None) -> None:
