@@ -10,6 +10,7 @@ learning gains over the start and the table of the paper's claims.
 
     MUJOCO_GL=egl python experiments/reproduce_paper.py                 # 10 seeds, the paper's budgets
     MUJOCO_GL=egl python experiments/reproduce_paper.py --seeds 3       # fewer seeds
+    MUJOCO_GL=egl python experiments/reproduce_paper.py --experiment learn --crn-seeds 0   # pgrc's protocol
     MUJOCO_GL=egl python experiments/reproduce_paper.py --seeds 1 --budget-factor 0.3 --final-repeats 2 \\
         --fresh 2 --out /tmp/repro                                      # a smoke run (about a minute)
 
@@ -62,6 +63,18 @@ FIG6 = {"θ_BK,3": "kick.k1_tilt2", "θ_BK,13": "kick.k2_fr_j1", "θ_BK,24": "ki
 MID_LEGS = ["kick.k2_fl_j1", "kick.k2_fl_j3", "kick.k2_fr_j1", "kick.k2_fr_j3"]
 HEAD_TILTS = [f"kick.k{k}_{j}" for k in (1, 2, 3) for j in ("tilt1", "tilt2")]
 ALG_LABEL = {"pg": "PG", "pgrc": "PG-RC", "cmaes": "CMA-ES"}
+#: the starts' table: its row name → the named start (``{s}``: the strategy)
+STARTS = {"default": "default", "tuned": "tuned", "reference": "reference", "best": "best_{s}"}
+#: what ``--experiment`` changes: the runs' names, the report's file and figures, how the protocol is named
+PRESETS = {
+    "paper": {"prefix": "", "report": "paper-reproduction.md", "figures": "reproduction",
+              "protocol": "the paper's protocol (`experiment=paper`: every experiment its own seed, each layer on its own terms)",
+              "title": "paper protocol"},
+    "learn": {"prefix": "learn-", "report": "paper-reproduction-learn.md", "figures": "reproduction-learn",
+              "protocol": "pgrc's protocol (`experiment=learn`: common random numbers, every layer on its strategies' "
+                          "whole chains, `fitness.whole_chain=true`)",
+              "title": "pgrc's protocol, `experiment=learn`"},
+}
 
 
 # -- configs and runs ------------------------------------------------------------------------------
@@ -437,24 +450,31 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--film", default="S1,S2,S3,S4,S5", help="strategies whose layer-3 kicks are filmed (Fig. 5)")
     ap.add_argument("--runs", type=Path, default=Path("outputs/reproduce"))
     ap.add_argument("--out", type=Path, default=Path("outputs/paper-reproduction"),
-                    help="where paper-reproduction.md and reproduction/ go (the docs' copy: --out docs/reports)")
+                    help="where paper-reproduction.md and reproduction/ go (the docs' copy: --out docs/reports; "
+                         "--experiment learn: paper-reproduction-learn.md and reproduction-learn/)")
     ap.add_argument("--crn-seeds", type=int, default=0,
                     help="also run PG-RC with common_random_numbers=true on the first N seeds (compared paired by seed)")
     ap.add_argument("--reuse", action="store_true", help="reuse finished run directories")
+    ap.add_argument("--experiment", default="paper", choices=sorted(PRESETS),
+                    help="the preset of every run: paper (the paper's protocol) or learn (pgrc's: common random "
+                         "numbers, whole-chain layers); learn's report is paper-reproduction-learn.md")
     args = ap.parse_args(argv)
+    if args.experiment != "paper" and args.crn_seeds:
+        ap.error(f"--crn-seeds: experiment={args.experiment} already runs common random numbers; give --crn-seeds 0")
     wall0 = time.perf_counter()
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     known = available_algorithms()
     algs = [a for a in args.algorithms.split(",") if a in known]
     skipped = [a for a in args.algorithms.split(",") if a not in known]
-    figdir = args.out / "reproduction"
+    preset = PRESETS[args.experiment]
+    figdir = args.out / preset["figures"]
     figdir.mkdir(parents=True, exist_ok=True)
     bf = args.budget_factor
-    common = ["experiment=paper", f"budget.factor={bf}", f"final.repeats={args.final_repeats}", "evaluator=process",
+    common = [f"experiment={args.experiment}", f"budget.factor={bf}", f"final.repeats={args.final_repeats}", "evaluator=process",
               f"evaluator.workers={args.workers}", f"repeats={args.repeats}"]
     nominal = common + ([] if args.learn_layers == "all" else [f"layers=[{args.learn_layers}]"])
     registry = load_registry()
-    strategies = list(compose(["experiment=paper"]).strategies)
+    strategies = list(compose(common[:1]).strategies)
 
     # 1. the starts on the same fresh seeds
     base = compose(common)
@@ -463,13 +483,13 @@ def main(argv: list[str] | None = None) -> None:
     fresh = [10_000 + i for i in range(args.fresh)]
     ev = Evaluate(scen["name"], dict(scen.get("options") or {}), args.workers)
     starts_cache = args.runs / f"starts-{args.fresh}-seeds.json"
-    if args.reuse and starts_cache.is_file():
-        starts = json.loads(starts_cache.read_text())
-    else:
-        starts = {}
-        for start in ("default", "reference"):
-            values = start_values(compose(common), start)
-            starts[start] = {s: summarize(ev(base.strategies[s], values, fresh)) for s in strategies}
+    starts = json.loads(starts_cache.read_text()) if args.reuse and starts_cache.is_file() else {}
+    if any(st not in starts or set(starts[st]) != set(strategies) for st in STARTS):  # what the cache lacks
+        for st in STARTS:
+            if st in starts and set(starts[st]) == set(strategies):
+                continue
+            named = {s: start_values(compose(common), STARTS[st].format(s=s)) for s in strategies}
+            starts[st] = {s: summarize(ev(base.strategies[s], named[s], fresh)) for s in strategies}
         args.runs.mkdir(parents=True, exist_ok=True)
         starts_cache.write_text(json.dumps(starts, indent=1))
     default_values = start_values(compose(common), "default")
@@ -478,7 +498,7 @@ def main(argv: list[str] | None = None) -> None:
     runs: dict[str, list[tuple[Path, dict]]] = {a: [] for a in algs}
     for seed in seeds:  # seed by seed: an interrupted study still pairs the algorithms (rerun with --reuse)
         for alg in algs:
-            runs[alg].append(run_once(f"{alg}-s{seed}", nominal + [f"algorithm={alg}", f"seed={seed}"], args.runs, args.reuse))
+            runs[alg].append(run_once(f"{preset['prefix']}{alg}-s{seed}", nominal + [f"algorithm={alg}", f"seed={seed}"], args.runs, args.reuse))
 
     crn_runs = [run_once(f"pgrc-crn-s{seed}", nominal + ["algorithm=pgrc", f"seed={seed}", "common_random_numbers=true"],
                          args.runs, args.reuse) for seed in seeds[: args.crn_seeds]] if "pgrc" in algs else []
@@ -510,7 +530,7 @@ def main(argv: list[str] | None = None) -> None:
     shifted_seeds = seeds[: args.shifted_seeds] if args.shifted_seeds is not None else seeds
     shifted: dict[str, list[tuple[Path, dict]]] = {}
     src_alg = args.shifted_from if args.shifted_from in runs else algs[0]
-    s4 = compose(["experiment=paper"]).strategies["S4"]
+    s4 = compose(common[:1]).strategies["S4"]
 
     def only_s4(cfg: RunConfig) -> None:
         cfg.strategies = {"S4": list(s4)}
@@ -523,7 +543,7 @@ def main(argv: list[str] | None = None) -> None:
             ov = common[:1] + [f"budget.factor={5.0 * bf / 10.0}", f"final.repeats={args.final_repeats}", "evaluator=process",
                                f"evaluator.workers={args.workers}", f"algorithm={alg}", f"seed={seed}", "layers=[3]",
                                f"start.from={src}:S4"]
-            shifted[alg].append(run_once(f"shifted-{alg}-s{seed}", ov, args.runs, args.reuse, edit=only_s4))
+            shifted[alg].append(run_once(f"{preset['prefix']}shifted-{alg}-s{seed}", ov, args.runs, args.reuse, edit=only_s4))
 
     # 5. figures
     dirs = {a: [d for d, _ in runs[a]] for a in algs}
@@ -606,9 +626,9 @@ def main(argv: list[str] | None = None) -> None:
     wall = time.perf_counter() - wall0
     md = report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, claims, fig6, films, shifted,
                 goal_line, wall, shifted_seeds, crn_runs)
-    (args.out / "paper-reproduction.md").write_text(md)
+    (args.out / preset["report"]).write_text(md)
     print(md)
-    print(f"wrote {args.out / 'paper-reproduction.md'} in {wall:.0f} s")
+    print(f"wrote {args.out / preset['report']} in {wall:.0f} s")
 
 
 def crn_section(runs: dict, crn_runs: list, strategies: list[str]) -> list[str]:
@@ -648,23 +668,29 @@ def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, c
            goal_line, wall, shifted_seeds, crn_runs=()) -> str:
     cmd = "python experiments/reproduce_paper.py " + " ".join(sys.argv[1:])
     run_wall = sum(r["wall_time"] for a in algs for _, r in runs[a]) + sum(r["wall_time"] for rs in shifted.values() for _, r in rs)
-    L = ["# The paper's §5 reproduced in the MuJoCo soccer world", "",
+    preset = PRESETS[args.experiment]
+    fig = preset["figures"]
+    whole = any(((r.get("config") or {}).get("fitness") or {}).get("whole_chain") for a in algs for _, r in runs[a])
+    L = ["# The paper's §5 reproduced in the MuJoCo soccer world" + ("" if args.experiment == "paper" else f", {preset['title']}"), "",
          f"Made by `MUJOCO_GL=egl {cmd.strip()}` in **{wall / 60:.1f} min** of wall time "
          f"(+ {run_wall / 60:.0f} min of learning runs, their own wall times summed{', reused' if args.reuse else ''}) "
          f"({len(seeds)} seed(s): {seeds[0]}–{seeds[-1]}; budget.factor {args.budget_factor:g}; {args.workers} worker(s) on a "
          f"shared 2-core machine: timings are upper bounds). Algorithms: {', '.join(ALG_LABEL.get(a, a) for a in algs)}"
          + (f" (not registered, skipped: {', '.join(skipped)})" if skipped else "") + f". Goal line at y = {goal_line} m "
-         "(docs/soccer-world.md, \"Goal distance\"). F = f_WG + f_BC + f_BK (paper eq. 2, unit weights).", ""]
+         "(docs/soccer-world.md, \"Goal distance\"). F = f_WG + f_BC + f_BK (paper eq. 2, unit weights). "
+         f"Every run: {preset['protocol']}, from the first try ⁰X.", ""]
     L += ["## The starts on the same fresh seeds", "",
-          f"Each strategy's hand-tuned start ⁰X (`start.from=default`) and the reference start (`start.from=reference`, "
-          f"the best kick known) on the same {args.fresh} fresh seeds (10000…):", "",
+          "Each strategy's start ⁰X, the first try (`start.from=default`, the rule in docs/soccer-world.md), beside the "
+          "tuned start (`start.from=tuned`, the hand-tuned dive ⁰X was before the first try), the reference kick on the "
+          "tuned walk and control (`start.from=reference`) and the best point known for the strategy "
+          f"(`start.from=best_S1` …, experiments/search_best.py), on the same {args.fresh} fresh seeds (10000…):", "",
           "| strategy | start | F | f_WG | f_BC | f_BK | goals | head strikes |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for s in starts["default"]:
-        for st in ("default", "reference"):
+        for st in (st for st in STARTS if st in starts):
             r = starts[st][s]
             L.append(f"| {s} | {st} | {r['F']:.3f} ± {r['sd']:.3f} | {r['f_WG']:.3f} | {r['f_BC']:.3f} | {r['f_BK']:.3f} | "
                      f"{r['goals']}/{r['n']} | {r['head']:.0%} |")
-    L += ["", "## Learning gains over the start (paper protocol)", "",
+    L += ["", f"## Learning gains over the start ({preset['title']})", "",
           f"Each run's strategy result is its best point re-evaluated on {args.final_repeats} fresh seeds "
           "(`final.repeats`); the start is evaluated on the same seeds (paired). Gain = F_learned / F_start − 1; "
           "goals = learned vs start on those seeds, summed over runs.", "",
@@ -689,22 +715,24 @@ def report(args, seeds, algs, skipped, starts, runs, gains, goals, mean_final, c
     walls = {a: [r["wall_time"] for _, r in runs[a]] for a in algs}
     L += ["", "Wall time per run: " + "; ".join(f"{ALG_LABEL.get(a, a)} {np.mean(w) / 60:.1f} min (mean of {len(w)})"
                                                 for a, w in walls.items() if w) + ".", ""]
-    L += ["## Fig. 3 analog: PG over three layers", "", "![Fig. 3](reproduction/fig3_pg_three_layers.png)", "",
-          "Center fitness of each strategy's sessions (layer 1: f_WG, layer 2: + f_BC, layer 3: F), mean and 95 % band.", "",
-          "## Fig. 4 analog: PG-RC against PG at layer 3", "", "![Fig. 4](reproduction/fig4_layer3.png)", ""]
+    L += ["## Fig. 3 analog: PG over three layers", "", f"![Fig. 3]({fig}/fig3_pg_three_layers.png)", "",
+          "Center fitness of each strategy's sessions (" + ("every layer scores the whole chain's F" if whole else
+                                                             "layer 1: f_WG, layer 2: + f_BC, layer 3: F")
+          + "), mean and 95 % band.", "",
+          "## Fig. 4 analog: PG-RC against PG at layer 3", "", f"![Fig. 4]({fig}/fig4_layer3.png)", ""]
     L += ["## Fig. 5 analog: the kick during layer-3 learning", ""]
     for s, f in films.items():
         if not f:
             continue
         L += [f"**{s}** (rows: four layer-3 center evaluations; columns: the kick from start to end; "
-              f"[GIF](reproduction/{f['gif']})):", "", f"![Fig. 5 {s}](reproduction/{f['strip']})", "",
+              f"[GIF]({fig}/{f['gif']})):", "", f"![Fig. 5 {s}]({fig}/{f['strip']})", "",
               "| evaluation | iteration | F recorded (experiment 1) | F replayed | goal | ball travel m |", "| --- | --- | --- | --- | --- | --- |"]
         for p in f["picks"]:
             L.append(f"| {p['index']} | {p['iteration']} | {p['recorded']:.3f} | {p['replayed']:.3f} | {p['goal']} | {fmt(p['travel'], 2)} |")
         L.append("")
-    L += ["## Fig. 6 analog: gradient and relevance", "", "![Fig. 6](reproduction/fig6_relevance.png)", "",
+    L += ["## Fig. 6 analog: gradient and relevance", "", f"![Fig. 6]({fig}/fig6_relevance.png)", "",
           "Frozen at layer-3 iteration: " + (", ".join(f"{k} {v if v is not None else 'never'}" for k, v in fig6.items()) or "–"), "",
-          "## Fig. 7 analog: the shifted world", "", "![Fig. 7](reproduction/fig7_shifted.png)", "",
+          "## Fig. 7 analog: the shifted world", "", f"![Fig. 7]({fig}/fig7_shifted.png)", "",
           f"`scenario=attack_left_shifted` (plugins/soccer/shifted.py), S4, layer 3 only, {round(5 * args.budget_factor / 10 * 24)} "
           f"evaluations of 2 experiments (the paper's 120 at budget.factor 10), from the nominal {ALG_LABEL.get(args.shifted_from, args.shifted_from)} run's S4 result "
           f"(`start.from=RUN_DIR:S4`, run i of the shifted study from nominal run i), {len(shifted_seeds)} seed(s).", ""]

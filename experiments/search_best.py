@@ -3,13 +3,16 @@
     python experiments/search_best.py --publish plugins/soccer/best_known.json --out experiments/results
     python experiments/search_best.py --smoke                       # tiny sizes, seconds, writes nothing tracked
     python experiments/search_best.py --from outputs/learn/run-0 outputs/learn/run-1   # also from learned points
+    python experiments/search_best.py --starts best --from outputs/first_try/learn-pg-s* --from-top 1   # refine
 
 For each strategy of ``--strategies``, one CMA-ES (pycma's own ask/tell, normalized coordinates
 u = (θ − low)/Δ with bounds [0, 1]) over every parameter the strategy's chain reads, all three
 layers at once (gait 11, control 4, kick 23 less those its kick never reads: the straight kick
 keeps the pan at 0; the paper's 24th kick parameter is read by nothing and left out), from each
-start of ``--starts`` (``default``: the first try ⁰X; ``tuned``: the tuned dive) and from each
-learned run of ``--from`` (that run's result for the strategy, ``start.from=RUN_DIR:S``). F is the
+start of ``--starts`` (``default``: the first try ⁰X; ``tuned``: the tuned dive; ``best``: the
+strategy's best point published before, ``start.from=best_Sk``) and from each learned run of
+``--from`` (that run's result for the strategy, ``start.from=RUN_DIR:S``; with ``--from-top K``
+only the K runs whose result for the strategy is best). F is the
 chain's fitness, eq. 2 with unit weights, every term; an evaluation is the mean of ``--repeats``
 experiments run by pgrc's own runner (``pgrc.evaluation.experiment`` through the process
 evaluator), every point of a generation on the same seeds (common random numbers), each
@@ -17,8 +20,9 @@ generation on new ones. The searches of all strategies and starts advance one ge
 time in one batch, so the workers stay busy.
 
 Nothing hides a gain: every search keeps its ``--candidates`` best distinct points by their noisy
-means, plus CMA-ES's final mean; then every candidate of every start, the first try, the tuned
-start and the reference kick (``start.from=reference``) run on the same ``--fresh`` fresh seeds
+means, plus CMA-ES's final mean; then every candidate of every start, every learned result as it
+stands, the first try, the tuned start, the reference kick (``start.from=reference``) and the best
+point published before run on the same ``--fresh`` fresh seeds
 (from ``--fresh-first``, far from any search's and any learning run's seeds), and the best mean
 is the strategy's best point. Printed per strategy: F (mean ± 95 % interval over the fresh seeds),
 f_WG / f_BC / f_BK and the head-strike share of each, the best point's gain over the first try
@@ -56,6 +60,7 @@ STUDY = Study(
 SEARCH_FIRST = 20_000  # the searches' seeds: run r, generation g → SEARCH_FIRST + 1000·r + repeats·g + i
 FRESH_FIRST = 90_000  # the fresh seeds that compare every candidate (never a search's or a learning run's)
 GROUPS = ("gait", "control", "kick")
+KNOWN = "known before"  # the candidate that is the strategy's best point published before this search
 SMOKE = ["--strategies", "S4", "--starts", "default", "--evaluations", "2", "--popsize", "2", "--candidates", "1",
          "--fresh", "2", "--workers", "1"]
 
@@ -63,9 +68,13 @@ SMOKE = ["--strategies", "S4", "--starts", "default", "--evaluations", "2", "--p
 def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--strategies", default="S1,S2,S3,S4,S5")
-    ap.add_argument("--starts", default="default,tuned", help="named starts each strategy's searches begin from")
+    ap.add_argument("--starts", default="default,tuned",
+                    help="named starts each strategy's searches begin from ('best': the strategy's own best_Sk, "
+                         "the point known before this search)")
     ap.add_argument("--from", dest="runs", nargs="*", type=Path, default=[],
                     help="learned runs: each one's result per strategy is one more start")
+    ap.add_argument("--from-top", type=int, default=None,
+                    help="of the --from runs, per strategy only the K whose result for it is best (its final fitness)")
     ap.add_argument("--evaluations", type=int, default=300, help="evaluations per search")
     ap.add_argument("--time-limit", type=float, default=None,
                     help="minutes of wall time after which the searches stop, whatever is left of --evaluations")
@@ -83,6 +92,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if args.smoke:
         args = ap.parse_args([*(sys.argv[1:] if argv is None else argv), *SMOKE])
+    if args.from_top is not None and args.from_top < 1:
+        ap.error("--from-top must be at least 1")
     for name, low in (("evaluations", 1), ("repeats", 1), ("candidates", 1), ("fresh", 2), ("workers", 1)):
         if getattr(args, name) < low:
             ap.error(f"--{name} must be at least {low}")
@@ -119,6 +130,19 @@ class Chain:
         """The raw job parameters of u: ⁰X with the chain's searched parameters replaced."""
         raw = self.low + np.clip(u, 0.0, 1.0) * (self.high - self.low)
         return {**self.x0, **{n: float(v) for n, v in zip(self.names, raw)}}
+
+
+def top_runs(runs: list[Path], strategy: str, k: int | None) -> list[Path]:
+    """The learned runs whose result for ``strategy`` is among the ``k`` best (their final fitness); all with k None."""
+    if k is None:
+        return list(runs)
+    fit = {}
+    for run in runs:
+        res = json.loads((run / "results.json").read_text(encoding="utf-8"))
+        f = ((res.get("strategies") or {}).get(strategy) or {}).get("fitness")
+        if f is not None:
+            fit[run] = f
+    return sorted(fit, key=lambda r: -fit[r])[:k]
 
 
 def chain_reads(ev: Evaluate, behaviors, x0: dict[str, float], seeds) -> list[str]:
@@ -258,11 +282,18 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(f"search_best: --strategies {args.strategies!r}: unknown {unknown}; known: {', '.join(base.strategies)}")
     starts = [s.strip() for s in args.starts.split(",") if s.strip()]
     named = {"default": start_values(compose(["experiment=learn"]), "default")}
-    for s in {*starts, "tuned", "reference"} - {"default"}:
+    for s in {*starts, "tuned", "reference"} - {"default", "best"}:
         try:
             named[s] = start_values(compose(["experiment=learn"]), s)
         except Exception as exc:  # a start the world does not name: one line
             sys.exit(f"search_best: --starts: {s!r}: {exc}")
+    known = {}  # the best points known so far (plugins/soccer/best_known.json), where the world ships them
+    for s in names:
+        try:
+            known[s] = start_values(compose(["experiment=learn"]), f"best_{s}")
+        except Exception as exc:
+            if "best" in starts:
+                sys.exit(f"search_best: --starts best: no best point known for {s} ({exc})")
     for run in args.runs:
         if not (run / "results.json").is_file():
             sys.exit(f"search_best: --from {run}: no results.json there (give a finished pgrc run's directory)")
@@ -274,8 +305,8 @@ def main(argv: list[str] | None = None) -> None:
         searches: list[Search] = []
         for s in names:
             chains[s] = Chain(s, base.strategies[s], x0, chain_reads(ev, base.strategies[s], x0, [SEARCH_FIRST - 1, SEARCH_FIRST - 2]))
-            sources = [(st, named[st]) for st in starts]
-            for run in args.runs:
+            sources = [(st, known[s] if st == "best" else named[st]) for st in starts]
+            for run in top_runs(args.runs, s, args.from_top):
                 try:
                     sources.append((f"{run.name}", start_values(compose(["experiment=learn"]), f"{run}:{s}")))
                 except Exception as exc:
@@ -296,8 +327,10 @@ def main(argv: list[str] | None = None) -> None:
             c = chains[s]
             points = {"default": x0, "tuned": {**x0, **named["tuned"]}, "reference": {**x0, **named["reference"]}}
             origin = {"default": "default", "tuned": "tuned", "reference": "reference"}
+            if s in known:  # the point known before: a new best must beat it on these seeds
+                points[KNOWN], origin[KNOWN] = {**x0, **known[s]}, KNOWN
             for se in (se for se in searches if se.chain is c):
-                if se.start not in points:  # a learned run's result: a candidate as it stands
+                if se.start not in named and se.start != "best":  # a learned run's result: a candidate as it stands
                     points[se.start], origin[se.start] = c.point(se.u0), se.start
                 for label, u in se.candidates(args.candidates):
                     points[label] = c.point(u)
@@ -324,7 +357,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\n{s} ({' → '.join(chains[s].behaviors)}; {len(res['searched'])} parameters searched)")
         print(f"  {'point':34} {'F':>15} {'f_WG':>6} {'f_BC':>6} {'f_BK':>6} {'head':>5}")
         for name, lab in (("first try (default)", "default"), ("tuned", "tuned"), ("reference", "reference"),
-                          (f"best: {res['best']}", res["best"])):
+                          *((("best known before", KNOWN),) if KNOWN in rows else ()), (f"best: {res['best']}", res["best"])):
             r = rows[lab]
             print(f"  {name:34} {r['F']:7.3f} ± {r['ci95']:.3f} {r['f_WG']:6.3f} {r['f_BC']:6.3f} {r['f_BK']:6.3f} "
                   f"{r['head']:5.0%}")
@@ -332,6 +365,13 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  best over the first try: {res['gain']:+.3f} ± {res['gain_ci95']:.3f} ({pct:+.1f} %), "
               f"from start '{res['from']}'")
         others = sorted((lab for lab in rows if lab not in ("default", "tuned", "reference")), key=lambda lab: -rows[lab]["F"])
+        if KNOWN not in rows:
+            pass
+        elif res["best"] != KNOWN:
+            d = np.array(rows[res["best"]]["fitness"]) - np.array(rows[KNOWN]["fitness"])
+            print(f"  over the best point known before (F {rows[KNOWN]['F']:.3f}): {d.mean():+.3f} ± {half_ci95(d):.3f}")
+        else:
+            print("  the best point known before stays the best")
         print("  candidates: " + "; ".join(f"{lab} {rows[lab]['F']:.3f}" for lab in others[:6]))
     overall = max(results, key=lambda s: results[s]["rows"][results[s]["best"]]["F"])
     print(f"\nbest strategy: {overall} ({results[overall]['rows'][results[overall]['best']]['F']:.3f}); "
