@@ -83,8 +83,13 @@ def main(argv: list[str] | None = None) -> None:
                 fs = [experiment_seed(res["seed"], 0, si, 0, "final", 0, r) for r in range(n)]
                 ref_name = _reference(args.reference, s, base)
                 for which, point in ((start_name, x0), (ref_name, refs[s])):
-                    if f"{s}:{which}" not in cache:
-                        cache[f"{s}:{which}"] = ev(base.strategies[s], point, fs)
+                    key, digest = f"{s}:{which}", _digest(point)
+                    known = cache.setdefault("points", {}).get(key)  # the point the entry was evaluated at
+                    # an entry older than the record of its point stands for the run's own start only
+                    legacy = known is None and which == start_name and _same_point(point, (res.get("start") or {}).get("values"))
+                    if key not in cache or not (known == digest or legacy):  # a named start may change (best_S1 ...)
+                        cache[key] = ev(base.strategies[s], point, fs)
+                    cache["points"][key] = digest
                 learned = summarize(e["reevaluation"]["experiments"])
                 st, rf = summarize(cache[f"{s}:{start_name}"]), summarize(cache[f"{s}:{ref_name}"])
                 gap = rf["F"] - st["F"]
@@ -97,6 +102,17 @@ def main(argv: list[str] | None = None) -> None:
     finally:
         ev.close()
     report(args, strategies, rows, walls)
+
+
+def _digest(point: dict[str, float]) -> str:
+    """A short fingerprint of a point's raw values (a cache entry is valid for that point only)."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(sorted(point.items())).encode()).hexdigest()[:16]
+
+
+def _same_point(point: dict[str, float], values: dict[str, float] | None) -> bool:
+    return bool(values) and all(abs(point.get(n, v) - v) <= 1e-12 for n, v in values.items())
 
 
 def label(args) -> str:
