@@ -56,7 +56,8 @@ OWN = ["fitness.whole_chain=false"]  # every layer on its own terms (before this
 OLD = OWN + ["selection.lookahead=false", "selection.race=all", "selection.incumbent=chain_start"]
 ARMS = {"new": ("pg", []), "own": ("pg", OWN), "old": ("pg", OLD),
         "lookahead": ("pg", OWN + ["selection.lookahead=true"]), "pgrc": ("pgrc", []),
-        "tuned": ("pg", ["start.from=tuned"])}
+        "tuned": ("pg", ["start.from=tuned"]),
+        "pgrc_fixed": ("pgrc", ["algorithm.step_rule=fixed"])}  # PG-RC with PG's fixed step (its default: adaptive)
 
 
 def run_arm(arm: str, seeds: int, args) -> dict:
@@ -150,7 +151,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=10, help="run seeds of the new arm")
     ap.add_argument("--side-seeds", type=int, default=5, help="run seeds of the other arms and of the demo")
-    ap.add_argument("--arms", default="new,own,old,lookahead,pgrc,tuned")
+    ap.add_argument("--arms", default="new,own,old,lookahead,pgrc,tuned,pgrc_fixed")
     ap.add_argument("--arm-seeds", default="", help="run seeds of single arms, e.g. old=4,pgrc=2 (else --side-seeds)")
     ap.add_argument("--demo-seeds", type=int, default=None, help="run seeds of the demo (default: --side-seeds)")
     ap.add_argument("--workers", type=int, default=2)
@@ -167,6 +168,8 @@ def main(argv: list[str] | None = None) -> None:
         arm_seeds = {k.strip(): int(v) for k, v in (x.split("=") for x in args.arm_seeds.split(",") if x.strip())}
     except ValueError:
         ap.error(f"--arm-seeds={args.arm_seeds!r}: need ARM=N,... (e.g. old=4,pgrc=2)")
+    if set(arm_seeds) - set(ARMS):
+        ap.error(f"--arm-seeds: unknown arm {', '.join(sorted(set(arm_seeds) - set(ARMS)))}; valid: {', '.join(ARMS)}")
     summaries = {}
     for arm in arms:
         n = arm_seeds.get(arm, args.seeds if arm == "new" else args.side_seeds)
