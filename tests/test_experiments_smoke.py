@@ -28,6 +28,14 @@ STUDIES = studies(EXPERIMENTS)
 OWN_TEST = {"reproduce_paper": "tests/test_reproduce_paper.py",
             "render_scene": "test_render_scene_writes_a_png_where_it_is_told, below"}
 TIMEOUT_S = 900  # a loaded 2-core machine runs these many times slower than an idle one
+#: studies whose smoke runs make the same learning run — ``learn-pg-s0``: experiment=learn, PG,
+#: budget.factor 1.2, final.repeats 1 (first_try's "new" arm, learn_protocol's run, relevance_learn's
+#: PG arm) — run in one directory with one runs directory (their own arguments after ``--``): the
+#: first to run makes it, the others read it as their ``--reuse`` does (which checks the run's
+#: config is the one asked for). Each still makes it alone when it runs alone.
+RUNS = "outputs/learn_runs"
+SHARED_RUNS = {"first_try": ["--runs", RUNS], "learn_protocol": ["--out", RUNS, "--reuse"],
+               "relevance_learn": ["--runs", RUNS]}
 
 
 def source_tree_state() -> dict[str, float]:
@@ -58,11 +66,20 @@ def test_every_study_declares_its_smoke_run():
     assert not missing, f"experiments/ studies without STUDY = Study(smoke=..., expect=...): {missing}"
 
 
+@pytest.fixture(scope="module")
+def shared_runs(tmp_path_factory) -> Path:
+    """The working directory of the studies of ``SHARED_RUNS``."""
+    return tmp_path_factory.mktemp("learn_runs")
+
+
 @pytest.mark.parametrize("name", sorted(n for n in STUDIES if n not in OWN_TEST))
-def test_study_runs_with_its_smoke_arguments(name, tmp_path):
+def test_study_runs_with_its_smoke_arguments(name, tmp_path, request):
     env = environment()
+    extra = ["--", *SHARED_RUNS[name]] if name in SHARED_RUNS else []
+    if name in SHARED_RUNS:
+        tmp_path = request.getfixturevalue("shared_runs")
     before = source_tree_state()
-    done = subprocess.run([pgrc_bench(env), name, "--smoke"], cwd=tmp_path, env=env,
+    done = subprocess.run([pgrc_bench(env), name, "--smoke", *extra], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=TIMEOUT_S)
     assert done.returncode == 0, f"pgrc-bench {name} --smoke failed:\n{done.stderr[-3000:]}"
     assert STUDIES[name][1].expect in done.stdout, done.stdout[-3000:]
