@@ -41,10 +41,11 @@ CHEAP: dict[str, tuple[str, str]] = {
                                                    "the demo runs below (`pgrc`)"),
     'pip install -e ".[test]" && python -m pytest': (
         "python -m pytest -q --collect-only -p no:cacheprovider {ROOT}", "the test is part of that suite: collect it only"),
-    "pgrc": (f"pgrc {TINY}", "the demo takes ~30 s on 2 cores"),
+    "pgrc": (f"pgrc {TINY} repeats=1", "the demo takes minutes on 2 cores"),
     # runs other than the demo's write beside outputs/, so that outputs/DATE/TIME below is the demo's
-    "pgrc experiment=paper": (f"pgrc experiment=paper {TINY} repeats=1 rerun=off hydra.run.dir=paper-run",
-                              "the paper's protocol takes minutes"),
+    "pgrc experiment=paper": (f"pgrc experiment=paper {TINY} repeats=1 rerun=off evaluator=process evaluator.workers=2 "
+                              "hydra.run.dir=paper-run", "the paper's protocol takes minutes; on the demo's two "
+                              "workers (no result depends on the evaluator)"),
     "pgrc scenario=synthetic rerun=off": ("pgrc scenario=synthetic rerun=off hydra.run.dir=synthetic-run",
                                           "runs as written, beside outputs/"),
     "pgrc experiment=paper common_random_numbers=true evaluator=process evaluator.workers=2 rerun=off": (

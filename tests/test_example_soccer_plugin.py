@@ -35,13 +35,13 @@ def example_env(tmp_path) -> dict[str, str]:
     (["~strategies", f"+strategies.S6=[{','.join(BY_HAND)}]"], "S6", BY_HAND),  # a chain given on the command line
 ])
 def test_learning_only_the_example_kicks_strategy_on_the_soccer_world(tmp_path, example_env, strategies, name, chain):
-    """The documented commands (docs/writing-plugins.md), with a tiny budget: the plugin's strategy
+    """The documented commands (docs/writing-plugins.md), with a tiny budget (one experiment an evaluation): the plugin's strategy
     alone, its dive group learned at layer 3, every kick reporting its KickReport (the docs' test
     composes them: tests/test_documented_commands.py)."""
     run_dir = tmp_path / "run"
     proc = subprocess.run(
-        command("pgrc") + strategies + ["budget.factor=1.2", "final.repeats=1", "evaluator=serial", "rerun=off", "progress=false",
-                           f"hydra.run.dir={run_dir}"],
+        command("pgrc") + strategies + ["budget.factor=1.2", "final.repeats=1", "repeats=1", "evaluator=serial", "rerun=off",
+                           "progress=false", f"hydra.run.dir={run_dir}"],
         cwd=tmp_path, env=example_env, capture_output=True, text=True, timeout=300,
     )
     assert proc.returncode == 0, proc.stderr

@@ -21,8 +21,9 @@ from pgrc.runs.records import scrub
 
 pytestmark = pytest.mark.slow  # signals sent to pgrc subprocesses
 
-PAPER_SYN = ["experiment=paper", "scenario=synthetic", "evaluator=serial", "rerun=off", "final.repeats=2",
-             "progress=false"]
+# the paper's protocol at half its budget: ~770 evaluations, a signal after 200 stops it in the middle
+PAPER_SYN = ["experiment=paper", "scenario=synthetic", "evaluator=serial", "rerun=off", "budget.factor=5",
+             "final.repeats=2", "progress=false"]
 SOCCER = ["scenario=attack_left", "evaluator=process", "evaluator.workers=2", "rerun=off", "budget.factor=2",
           "final.repeats=1", "progress=false"]
 
