@@ -30,7 +30,7 @@ from _common import compose, fmt, run_once  # noqa: E402
 
 STUDY = Study(
     doc="PG with and without selection.handover on the soccer world, paired by run seed",
-    smoke=["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "1", "--repeats", "1", "--workers", "1"],
+    smoke=["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "1", "--repeats", "1", "--workers", "2"],
     expect="last session started from ⁰X", seeds="--seeds", workers="--workers", out="--runs",
 )
 

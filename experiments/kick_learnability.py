@@ -60,7 +60,7 @@ from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="How learnable the kick is at a strategy's layer-3 start: gradient evidence and short PG runs",
-    smoke=["--smoke", "--strategy", "S1", "--workers", "1"], expect="inert (d = 0 on every seed)",
+    smoke=["--smoke", "--strategy", "S1", "--workers", "2"], expect="inert (d = 0 on every seed)",
     workers="--workers", out="--out",
 )
 

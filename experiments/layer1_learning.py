@@ -31,7 +31,7 @@ from pgrc.commands.bench import Study
 
 STUDY = Study(
     doc="Layer 1 on the soccer world: PG and PG-RC learn the gait at the paper's budget",
-    smoke=["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "1"], expect="f_WG default",
+    smoke=["--budget-factor", "1", "--fresh", "1", "--repeats", "1", "--workers", "2"], expect="f_WG default",
     seeds="--fresh", workers="--workers",
 )
 

@@ -33,7 +33,7 @@ from _common import Evaluate, compose, run_once, start_values, summarize  # noqa
 
 STUDY = Study(
     doc="PG (or any algorithm) at a protocol preset, over run seeds: its gains over the start and the gap it closes",
-    smoke=["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "1", "--workers", "1"],  # 1.2: the least
+    smoke=["--seeds", "1", "--budget-factor", "1.2", "--final-repeats", "1", "--workers", "2"],  # 1.2: the least
     expect="(strategy, seed) pairs", seeds="--seeds", workers="--workers", out="--out",
 )
 

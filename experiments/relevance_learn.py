@@ -46,7 +46,7 @@ from _common import evaluations_earlier, on_grid, run_once, session_curve  # noq
 
 STUDY = Study(
     doc="PG-RC against PG at experiment=learn: what relevance freezes, what it costs, what it carries",
-    smoke=["--smoke", "--workers", "1", "--runs", "outputs/relevance_learn"],
+    smoke=["--smoke", "--workers", "2", "--runs", "outputs/relevance_learn"],
     expect="gain over the transferred start", seeds="--seeds", workers="--workers",
 )
 

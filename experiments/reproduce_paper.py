@@ -52,7 +52,7 @@ from _common import (WEIGHTS, Evaluate, compose, evaluations_earlier, fmt, on_gr
 STUDY = Study(
     doc="Section 5 of the paper reproduced in the soccer world: runs, figures, the claims' table",
     smoke=["--seeds", "1", "--budget-factor", "1.2", "--learn-layers", "3", "--repeats", "1", "--final-repeats", "1",
-           "--fresh", "1", "--workers", "1", "--algorithms", "pg,pgrc", "--crn-seeds", "1", "--shifted-seeds", "0",
+           "--fresh", "1", "--workers", "2", "--algorithms", "pg,pgrc", "--crn-seeds", "1", "--shifted-seeds", "0",
            "--film", "S4"],
     expect="paper-reproduction.md", seeds="--seeds", workers="--workers", out="--out",
 )

@@ -31,7 +31,7 @@ from _common import Evaluate, compose, run_once, start_values, summarize  # noqa
 
 STUDY = Study(
     doc="Search the soccer world's reference kick (start.from=reference) with pgrc's CMA-ES",
-    smoke=["--budget-factor", "0.7", "--fresh", "1", "--workers", "1"], expect="KICK_REFERENCE_DEG",
+    smoke=["--budget-factor", "0.7", "--fresh", "1", "--workers", "2"], expect="KICK_REFERENCE_DEG",
     seeds="--fresh", workers="--workers", out="--out",
 )
 

@@ -19,7 +19,7 @@ def test_the_reproduction_script_writes_its_report_figures_and_claims(tmp_path, 
     monkeypatch.chdir(tmp_path)
     # layer 3 only, one experiment per evaluation, the smallest budget that affords one PG iteration
     reproduce_paper.main(["--seeds", "1", "--budget-factor", "1.2", "--learn-layers", "3", "--repeats", "1",
-                          "--final-repeats", "1", "--fresh", "1", "--workers", "1", "--algorithms", "pg,pgrc", "--crn-seeds", "1",
+                          "--final-repeats", "1", "--fresh", "1", "--workers", "2", "--algorithms", "pg,pgrc", "--crn-seeds", "1",
                           "--shifted-seeds", "0", "--film", "S4", "--out", str(tmp_path / "docs"), "--runs", str(tmp_path / "runs")])
     md = (tmp_path / "docs" / "paper-reproduction.md").read_text()
     figs = tmp_path / "docs" / "reproduction"
