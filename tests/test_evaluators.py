@@ -217,7 +217,9 @@ def test_a_hung_experiment_is_stopped_at_its_limit_retried_once_and_recorded(plu
     assert hung and len(hung) < len(outs)  # the hanging ones (the same in every evaluator) and only those
     assert all(o.error.startswith("timed out") and "evaluator.timeout_s=1" in o.error and o.retries == 1 for o in hung)
     assert all(o.status == "ok" and o.retries == 0 for o in outs if o not in hung)
-    assert time.perf_counter() - t0 < 2.0 * len(hung) + 30  # killed at the limit, not waited for
+    # killed at the limit, not waited for (a hung experiment never returns); the slack covers a loaded
+    # machine's start-up of workers (Ray's took 38 s with a learning study on both cores)
+    assert time.perf_counter() - t0 < 2.0 * len(hung) + 120
     assert [o.seed for o in hung] == [0, 1]  # picked by the experiments' own generators
 
 
