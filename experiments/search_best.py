@@ -365,13 +365,11 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  best over the first try: {res['gain']:+.3f} ± {res['gain_ci95']:.3f} ({pct:+.1f} %), "
               f"from start '{res['from']}'")
         others = sorted((lab for lab in rows if lab not in ("default", "tuned", "reference")), key=lambda lab: -rows[lab]["F"])
-        if KNOWN not in rows:
-            pass
-        elif res["best"] != KNOWN:
+        if res["best"] == KNOWN:
+            print("  the best point known before stays the best")
+        elif KNOWN in rows:
             d = np.array(rows[res["best"]]["fitness"]) - np.array(rows[KNOWN]["fitness"])
             print(f"  over the best point known before (F {rows[KNOWN]['F']:.3f}): {d.mean():+.3f} ± {half_ci95(d):.3f}")
-        else:
-            print("  the best point known before stays the best")
         print("  candidates: " + "; ".join(f"{lab} {rows[lab]['F']:.3f}" for lab in others[:6]))
     overall = max(results, key=lambda s: results[s]["rows"][results[s]["best"]]["F"])
     print(f"\nbest strategy: {overall} ({results[overall]['rows'][results[overall]['best']]['F']:.3f}); "
